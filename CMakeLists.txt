@@ -1,0 +1,113 @@
+cmake_minimum_required(VERSION 3.25)
+project(landsight VERSION 0.1.0 LANGUAGES CXX)
+
+# ---------------------------------------------------------------------------------------------
+# Options. AUTO = on when the toolchain/dependency is there; ON = fail if it is not.
+set(LANDSIGHT_WITH_SIMD AUTO CACHE STRING "Build the SIMD backends (sse41/avx2 on x86, neon on ARM): AUTO, ON, OFF")
+set(LANDSIGHT_WITH_OPENCL AUTO CACHE STRING "Build the OpenCL backend: AUTO, ON, OFF")
+set(LANDSIGHT_WITH_OPENCV AUTO CACHE STRING "Build the CLI, the OpenCV reference tests and peers: AUTO, ON, OFF")
+option(LANDSIGHT_BUILD_TESTS "Build the tests" ON)
+option(LANDSIGHT_BUILD_BENCH "Build the benchmarks" ON)
+option(LANDSIGHT_WERROR "Treat warnings as errors" OFF)
+set(LANDSIGHT_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Real test data (ris-downward, paparazzi-ssl); tests that need it are skipped when absent")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(cmake/flags.cmake)
+include(cmake/dependencies.cmake)
+include(cmake/backends.cmake)
+
+# ---------------------------------------------------------------------------------------------
+# Generated headers: config.h (what was compiled in) and the embedded OpenCL kernels.
+find_package(Git QUIET)
+set(LANDSIGHT_GIT_REVISION "unknown")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short HEAD
+                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+                  OUTPUT_VARIABLE _rev OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+  if(_rc EQUAL 0 AND _rev)
+    set(LANDSIGHT_GIT_REVISION "${_rev}")
+  endif()
+endif()
+set(LANDSIGHT_CXX_FLAGS_SUMMARY "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_build_type_upper}}")
+string(STRIP "${LANDSIGHT_CXX_FLAGS_SUMMARY}" LANDSIGHT_CXX_FLAGS_SUMMARY)
+set(LANDSIGHT_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+configure_file(cmake/config.h.in ${LANDSIGHT_GENERATED_DIR}/landsight/config.h @ONLY)
+
+set(LANDSIGHT_KERNELS kernels/common.clh kernels/fast.cl)
+set(LANDSIGHT_PRESETS presets/paper.toml presets/ardrone2.toml)
+include(cmake/embed.cmake)
+landsight_embed_files(landsight_embedded_kernels ${LANDSIGHT_GENERATED_DIR}/embedded_kernels.cpp
+                      ${LANDSIGHT_KERNELS})
+landsight_embed_files(landsight_embedded_presets ${LANDSIGHT_GENERATED_DIR}/embedded_presets.cpp
+                      ${LANDSIGHT_PRESETS})
+
+# ---------------------------------------------------------------------------------------------
+# Core library: standard library + Eigen (+ OpenCL). Builds for a board; no OpenCV here.
+add_library(landsight_core STATIC
+  src/core/image.cpp
+  src/core/backend_registry.cpp
+  src/core/cpu_features.cpp
+  src/core/corner_select.cpp
+  src/core/params.cpp
+  src/core/embedded_files.cpp
+  src/pipeline/flow_geometry.cpp
+  src/pipeline/flow_pipeline.cpp
+  backends/scalar/fast_scalar.cpp
+  backends/scalar/lk_scalar.cpp
+  backends/scalar/fit_scalar.cpp
+  ${LANDSIGHT_GENERATED_DIR}/embedded_kernels.cpp
+  ${LANDSIGHT_GENERATED_DIR}/embedded_presets.cpp
+)
+target_include_directories(landsight_core
+  PUBLIC include ${LANDSIGHT_GENERATED_DIR}
+  PRIVATE src backends)
+target_link_libraries(landsight_core PUBLIC Eigen3::Eigen)
+landsight_set_warnings(landsight_core)
+# The scalar reference must give the same floating-point results on x86 and ARM.
+target_compile_options(landsight_core PRIVATE -ffp-contract=off)
+landsight_add_backends(landsight_core)
+
+# ---------------------------------------------------------------------------------------------
+# I/O library and CLI (OpenCV for image/video files; toml++ for presets; CLI11).
+if(LANDSIGHT_HAVE_OPENCV)
+  add_library(landsight_io STATIC
+    src/io/image_io.cpp
+    src/io/sequence.cpp
+    src/io/flight_log.cpp
+    src/io/atomic_file.cpp
+    src/io/preset_file.cpp
+    src/io/sample_sequence.cpp
+  )
+  target_include_directories(landsight_io PUBLIC src)
+  target_link_libraries(landsight_io PUBLIC landsight_core ${OpenCV_LIBS} tomlplusplus::tomlplusplus)
+  target_include_directories(landsight_io SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+  landsight_set_warnings(landsight_io)
+
+  add_executable(landsight
+    src/cli/main.cpp
+    src/cli/cli_common.cpp
+    src/cli/cmd_backends.cpp
+    src/cli/cmd_corners.cpp
+    src/cli/cmd_track.cpp
+    src/cli/cmd_flow.cpp
+    src/cli/cmd_sample.cpp
+  )
+  target_link_libraries(landsight PRIVATE landsight_io CLI11::CLI11)
+  landsight_set_warnings(landsight)
+endif()
+
+if(LANDSIGHT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(LANDSIGHT_BUILD_BENCH AND LANDSIGHT_HAVE_BENCHMARK)
+  add_subdirectory(bench)
+endif()

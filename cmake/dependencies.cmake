@@ -1,0 +1,41 @@
+# Finds the dependencies. The core needs only Eigen (and OpenCL for its backend); everything
+# OpenCV-based is optional so that a board build needs nothing else.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+# OpenCV: CLI, reference tests, benchmark peers. Not searched in cross builds (boards build
+# and test the core alone).
+set(LANDSIGHT_HAVE_OPENCV OFF)
+if(NOT LANDSIGHT_WITH_OPENCV STREQUAL "OFF" AND NOT CMAKE_CROSSCOMPILING)
+  find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs videoio video features2d)
+  find_package(CLI11 QUIET CONFIG)
+  find_package(tomlplusplus QUIET)
+  if(OpenCV_FOUND AND CLI11_FOUND AND tomlplusplus_FOUND)
+    set(LANDSIGHT_HAVE_OPENCV ON)
+  endif()
+endif()
+if(LANDSIGHT_WITH_OPENCV STREQUAL "ON" AND NOT LANDSIGHT_HAVE_OPENCV)
+  message(FATAL_ERROR "LANDSIGHT_WITH_OPENCV=ON but OpenCV, CLI11 or toml++ was not found "
+                      "(run scripts/install-deps.sh)")
+endif()
+
+# Tests: the system GoogleTest, or its sources for cross builds.
+if(LANDSIGHT_BUILD_TESTS)
+  if(CMAKE_CROSSCOMPILING)
+    set(INSTALL_GTEST OFF CACHE BOOL "" FORCE)
+    set(BUILD_GMOCK OFF CACHE BOOL "" FORCE)
+    add_subdirectory(/usr/src/googletest ${CMAKE_BINARY_DIR}/googletest EXCLUDE_FROM_ALL)
+    add_library(GTest::gtest ALIAS gtest)
+    add_library(GTest::gtest_main ALIAS gtest_main)
+  else()
+    find_package(GTest REQUIRED)
+  endif()
+  include(GoogleTest)
+endif()
+
+set(LANDSIGHT_HAVE_BENCHMARK OFF)
+if(LANDSIGHT_BUILD_BENCH AND NOT CMAKE_CROSSCOMPILING)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND AND LANDSIGHT_HAVE_OPENCV)
+    set(LANDSIGHT_HAVE_BENCHMARK ON)
+  endif()
+endif()

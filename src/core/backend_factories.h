@@ -1,0 +1,41 @@
+// Factory functions each backend exports to the registry (src/core/backend_registry.cpp).
+// Only the registry calls these; users call make_<stage>(Backend).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "landsight/config.h"
+#include "landsight/fast.h"
+#include "landsight/fit.h"
+#include "landsight/lk.h"
+
+namespace landsight {
+namespace scalar {
+std::unique_ptr<FastStage> make_fast_stage();
+std::unique_ptr<LkStage> make_lk_stage();
+std::unique_ptr<FitStage> make_fit_stage();
+}  // namespace scalar
+#if LANDSIGHT_HAVE_SSE41
+namespace sse41 {
+std::unique_ptr<FastStage> make_fast_stage();
+}
+#endif
+#if LANDSIGHT_HAVE_AVX2
+namespace avx2 {
+std::unique_ptr<FastStage> make_fast_stage();
+}
+#endif
+#if LANDSIGHT_HAVE_NEON
+namespace neon {
+std::unique_ptr<FastStage> make_fast_stage();
+}
+#endif
+#if LANDSIGHT_HAVE_OPENCL
+namespace opencl {
+std::unique_ptr<FastStage> make_fast_stage();
+// Whether an OpenCL device can be used here; `detail` names the device or says why not.
+bool device_available(std::string& detail);
+}  // namespace opencl
+#endif
+}  // namespace landsight

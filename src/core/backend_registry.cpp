@@ -1,0 +1,132 @@
+// The backend registry: names, what is compiled in and available, and the per-stage factories.
+#include <cstdlib>
+#include <string>
+
+#include "core/backend_factories.h"
+#include "core/cpu_features.h"
+#include "landsight/backend.h"
+#include "landsight/error.h"
+
+namespace landsight {
+
+std::string_view backend_name(Backend backend) {
+  switch (backend) {
+    case Backend::scalar: return "scalar";
+    case Backend::sse41: return "sse41";
+    case Backend::avx2: return "avx2";
+    case Backend::neon: return "neon";
+    case Backend::opencl: return "opencl";
+  }
+  return "unknown";
+}
+
+Backend parse_backend(std::string_view name) {
+  for (Backend b : kAllBackends) {
+    if (backend_name(b) == name) return b;
+  }
+  throw Error("unknown backend '" + std::string(name) +
+              "' (valid: scalar, sse41, avx2, neon, opencl)");
+}
+
+BackendStatus backend_status(Backend backend) {
+  BackendStatus s;
+  s.backend = backend;
+  switch (backend) {
+    case Backend::scalar:
+      s.compiled = s.available = true;
+      s.detail = "portable C++ reference";
+      break;
+    case Backend::sse41:
+      s.compiled = LANDSIGHT_HAVE_SSE41;
+      s.available = s.compiled && cpu_has_sse41();
+      s.detail = !s.compiled ? "not compiled in (x86-64 builds only, LANDSIGHT_WITH_SIMD)"
+                 : s.available ? "CPU supports SSE4.1"
+                               : "this CPU lacks SSE4.1";
+      break;
+    case Backend::avx2:
+      s.compiled = LANDSIGHT_HAVE_AVX2;
+      s.available = s.compiled && cpu_has_avx2();
+      s.detail = !s.compiled ? "not compiled in (x86-64 builds only, LANDSIGHT_WITH_SIMD)"
+                 : s.available ? "CPU supports AVX2"
+                               : "this CPU lacks AVX2";
+      break;
+    case Backend::neon:
+      s.compiled = LANDSIGHT_HAVE_NEON;
+      s.available = s.compiled && cpu_has_neon();
+      s.detail = !s.compiled ? "not compiled in (ARM builds only, LANDSIGHT_WITH_SIMD)"
+                 : s.available ? "CPU supports NEON"
+                               : "this CPU lacks NEON";
+      break;
+    case Backend::opencl:
+#if LANDSIGHT_HAVE_OPENCL
+      s.compiled = true;
+      s.available = opencl::device_available(s.detail);
+#else
+      s.compiled = false;
+      s.available = false;
+      s.detail = "not compiled in (LANDSIGHT_WITH_OPENCL; needs the OpenCL ICD loader and headers)";
+#endif
+      break;
+  }
+  return s;
+}
+
+std::optional<Backend> backend_from_environment() {
+  const char* value = std::getenv("LANDSIGHT_BACKEND");
+  if (value == nullptr || *value == '\0') return std::nullopt;
+  try {
+    return parse_backend(value);
+  } catch (const Error& e) {
+    throw Error(std::string("LANDSIGHT_BACKEND: ") + e.what());
+  }
+}
+
+void require_available(Backend backend, std::string_view stage) {
+  const BackendStatus s = backend_status(backend);
+  if (!s.available) {
+    throw Error("backend '" + std::string(backend_name(backend)) + "' for stage '" +
+                std::string(stage) + "' is unavailable: " + s.detail);
+  }
+}
+
+namespace {
+[[noreturn]] void not_implemented(Backend backend, std::string_view stage) {
+  throw Error("stage '" + std::string(stage) + "' has no '" + std::string(backend_name(backend)) +
+              "' backend yet (available for it: scalar)");
+}
+}  // namespace
+
+std::unique_ptr<FastStage> make_fast(Backend backend) {
+  require_available(backend, "fast");
+  switch (backend) {
+    case Backend::scalar: return scalar::make_fast_stage();
+#if LANDSIGHT_HAVE_SSE41
+    case Backend::sse41: return sse41::make_fast_stage();
+#endif
+#if LANDSIGHT_HAVE_AVX2
+    case Backend::avx2: return avx2::make_fast_stage();
+#endif
+#if LANDSIGHT_HAVE_NEON
+    case Backend::neon: return neon::make_fast_stage();
+#endif
+#if LANDSIGHT_HAVE_OPENCL
+    case Backend::opencl: return opencl::make_fast_stage();
+#endif
+    default: break;
+  }
+  not_implemented(backend, "fast");
+}
+
+std::unique_ptr<LkStage> make_lk(Backend backend) {
+  require_available(backend, "lk");
+  if (backend == Backend::scalar) return scalar::make_lk_stage();
+  not_implemented(backend, "lk");
+}
+
+std::unique_ptr<FitStage> make_fit(Backend backend) {
+  require_available(backend, "fit");
+  if (backend == Backend::scalar) return scalar::make_fit_stage();
+  not_implemented(backend, "fit");
+}
+
+}  // namespace landsight

@@ -1,0 +1,52 @@
+# Test executables:
+#   landsight_core_tests       core only (no OpenCV): runs on the ARM builds under qemu too
+#   landsight_alloc_tests      run() allocates nothing after configure() (own operator new)
+#   landsight_reference_tests  scalar stages and backends against OpenCV on real images
+#   landsight_cli_tests        the landsight command, including bad input
+set(_test_defs LANDSIGHT_SHARED_DATA="${LANDSIGHT_SHARED_DATA}")
+
+add_library(landsight_test_support STATIC test_support.cpp)
+target_include_directories(landsight_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(landsight_test_support PUBLIC landsight_core GTest::gtest)
+target_compile_definitions(landsight_test_support PUBLIC ${_test_defs})
+
+add_executable(landsight_core_tests
+  test_registry.cpp
+  test_fast_synthetic.cpp
+  test_fast_equivalence.cpp
+  test_select.cpp
+  test_lk_synthetic.cpp
+  test_fit.cpp
+  test_flow_geometry.cpp
+  test_flow_pipeline.cpp
+)
+target_link_libraries(landsight_core_tests PRIVATE landsight_test_support GTest::gtest_main)
+target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+landsight_set_warnings(landsight_core_tests)
+gtest_discover_tests(landsight_core_tests DISCOVERY_TIMEOUT 120)
+
+add_executable(landsight_alloc_tests test_no_alloc.cpp)
+target_link_libraries(landsight_alloc_tests PRIVATE landsight_test_support)
+landsight_set_warnings(landsight_alloc_tests)
+gtest_discover_tests(landsight_alloc_tests DISCOVERY_TIMEOUT 120)
+
+if(LANDSIGHT_HAVE_OPENCV)
+  add_executable(landsight_reference_tests
+    test_fast_opencv.cpp
+    test_lk_opencv.cpp
+    test_flow_ris.cpp
+  )
+  target_link_libraries(landsight_reference_tests PRIVATE landsight_test_support landsight_io
+                        GTest::gtest_main)
+  landsight_set_warnings(landsight_reference_tests)
+  gtest_discover_tests(landsight_reference_tests DISCOVERY_TIMEOUT 120)
+
+  add_executable(landsight_cli_tests test_cli.cpp test_io.cpp)
+  target_link_libraries(landsight_cli_tests PRIVATE landsight_test_support landsight_io
+                        GTest::gtest_main)
+  target_compile_definitions(landsight_cli_tests PRIVATE
+    LANDSIGHT_CLI="$<TARGET_FILE:landsight>")
+  add_dependencies(landsight_cli_tests landsight)
+  landsight_set_warnings(landsight_cli_tests)
+  gtest_discover_tests(landsight_cli_tests DISCOVERY_TIMEOUT 120)
+endif()

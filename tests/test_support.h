@@ -1,0 +1,47 @@
+// Helpers shared by the tests: synthetic images, backend iteration, the shared data folder.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "landsight/backend.h"
+#include "landsight/image.h"
+
+namespace landsight::test {
+
+// A deterministic, richly textured grey image (sum of blobs and edges from a seed): plenty of
+// FAST corners and LK-trackable structure.
+Image textured_image(int width, int height, std::uint32_t seed);
+
+// A copy of `image` placed at (x0, y0) inside a larger buffer of `pad` extra columns/rows on
+// each side, filled with noise, and the view of it: a sub-image with a stride != width.
+struct PaddedImage {
+  Image buffer;
+  ImageView view;
+};
+PaddedImage embed_in_larger(const ImageView& image, int pad, std::uint32_t seed);
+
+// Every backend except scalar, for equivalence tests.
+std::vector<Backend> non_scalar_backends();
+
+// Call at the top of a test for a backend: returns true (and calls GTEST_SKIP's equivalent via
+// the caller) when the backend is not compiled in or unavailable. When LANDSIGHT_REQUIRE_BACKENDS
+// (comma-separated names) lists the backend, an unavailable backend is a failure instead.
+// Usage:  if (skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+bool skip_unless_available(Backend backend);
+
+// Path inside ../shared/data (LANDSIGHT_SHARED_DATA); empty when the folder is absent.
+std::string shared_data(const std::string& relative);
+// Usage:  auto dir = shared_data("ris-downward"); if (dir.empty()) GTEST_SKIP() << "...";
+
+// Name for parameterised tests: the backend's name.
+struct BackendName {
+  std::string operator()(const ::testing::TestParamInfo<Backend>& info) const {
+    return std::string(backend_name(info.param));
+  }
+};
+
+}  // namespace landsight::test
