@@ -1,3 +1,139 @@
-// placeholder
+// run() of every stage allocates nothing after configure(): the global operator new is
+// replaced by one that counts, and each stage's run() (the first one included) must leave the
+// count unchanged. Covers every available backend of `fast`, the selector, lk, fit and the
+// whole FlowPipeline::process().
 #include <gtest/gtest.h>
-int main(int argc, char** argv) { ::testing::InitGoogleTest(&argc, argv); return RUN_ALL_TESTS(); }
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "landsight/fast.h"
+#include "landsight/fit.h"
+#include "landsight/flow_pipeline.h"
+#include "landsight/lk.h"
+#include "test_support.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return operator new(size); }
+void* operator new(std::size_t size, std::align_val_t align) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  const std::size_t a = static_cast<std::size_t>(align);
+  if (void* p = std::aligned_alloc(a, (size + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size, std::align_val_t align) { return operator new(size, align); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace landsight {
+namespace {
+
+long allocations() { return g_allocations.load(std::memory_order_relaxed); }
+
+class FastNoAlloc : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(FastNoAlloc, RunAllocatesNothing) {
+  const Backend backend = GetParam();
+  if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
+  const Image img = test::textured_image(321, 241, 7);
+  auto fast = make_fast(backend);
+  fast->configure(img.shape(), FastParams{});
+  const long before = allocations();
+  std::size_t corners = 0;
+  for (int i = 0; i < 3; ++i) corners += fast->run(img.view()).size();
+  EXPECT_EQ(allocations() - before, 0) << fast->name();
+  EXPECT_GT(corners, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, FastNoAlloc, ::testing::ValuesIn(kAllBackends),
+                         test::BackendName());
+
+TEST(SelectNoAlloc, SelectAllocatesNothing) {
+  const Image img = test::textured_image(320, 240, 3);
+  auto fast = make_fast(Backend::scalar);
+  fast->configure(img.shape(), FastParams{});
+  CornerSelector selector;
+  selector.configure(img.shape(), SelectParams{});
+  const auto corners = fast->run(img.view());
+  const long before = allocations();
+  const auto kept = selector.select(corners);
+  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_EQ(kept.size(), 25u);
+}
+
+TEST(LkNoAlloc, RunAllocatesNothing) {
+  const Image img0 = test::textured_image(320, 240, 5);
+  Image img1(320, 240);
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x) img1.at(x, y) = img0.at(x > 2 ? x - 2 : 0, y > 1 ? y - 1 : 0);
+  std::vector<Point2f> pts, out(25);
+  std::vector<std::uint8_t> status(25);
+  for (int i = 0; i < 25; ++i) pts.push_back({40.0f + 10.0f * (i % 5) * 5, 40.0f + 30.0f * (i / 5)});
+  auto lk = make_lk(Backend::scalar);
+  LkParams params;
+  params.max_points = 25;
+  lk->configure(img0.shape(), params);
+  const long before = allocations();
+  lk->run(img0.view(), img1.view(), pts, out, status);
+  lk->run(img0.view(), img1.view(), pts, out, status);
+  EXPECT_EQ(allocations() - before, 0);
+}
+
+TEST(FitNoAlloc, RunAllocatesNothing) {
+  std::vector<FlowVector> flow;
+  for (int i = 0; i < 25; ++i) {
+    const float x = 20.0f + 11.0f * (i % 5) * 5.0f, y = 20.0f + 9.0f * (i / 5) * 5.0f;
+    flow.push_back({x, y, 1.0f + 0.01f * x, -0.5f + 0.02f * y});
+  }
+  Intrinsics cam;
+  cam.cx = 160;
+  cam.cy = 120;
+  for (FlowModel model : {FlowModel::quadratic, FlowModel::linear}) {
+    auto fit = make_fit(Backend::scalar);
+    FitParams params;
+    params.model = model;
+    params.max_points = 25;
+    fit->configure(cam, params);
+    const long before = allocations();
+    const FitResult r = fit->run(flow, 42);
+    EXPECT_EQ(allocations() - before, 0) << flow_model_name(model);
+    EXPECT_TRUE(r.valid);
+  }
+}
+
+TEST(FlowPipelineNoAlloc, ProcessAllocatesNothing) {
+  const Image big = test::textured_image(340, 260, 11);
+  const Image a = Image::copy_of(big.view().sub(10, 10, 320, 240));
+  const Image b = Image::copy_of(big.view().sub(13, 12, 320, 240));
+  FlowPipeline pipeline;
+  pipeline.configure(a.shape(), FlowConfig{});
+  const long before = allocations();
+  const FramePairFlow r1 = pipeline.process(a.view(), b.view(), 1.0 / 60, GyroRates{0.1, 0, 0}, 0);
+  const FramePairFlow r2 = pipeline.process(b.view(), a.view(), 1.0 / 60, std::nullopt, 1);
+  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_GT(r1.tracked, 10);
+  EXPECT_GT(r2.tracked, 10);
+}
+
+}  // namespace
+}  // namespace landsight
+
+int main(int argc, char** argv) {
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}

@@ -1,1 +1,101 @@
-// placeholder: to be written
+// The backend registry: names, status, factories that fail clearly, LANDSIGHT_BACKEND, and the
+// CI guard LANDSIGHT_REQUIRE_BACKENDS (every backend listed there must be available here).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <sstream>
+
+#include "landsight/config.h"
+#include "landsight/error.h"
+#include "landsight/fast.h"
+#include "landsight/fit.h"
+#include "landsight/lk.h"
+#include "test_support.h"
+
+namespace landsight {
+namespace {
+
+TEST(Registry, NamesRoundTrip) {
+  for (Backend b : kAllBackends) EXPECT_EQ(parse_backend(backend_name(b)), b);
+}
+
+TEST(Registry, UnknownNameListsTheValidOnes) {
+  try {
+    parse_backend("cuda");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'cuda'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("scalar, sse41, avx2, neon, opencl"), std::string::npos);
+  }
+}
+
+TEST(Registry, ScalarAlwaysAvailable) {
+  const BackendStatus s = backend_status(Backend::scalar);
+  EXPECT_TRUE(s.compiled);
+  EXPECT_TRUE(s.available);
+  EXPECT_EQ(make_fast(Backend::scalar)->name(), "fast/scalar");
+  EXPECT_EQ(make_lk(Backend::scalar)->name(), "lk/scalar");
+  EXPECT_EQ(make_fit(Backend::scalar)->name(), "fit/scalar");
+}
+
+TEST(Registry, CompiledFlagsMatchConfigHeader) {
+  EXPECT_EQ(backend_status(Backend::sse41).compiled, LANDSIGHT_HAVE_SSE41 == 1);
+  EXPECT_EQ(backend_status(Backend::avx2).compiled, LANDSIGHT_HAVE_AVX2 == 1);
+  EXPECT_EQ(backend_status(Backend::neon).compiled, LANDSIGHT_HAVE_NEON == 1);
+  EXPECT_EQ(backend_status(Backend::opencl).compiled, LANDSIGHT_HAVE_OPENCL == 1);
+}
+
+TEST(Registry, UnavailableBackendFailsClearlyNeverFallsBack) {
+  for (Backend b : kAllBackends) {
+    const BackendStatus s = backend_status(b);
+    if (s.available) {
+      EXPECT_EQ(make_fast(b)->name(), "fast/" + std::string(backend_name(b)));
+      continue;
+    }
+    try {
+      make_fast(b);
+      FAIL() << "make_fast(" << backend_name(b) << ") returned a stage";
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find(std::string(backend_name(b))), std::string::npos) << msg;
+      EXPECT_NE(msg.find("unavailable"), std::string::npos) << msg;
+    }
+  }
+}
+
+TEST(Registry, StageWithoutThatBackendSaysSo) {
+  for (Backend b : test::non_scalar_backends()) {
+    if (!backend_status(b).available) continue;
+    try {
+      make_lk(b);
+      FAIL() << "make_lk(" << backend_name(b) << ") returned a stage";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("stage 'lk' has no"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Registry, BackendFromEnvironment) {
+  ::setenv("LANDSIGHT_BACKEND", "avx2", 1);
+  EXPECT_EQ(backend_from_environment(), Backend::avx2);
+  ::setenv("LANDSIGHT_BACKEND", "bogus", 1);
+  EXPECT_THROW(backend_from_environment(), Error);
+  ::unsetenv("LANDSIGHT_BACKEND");
+  EXPECT_EQ(backend_from_environment(), std::nullopt);
+}
+
+// CI lists the backends that must run on its machine; a missing one fails here (and every
+// equivalence test for it fails instead of skipping).
+TEST(Registry, RequiredBackendsAreAvailable) {
+  const char* list = std::getenv("LANDSIGHT_REQUIRE_BACKENDS");
+  if (list == nullptr || *list == '\0') GTEST_SKIP() << "LANDSIGHT_REQUIRE_BACKENDS is not set";
+  std::stringstream ss(list);
+  std::string name;
+  while (std::getline(ss, name, ',')) {
+    const BackendStatus s = backend_status(parse_backend(name));
+    EXPECT_TRUE(s.available) << name << ": " << s.detail;
+  }
+}
+
+}  // namespace
+}  // namespace landsight
