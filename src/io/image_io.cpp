@@ -1,1 +1,104 @@
-// placeholder: to be written
+#include "io/image_io.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "landsight/error.h"
+
+namespace landsight::io {
+namespace {
+
+// Codec libraries (libpng, libjpeg) print their own diagnostics to stderr before OpenCV hands
+// back an empty matrix. The CLI promises one error line, so those prints are silenced for the
+// duration of a decode; the failure itself is still reported through the returned Mat.
+class SilenceStderr {
+ public:
+  SilenceStderr() {
+    saved_ = ::dup(STDERR_FILENO);
+    const int null_fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+    if (saved_ >= 0 && null_fd >= 0) ::dup2(null_fd, STDERR_FILENO);
+    if (null_fd >= 0) ::close(null_fd);
+  }
+  ~SilenceStderr() {
+    if (saved_ >= 0) {
+      ::dup2(saved_, STDERR_FILENO);
+      ::close(saved_);
+    }
+  }
+  SilenceStderr(const SilenceStderr&) = delete;
+  SilenceStderr& operator=(const SilenceStderr&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+
+cv::Mat checked(cv::Mat img, const std::string& name) {
+  if (img.empty()) {
+    throw Error("cannot decode image '" + name + "' (truncated or not an image)");
+  }
+  if (img.cols <= 0 || img.rows <= 0) throw Error("image '" + name + "' has zero size");
+  if (img.type() != CV_8UC1) {
+    cv::Mat grey;
+    img.convertTo(grey, CV_8U);
+    img = grey;
+  }
+  if (!img.isContinuous()) img = img.clone();
+  return img;
+}
+
+}  // namespace
+
+void require_readable_file(const std::filesystem::path& path, const char* what) {
+  const std::string shown = path.string();
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st)) {
+    throw Error(std::string("cannot read ") + what + " '" + shown + "': no such file");
+  }
+  if (std::filesystem::is_directory(st)) {
+    throw Error(std::string("cannot read ") + what + " '" + shown + "': it is a folder");
+  }
+  std::ifstream probe(path, std::ios::binary);
+  if (!probe) {
+    throw Error(std::string("cannot read ") + what + " '" + shown + "': permission denied or unreadable");
+  }
+}
+
+cv::Mat decode_grey_image(const std::vector<unsigned char>& bytes, const std::string& name) {
+  if (bytes.empty()) throw Error("cannot decode image '" + name + "' (empty file)");
+  cv::Mat img;
+  {
+    SilenceStderr quiet;
+    try {
+      img = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+    } catch (const cv::Exception&) {
+      img.release();
+    }
+  }
+  return checked(img, name);
+}
+
+cv::Mat read_grey_image(const std::filesystem::path& path) {
+  require_readable_file(path, "image");
+  // Read the bytes ourselves, then decode: a file we could open is then the only thing the
+  // decoder sees, and an empty file gets its own message.
+  std::ifstream in(path, std::ios::binary);
+  std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)),
+                                   std::istreambuf_iterator<char>());
+  if (in.bad()) throw Error("cannot read image '" + path.string() + "': read error");
+  return decode_grey_image(bytes, path.string());
+}
+
+GreyView grey_view(const cv::Mat& grey) {
+  require(grey.type() == CV_8UC1, "expected an 8-bit grey matrix");
+  return {grey.data, grey.cols, grey.rows, 1, static_cast<std::ptrdiff_t>(grey.step[0])};
+}
+
+}  // namespace landsight::io

@@ -1,0 +1,15 @@
+// Each benchmark file registers its cases here; bench_main.cpp calls them before running.
+#pragma once
+
+#include <utility>
+#include <vector>
+
+namespace landsight::bench {
+
+inline constexpr std::pair<int, int> kResolutions[] = {{320, 240}, {640, 480}};
+
+void register_fast_benchmarks();
+void register_lk_benchmarks();
+void register_fit_benchmarks();
+
+}  // namespace landsight::bench

@@ -1,0 +1,85 @@
+#!/usr/bin/env python3
+"""Turns a landsight_bench JSON file into a Markdown table shaped like the paper's per-stage
+processing-time table (Ho et al., Table "Average processing time for each stage"), with the
+paper's on-board ARM numbers beside ours. Uses the median aggregate of each benchmark when the
+run had repetitions, otherwise the single run. Standard library only."""
+import json
+import sys
+
+PAPER_MS = {  # AR.Drone 2 / Bebop, 320x240, 25 corners, 25 samples
+    "corner detection": 14.04, "tracking": 4.01, "flow fitting": 2.01,
+    "texton distribution": 15.13, "regression": 0.01,
+}
+
+
+def load(path):
+    with open(path) as f:
+        data = json.load(f)
+    times, plain = {}, {}
+    for b in data["benchmarks"]:
+        if b.get("error_occurred"):
+            times[b.get("run_name", b["name"])] = None
+            continue
+        unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
+        ms = b["real_time"] * unit
+        if b.get("run_type") == "aggregate":
+            if b.get("aggregate_name") == "median":
+                times[b["run_name"]] = ms
+        else:
+            plain.setdefault(b["run_name"], []).append(ms)
+    for name, values in plain.items():
+        if name not in times:
+            values.sort()
+            times[name] = values[len(values) // 2]
+    return data.get("context", {}), times
+
+
+def fmt(ms):
+    return "n/a" if ms is None else (f"{ms:.3f}" if ms < 10 else f"{ms:.2f}")
+
+
+def main():
+    ctx, t = load(sys.argv[1])
+    backends = sorted({n.split("/")[1] for n in t if n.startswith("fast/")})
+    out = []
+    out.append(f"# landsight benchmarks — board `{ctx.get('landsight.board', '?')}`\n")
+    out.append(f"Revision {ctx.get('landsight.revision', '?')}, {ctx.get('landsight.compiler', '?')}, "
+               f"{ctx.get('num_cpus', '?')} CPUs at {ctx.get('mhz_per_cpu', '?')} MHz, "
+               f"frames: {ctx.get('landsight.frames', '?')}. Medians of the repetitions, in ms. "
+               f"OpenCV {ctx.get('opencv.version', '?')} single-threaded.\n")
+    for key in sorted(k for k in ctx if k.startswith("backend.")):
+        out.append(f"- {key[8:]}: {ctx[key]}")
+    out.append("")
+    for size in ("320x240", "640x480"):
+        out.append(f"## Optical-flow stages, {size} (paper settings: FAST t=20 + NMS, 25 corners, LK 21x21, 3 levels)\n")
+        out.append("| stage | paper (ARM, 320x240) | " + " | ".join(f"fast/{b}" for b in backends) + " |")
+        out.append("|---|---|" + "---|" * len(backends))
+        lk = t.get(f"lk/scalar/{size}")
+        fit = t.get(f"fit/scalar/{size}/quadratic")
+        fast = {b: t.get(f"fast/{b}/{size}") for b in backends}
+        out.append("| corner detection | 14.04 | " + " | ".join(fmt(fast[b]) for b in backends) + " |")
+        out.append("| tracking (lk/scalar) | 4.01 | " + " | ".join(fmt(lk) for _ in backends) + " |")
+        out.append("| flow fitting (fit/scalar, quadratic) | 2.01 | " + " | ".join(fmt(fit) for _ in backends) + " |")
+        totals = [None if None in (fast[b], lk, fit) else fast[b] + lk + fit for b in backends]
+        out.append("| **total** | **20.06** | " + " | ".join(f"**{fmt(x)}**" for x in totals) + " |")
+        out.append("")
+        out.append("| peer | landsight | OpenCV | OpenCV / landsight |")
+        out.append("|---|---|---|---|")
+        best = min(((fast[b], b) for b in backends if fast[b] is not None), default=(None, None))
+        cvf = t.get(f"opencv/fast/{size}")
+        if best[0] is not None and cvf is not None:
+            out.append(f"| FAST (best: {best[1]}) vs cv::FAST | {fmt(best[0])} | {fmt(cvf)} | {cvf / best[0]:.2f}x |")
+        cvl = t.get(f"opencv/lk/{size}")
+        if lk is not None and cvl is not None:
+            out.append(f"| LK (scalar) vs cv::calcOpticalFlowPyrLK | {fmt(lk)} | {fmt(cvl)} | {cvl / lk:.2f}x |")
+        if fit is not None and lk is not None and best[0] is not None:
+            share = fit / (best[0] + lk) * 100
+            out.append(f"| fit share of FAST (best) + LK | {fmt(fit)} | | {share:.2f} % |")
+        out.append("")
+    out.append("## Appearance stages (texton distribution, regression)\n")
+    out.append("Not implemented yet: paper 15.13 ms + 0.01 ms = 15.14 ms.\n")
+    print("\n".join(out))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Runs landsight_bench on this board and writes results/<board>/bench.json (as produced by
+# Google Benchmark, 5 repetitions with median aggregates) and results/<board>/table.md (the
+# paper-shaped per-stage table, generated from the JSON by scripts/bench-table.py).
+# Usage: scripts/run-bench.sh BOARD [extra benchmark flags...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+board="${1:?usage: scripts/run-bench.sh BOARD [benchmark flags...]}"
+shift
+out="results/$board"
+mkdir -p "$out"
+cmake --preset default >/dev/null
+cmake --build --preset default --target landsight_bench
+LANDSIGHT_BOARD="$board" build/bench/landsight_bench \
+  --benchmark_repetitions=5 --benchmark_min_time=0.2 \
+  --benchmark_out="$out/bench.json.tmp" --benchmark_out_format=json "$@"
+mv "$out/bench.json.tmp" "$out/bench.json"
+python3 scripts/bench-table.py "$out/bench.json" > "$out/table.md.tmp"
+mv "$out/table.md.tmp" "$out/table.md"
+cat "$out/table.md"
