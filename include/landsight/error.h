@@ -15,7 +15,9 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& message) : std::runtime_error(message) {}
 };
 
-// Throws Error(message) when `condition` is false. For argument checks in configure()/run().
+// Throws Error(message) when `condition` is false. For checks in configure(); in run(), which
+// must not allocate, test first and build the message only on failure (a std::string argument
+// is built even when the check passes).
 inline void require(bool condition, const std::string& message) {
   if (!condition) throw Error(message);
 }

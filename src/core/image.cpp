@@ -7,21 +7,27 @@
 
 namespace landsight {
 
+// The checks below build their messages only on failure: stages call them in run(), which
+// must not allocate.
 ImageView ImageView::sub(int x, int y, int w, int h) const {
-  require(x >= 0 && y >= 0 && w > 0 && h > 0 && x + w <= width && y + h <= height,
-          "sub-image " + std::to_string(w) + "x" + std::to_string(h) + " at (" +
-              std::to_string(x) + ", " + std::to_string(y) + ") leaves the " +
-              std::to_string(width) + "x" + std::to_string(height) + " image");
+  if (!(x >= 0 && y >= 0 && w > 0 && h > 0 && x + w <= width && y + h <= height)) {
+    throw Error("sub-image " + std::to_string(w) + "x" + std::to_string(h) + " at (" +
+                std::to_string(x) + ", " + std::to_string(y) + ") leaves the " +
+                std::to_string(width) + "x" + std::to_string(height) + " image");
+  }
   return {data + static_cast<std::ptrdiff_t>(y) * stride + x * channels, w, h, channels, stride};
 }
 
 void require_grey(const ImageView& view, const char* what) {
-  require(!view.empty(), std::string(what) + ": empty image");
-  require(view.channels == 1, std::string(what) + ": expected a grey (1-channel) image, got " +
-                                  std::to_string(view.channels) + " channels");
-  require(view.stride >= view.width, std::string(what) + ": stride " +
-                                         std::to_string(view.stride) + " is less than the width " +
-                                         std::to_string(view.width));
+  if (view.empty()) throw Error(std::string(what) + ": empty image");
+  if (view.channels != 1) {
+    throw Error(std::string(what) + ": expected a grey (1-channel) image, got " +
+                std::to_string(view.channels) + " channels");
+  }
+  if (view.stride < view.width) {
+    throw Error(std::string(what) + ": stride " + std::to_string(view.stride) +
+                " is less than the width " + std::to_string(view.width));
+  }
 }
 
 Image::Image(int width, int height, int channels, std::uint8_t fill)
