@@ -3,13 +3,13 @@
 //
 // Split of work:
 //  - The kernel (DetectRowFn) classifies `count` consecutive pixels of one row and writes the
-//    indices (relative to `center`, ascending) of those that pass the full FAST-9 segment test.
-//    Only this part differs per backend (vector width, compass pre-test, scalar tail).
-//  - The driver (row loop over rows 3..H-4, scores for survivors only, 3x3 non-maximum
-//    suppression over a ring of 3 score rows, collection sorted by (y, x), no allocation in
-//    run()) is generic code, compiled once, in backends/scalar/fast_scalar.cpp.
-//  - Scores are computed in that shared scalar code, so they are bit-exact across backends by
-//    construction.
+//    indices (relative to `center`, ascending) and scores of those that pass the full FAST-9
+//    segment test. Only this part differs per backend (vector width, compass pre-test, tail).
+//    Vector kernels get test and score in one pass: with M = max over 9-arcs of the arc's
+//    smallest saturated difference, a pixel is a corner iff M > t, and its score is M - 1.
+//  - The driver (row loop over rows 3..H-4, 3x3 non-maximum suppression over a ring of 3 score
+//    rows, collection sorted by (y, x), no allocation in run()) is generic code, compiled once,
+//    in backends/scalar/fast_scalar.cpp.
 //
 // Why plain function pointers and not a driver template instantiated per backend: the SIMD
 // files are compiled with -msse4.1 / -mavx2. A template instantiated there would also
@@ -34,20 +34,34 @@ namespace landsight::fast_driver {
 inline constexpr int kCircleSize = 16;
 inline constexpr int kArc = 9;     // contiguous circle pixels needed (FAST-9)
 inline constexpr int kBorder = 3;  // pixels this close to the image border are never tested
-inline constexpr std::array<std::array<int, 2>, kCircleSize> kCircle = {{
-    {0, 3}, {1, 3}, {2, 2}, {3, 1}, {3, 0}, {3, -1}, {2, -2}, {1, -3},
-    {0, -3}, {-1, -3}, {-2, -2}, {-3, -1}, {-3, 0}, {-3, 1}, {-2, 2}, {-1, 3}}};
+inline constexpr std::array<std::array<int, 2>, kCircleSize> kCircle = {{{0, 3},
+                                                                         {1, 3},
+                                                                         {2, 2},
+                                                                         {3, 1},
+                                                                         {3, 0},
+                                                                         {3, -1},
+                                                                         {2, -2},
+                                                                         {1, -3},
+                                                                         {0, -3},
+                                                                         {-1, -3},
+                                                                         {-2, -2},
+                                                                         {-3, -1},
+                                                                         {-3, 0},
+                                                                         {-3, 1},
+                                                                         {-2, 2},
+                                                                         {-1, 3}}};
 
 // Segment test of pixels center[0 .. count-1] of one row. `offsets[k]` is the byte offset of
 // circle pixel k from its centre (dx + dy * stride). Writes the indices i of the corners, in
-// ascending order, to xs (room for `count`) and returns how many. threshold is 1..254; a pixel
-// is a corner when 9 contiguous circle pixels are all > c + threshold or all < c - threshold.
+// ascending order, to xs and their scores (corner_score) to scores (room for `count` each) and
+// returns how many. threshold is 1..254; a pixel is a corner when 9 contiguous circle pixels
+// are all > c + threshold or all < c - threshold.
 using DetectRowFn = int (*)(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
-                            int threshold, std::int32_t* xs);
+                            int threshold, std::int32_t* xs, std::uint8_t* scores);
 
-// The portable kernel: the scalar backend's, and the row tail of the vector kernels.
+// The portable kernel: the scalar backend's, and the short-row fallback of the vector kernels.
 int detect_row_scalar(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
-                      int threshold, std::int32_t* xs);
+                      int threshold, std::int32_t* xs, std::uint8_t* scores);
 
 // cv::FAST's score of one pixel (KeyPoint::response with nonmaxSuppression): with M the largest,
 // over all 9-arcs and both polarities, of the smallest |I(p) - I(circle)| on the arc, the score

@@ -1,6 +1,149 @@
-// placeholder: to be written
+// fast/neon — FAST-9 segment test and score, 16 pixels of one row per NEON q register (one
+// pixel per byte lane), for ARMv7 (Cortex-A8/A9, -mfpu=neon) and AArch64 alike: only intrinsics
+// common to both are used (no vqtbl, vaddv, vmaxv). The shared driver (simd/fast_driver.h) does
+// NMS and collection.
+//
+// Lanes: lane j of a block holds pixel i + j. Circle pixel k of all 16 centres is one unaligned
+// vld1q_u8 at center + i + offset[k] (any stride: offsets are per call). Per lane and circle
+// pixel, saturated differences b_k = max(v_k - c, 0) and d_k = max(c - v_k, 0); M = max over the
+// 16 cyclic 9-arcs of the arc's minimum, both polarities, via a sliding minimum (van Herk).
+// "Corner" is M > t and the score is M - 1: the strict segment test and cv::FAST's score in one
+// pass. A block first checks the compass pixels (0, 4, 8, 12 and 2, 6, 10, 14): every 9-arc holds
+// two adjacent ones of each set, so a block where no lane has such pairs above t is skipped. The
+// lane mask becomes a 16-bit integer by weighting lanes with powers of two and pairwise adds (NEON
+// has no movemask). Tails: widths that are not a multiple of 16 finish with one overlapping block
+// ending at the last pixel (lanes already done are masked off); rows shorter than 16 pixels use the
+// scalar kernel. All loads stay inside columns x-3..x+3 of tested pixels, so never leave the image.
+#include <arm_neon.h>
+
 #include "core/backend_factories.h"
-#include "landsight/error.h"
+#include "simd/fast_driver.h"
+
 namespace landsight::neon {
-std::unique_ptr<FastStage> make_fast_stage() { throw Error("fast/neon: not written yet"); }
+namespace {
+
+constexpr int kLanes = 16;
+constexpr int kN = fast_driver::kCircleSize;
+
+// max over k of min(x[k], ..., x[k+8]), indices cyclic (x[16 + i] = x[i]). Van Herk /
+// Gil-Werman sliding minimum: the extended sequence is cut into blocks [0,8], [9,17], [18,23];
+// a window is a suffix minimum of one block and a prefix minimum of the next (57 ops, not the
+// 80 of doubling).
+[[gnu::always_inline]] inline uint8x16_t best_arc_min(const uint8x16_t* x) {
+  auto e = [&](int i) { return x[i % kN]; };
+  uint8x16_t suf_a[9], pre_b[9], suf_b[9], pre_c[6];
+  suf_a[8] = e(8);
+  for (int i = 7; i >= 0; --i) suf_a[i] = vminq_u8(e(i), suf_a[i + 1]);
+  pre_b[0] = e(9);
+  for (int i = 1; i < 9; ++i) pre_b[i] = vminq_u8(pre_b[i - 1], e(9 + i));
+  suf_b[8] = e(17);
+  for (int i = 7; i >= 1; --i) suf_b[i] = vminq_u8(e(9 + i), suf_b[i + 1]);
+  pre_c[0] = e(18);
+  for (int i = 1; i < 6; ++i) pre_c[i] = vminq_u8(pre_c[i - 1], e(18 + i));
+  uint8x16_t best = vmaxq_u8(suf_a[0], pre_b[8]);  // windows 0 and 9
+  for (int k = 1; k <= 8; ++k) best = vmaxq_u8(best, vminq_u8(suf_a[k], pre_b[k - 1]));  // [k, k+8]
+  for (int k = 10; k <= 15; ++k) best = vmaxq_u8(best, vminq_u8(suf_b[k - 9], pre_c[k - 10]));
+  return best;
 }
+
+bool any_lane(uint8x16_t v) {
+  const uint8x8_t folded = vorr_u8(vget_low_u8(v), vget_high_u8(v));
+  return vget_lane_u64(vreinterpret_u64_u8(folded), 0) != 0;
+}
+
+unsigned to_bits(uint8x16_t mask) {
+  static const std::uint8_t kWeights[16] = {1, 2, 4, 8, 16, 32, 64, 128,
+                                            1, 2, 4, 8, 16, 32, 64, 128};
+  const uint8x16_t w = vandq_u8(mask, vld1q_u8(kWeights));
+  uint8x8_t s = vpadd_u8(vget_low_u8(w), vget_high_u8(w));  // 0-3: low half, 4-7: high half
+  s = vpadd_u8(s, s);
+  s = vpadd_u8(s, s);  // lane 0: low byte of the mask, lane 1: high byte
+  return static_cast<unsigned>(vget_lane_u8(s, 0)) |
+         (static_cast<unsigned>(vget_lane_u8(s, 1)) << 8);
+}
+
+// Bit j set when pixel p + j is a corner; its score goes to score[j].
+[[gnu::always_inline]] inline unsigned block(const std::uint8_t* p, const std::ptrdiff_t* o,
+                                             uint8x16_t t, std::uint8_t* score) {
+  const uint8x16_t c = vld1q_u8(p);
+  // Pre-test: every 9-arc holds two adjacent pixels of {0, 4, 8, 12} and two adjacent ones of
+  // {2, 6, 10, 14}, all of its polarity. Per lane and polarity, the largest minimum over such
+  // adjacent pairs, and the smaller of the two sets: a lane can be a corner of that polarity
+  // only if it is above t.
+  uint8x16_t pre_b, pre_d;
+  for (int s = 0; s < 4; s += 2) {
+    const uint8x16_t v0 = vld1q_u8(p + o[s]), v1 = vld1q_u8(p + o[s + 4]);
+    const uint8x16_t v2 = vld1q_u8(p + o[s + 8]), v3 = vld1q_u8(p + o[s + 12]);
+    const uint8x16_t b0 = vqsubq_u8(v0, c), b1 = vqsubq_u8(v1, c), b2 = vqsubq_u8(v2, c),
+                     b3 = vqsubq_u8(v3, c);
+    const uint8x16_t d0 = vqsubq_u8(c, v0), d1 = vqsubq_u8(c, v1), d2 = vqsubq_u8(c, v2),
+                     d3 = vqsubq_u8(c, v3);
+    const uint8x16_t pb = vmaxq_u8(vmaxq_u8(vminq_u8(b0, b1), vminq_u8(b1, b2)),
+                                   vmaxq_u8(vminq_u8(b2, b3), vminq_u8(b3, b0)));
+    const uint8x16_t pd = vmaxq_u8(vmaxq_u8(vminq_u8(d0, d1), vminq_u8(d1, d2)),
+                                   vmaxq_u8(vminq_u8(d2, d3), vminq_u8(d3, d0)));
+    pre_b = s == 0 ? pb : vminq_u8(pre_b, pb);
+    pre_d = s == 0 ? pd : vminq_u8(pre_d, pd);
+  }
+  const auto any_above = [](uint8x16_t v, uint8x16_t t) { return any_lane(vcgtq_u8(v, t)); };
+  const bool need_bright = any_above(pre_b, t);
+  const bool need_dark = any_above(pre_d, t);
+  if (!need_bright && !need_dark) return 0;
+  // A pixel is never a corner of both polarities (9 + 9 > 16), so a polarity no lane can have
+  // adds nothing to the score of a corner of the other one and is skipped.
+  uint8x16_t x[kN];
+  uint8x16_t m = vdupq_n_u8(0);
+  if (need_bright) {
+    for (int k = 0; k < kN; ++k) x[k] = vqsubq_u8(vld1q_u8(p + o[k]), c);
+    m = best_arc_min(x);
+  }
+  if (need_dark) {
+    for (int k = 0; k < kN; ++k) x[k] = vqsubq_u8(c, vld1q_u8(p + o[k]));
+    m = vmaxq_u8(m, best_arc_min(x));
+  }
+  const uint8x16_t corner = vcgtq_u8(m, t);
+  if (!any_lane(corner)) return 0;
+  vst1q_u8(score, vsubq_u8(m, vdupq_n_u8(1)));
+  return to_bits(corner);
+}
+
+int emit(unsigned mask, int base, const std::uint8_t* block_scores, std::int32_t* xs,
+         std::uint8_t* scores, int found) {
+  while (mask != 0) {
+    const int j = __builtin_ctz(mask);
+    xs[found] = base + j;
+    scores[found++] = block_scores[j];
+    mask &= mask - 1;
+  }
+  return found;
+}
+
+int detect_row(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count, int threshold,
+               std::int32_t* xs, std::uint8_t* scores) {
+  if (count < kLanes) {
+    return fast_driver::detect_row_scalar(center, offsets, count, threshold, xs, scores);
+  }
+  const uint8x16_t t = vdupq_n_u8(static_cast<std::uint8_t>(threshold));
+  std::uint8_t block_scores[kLanes];
+  int found = 0;
+  int i = 0;
+  for (; i + kLanes <= count; i += kLanes) {
+    const unsigned mask = block(center + i, offsets, t, block_scores);
+    found = emit(mask, i, block_scores, xs, scores, found);
+  }
+  if (i < count) {
+    const int start = count - kLanes;  // overlaps the last full block
+    const unsigned fresh = (~0u << (i - start)) & 0xFFFFu;
+    const unsigned mask = block(center + start, offsets, t, block_scores) & fresh;
+    found = emit(mask, start, block_scores, xs, scores, found);
+  }
+  return found;
+}
+
+}  // namespace
+
+std::unique_ptr<FastStage> make_fast_stage() {
+  return fast_driver::make_cpu_fast_stage("neon", &detect_row);
+}
+
+}  // namespace landsight::neon

@@ -3,8 +3,9 @@
 // Contract (every backend, bit-exact with each other and with cv::FAST(TYPE_9_16)):
 //  - A pixel p is a corner when 9 contiguous circle pixels are all > I(p) + threshold or all
 //    < I(p) - threshold. Pixels within 3 px of the image border are never tested.
-//  - score: OpenCV's FAST score — the largest threshold for which p is still a corner, minus 1
-//    (cv::KeyPoint::response of cv::FAST).
+//  - score: OpenCV's FAST score (cv::KeyPoint::response of cv::FAST with NMS) — the largest
+//    threshold for which p is still a corner. cv::FAST without NMS reports 0 instead; this
+//    stage always reports the score.
 //  - nonmax: a corner is kept when its score is strictly greater than the score of each of its 8
 //    neighbours (0 for neighbours that are not corners), as cv::FAST with nonmaxSuppression.
 //  - run() returns the corners sorted by (y, x). The span stays valid until the next run() or
