@@ -1,0 +1,380 @@
+// The texton stage (scalar) against an independent brute-force nearest-texton search in double
+// precision, patch positions, pixel formats and dictionary checks.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/rng.h"
+#include "landsight/error.h"
+#include "landsight/texton.h"
+#include "test_support.h"
+
+namespace landsight {
+namespace {
+
+// An image of `channels` channels, each a differently seeded textured grey image, optionally
+// squeezed around 128 (to look like chroma).
+Image multi_channel_image(int width, int height, int channels, std::uint32_t seed) {
+  Image out(width, height, channels);
+  for (int c = 0; c < channels; ++c) {
+    const Image plane = test::textured_image(width, height, seed + 97u * static_cast<std::uint32_t>(c));
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) out.at(x, y, c) = plane.at(x, y);
+  }
+  return out;
+}
+
+TextonDictionary random_dictionary(PixelFormat format, int textons, int patch_size,
+                                   std::uint64_t seed, bool integer) {
+  TextonDictionary d;
+  d.format = format;
+  d.textons = textons;
+  d.patch_size = patch_size;
+  d.values.resize(d.texton_length() * static_cast<std::size_t>(textons));
+  Rng rng(seed);
+  for (float& v : d.values) {
+    v = integer ? static_cast<float>(rng.below(256)) : static_cast<float>(rng.uniform() * 255.0);
+  }
+  return d;
+}
+
+struct BruteForce {
+  int label = 0;
+  double best = 0.0;
+  double second = 0.0;  // distance of the runner-up (infinity for one texton)
+};
+
+// Independent reference: double-precision squared distances, strict < (lowest index on ties).
+BruteForce brute_force(const TextonDictionary& d, const ImageView& image, PatchPosition p) {
+  const int ch = d.channels();
+  BruteForce r;
+  r.best = std::numeric_limits<double>::infinity();
+  r.second = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < d.textons; ++k) {
+    double dist = 0.0;
+    std::size_t i = static_cast<std::size_t>(k) * d.texton_length();
+    for (int y = 0; y < d.patch_size; ++y)
+      for (int x = 0; x < d.patch_size; ++x)
+        for (int c = 0; c < ch; ++c, ++i) {
+          const double e = double(image.at(p.x + x, p.y + y, c)) - double(d.values[i]);
+          dist += e * e;
+        }
+    if (dist < r.best) {
+      r.second = r.best;
+      r.best = dist;
+      r.label = k;
+    } else if (dist < r.second) {
+      r.second = dist;
+    }
+  }
+  return r;
+}
+
+struct RunResult {
+  std::vector<std::uint16_t> labels;
+  std::vector<float> histogram;
+};
+
+RunResult run_stage(TextonStage& stage, const ImageView& image,
+                    const std::vector<PatchPosition>& positions, int textons) {
+  RunResult r;
+  r.labels.assign(positions.size(), 0xFFFF);
+  r.histogram.assign(static_cast<std::size_t>(textons), -1.0f);
+  stage.run(image, positions, r.labels, r.histogram);
+  return r;
+}
+
+void expect_histogram_consistent(const RunResult& r, int textons) {
+  std::vector<int> counts(static_cast<std::size_t>(textons), 0);
+  for (auto l : r.labels) ++counts[l];
+  double sum = 0.0;
+  for (int k = 0; k < textons; ++k) {
+    EXPECT_EQ(r.histogram[static_cast<std::size_t>(k)],
+              static_cast<float>(counts[static_cast<std::size_t>(k)]) /
+                  static_cast<float>(r.labels.size()));
+    sum += r.histogram[static_cast<std::size_t>(k)];
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-5);
+}
+
+TEST(TextonStage, NameAndRegistry) {
+  auto stage = make_texton(Backend::scalar);
+  EXPECT_EQ(stage->name(), "texton/scalar");
+  for (Backend b : test::non_scalar_backends()) EXPECT_THROW(make_texton(b), Error);
+}
+
+class TextonFormats : public ::testing::TestWithParam<PixelFormat> {};
+
+TEST_P(TextonFormats, IntegerDictionaryMatchesBruteForceExactly) {
+  const PixelFormat format = GetParam();
+  const int ch = pixel_format_channels(format);
+  const TextonDictionary d = random_dictionary(format, 30, 6, 11, true);
+  const Image image = multi_channel_image(96, 72, ch, 5);
+  std::vector<PatchPosition> positions(500);
+  draw_patch_positions(0, 0, image.width(), image.height(), 6, 42, positions);
+  auto stage = make_texton(Backend::scalar);
+  stage->configure(image.shape(), d, 500);
+  const RunResult r = run_stage(*stage, image.view(), positions, 30);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    ASSERT_EQ(r.labels[i], brute_force(d, image.view(), positions[i]).label) << "patch " << i;
+  }
+  expect_histogram_consistent(r, 30);
+}
+
+TEST_P(TextonFormats, SubImageViewWithOddStrideAndRunTwice) {
+  const PixelFormat format = GetParam();
+  const int ch = pixel_format_channels(format);
+  const TextonDictionary d = random_dictionary(format, 17, 5, 3, format != PixelFormat::yuv);
+  const Image image = multi_channel_image(63, 41, ch, 8);
+  const test::PaddedImage padded = test::embed_in_larger(image.view(), 7, 99);
+  ASSERT_NE(padded.view.stride, static_cast<std::ptrdiff_t>(image.width()) * ch);
+  const std::vector<PatchPosition> positions = all_patch_positions(image.shape(), 5);
+  auto stage = make_texton(Backend::scalar);
+  stage->configure(image.shape(), d, static_cast<int>(positions.size()));
+  const RunResult a = run_stage(*stage, padded.view, positions, 17);
+  const RunResult b = run_stage(*stage, padded.view, positions, 17);
+  const RunResult packed = run_stage(*stage, image.view(), positions, 17);
+  EXPECT_EQ(a.labels, b.labels);
+  EXPECT_EQ(a.histogram, b.histogram);
+  EXPECT_EQ(a.labels, packed.labels);
+  int mismatches = 0;
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const BruteForce bf = brute_force(d, image.view(), positions[i]);
+    // Float dictionary (yuv case): skip near-ties below the 2^-16 fixed-point resolution.
+    if (bf.second - bf.best < 1e-2) continue;
+    if (a.labels[i] != bf.label) ++mismatches;
+  }
+  EXPECT_EQ(mismatches, 0);
+  expect_histogram_consistent(a, 17);
+}
+
+INSTANTIATE_TEST_SUITE_P(Texton, TextonFormats,
+                         ::testing::Values(PixelFormat::grey, PixelFormat::bgr, PixelFormat::yuv,
+                                           PixelFormat::uyvy),
+                         [](const auto& info) { return std::string(pixel_format_name(info.param)); });
+
+TEST(TextonStage, TiesGoToTheLowestIndex) {
+  // A uniform grey patch of 100; textons 1 and 3 are both 10 away per value (90 and 110), 0 and
+  // 2 are farther, 4 duplicates 1. Integer (narrow) and half-integer (fixed-point) dictionaries.
+  for (float offset : {0.0f, 0.5f}) {
+    TextonDictionary d;
+    d.format = PixelFormat::grey;
+    d.textons = 5;
+    d.patch_size = 3;
+    const float level[5] = {50.0f, 90.0f - offset, 200.0f, 110.0f + offset, 90.0f - offset};
+    for (float v : level) d.values.insert(d.values.end(), 9, v);
+    Image image(8, 8, 1, 100);
+    auto stage = make_texton(Backend::scalar);
+    stage->configure(image.shape(), d, 4);
+    const std::vector<PatchPosition> positions = {{0, 0}, {5, 5}, {2, 3}};
+    const RunResult r = run_stage(*stage, image.view(), positions, 5);
+    for (auto l : r.labels) EXPECT_EQ(l, 1) << "offset " << offset;
+    EXPECT_EQ(r.histogram[1], 1.0f);
+  }
+}
+
+TEST(TextonStage, LargeIntegerValuesUseTheWideKernelExactly) {
+  // Values far outside 0..255 (integers) do not fit the int16 kernel; the int64 one must agree.
+  TextonDictionary d = random_dictionary(PixelFormat::bgr, 12, 4, 21, true);
+  for (std::size_t i = 0; i < d.values.size(); i += 7) d.values[i] = (i % 2 ? 40000.0f : -39000.0f);
+  const Image image = multi_channel_image(40, 30, 3, 2);
+  const auto positions = all_patch_positions(image.shape(), 4);
+  auto stage = make_texton(Backend::scalar);
+  stage->configure(image.shape(), d, static_cast<int>(positions.size()));
+  const RunResult r = run_stage(*stage, image.view(), positions, 12);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    ASSERT_EQ(r.labels[i], brute_force(d, image.view(), positions[i]).label) << "patch " << i;
+  }
+}
+
+// The dictionary flown on the AR.Drone 2 (float values, UYVY byte pairs): plain text, one float
+// per line, 30 x 6 x 6 x 2.
+TEST(TextonStage, PaparazziFloatDictionaryMatchesBruteForce) {
+  const std::string dir = test::shared_data("paparazzi-ssl");
+  if (dir.empty()) GTEST_SKIP() << "shared data folder paparazzi-ssl absent";
+  std::ifstream in(dir + "/Dictionary_00000.dat");
+  ASSERT_TRUE(in.good());
+  TextonDictionary d;
+  d.format = PixelFormat::uyvy;
+  d.textons = 30;
+  d.patch_size = 6;
+  for (double v; in >> v;) d.values.push_back(static_cast<float>(v));
+  ASSERT_EQ(d.values.size(), 2160u);
+  ASSERT_NO_THROW(d.validate());
+
+  // A UYVY-like image: luma textured over the full range, chroma textured around 128.
+  const int w = 160, h = 120;
+  const Image luma = test::textured_image(w, h, 31);
+  const Image chroma = test::textured_image(w, h, 77);
+  Image image(w, h, 2);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      image.at(x, y, 0) = static_cast<std::uint8_t>(128 + (chroma.at(x, y) - 128) / 4);
+      image.at(x, y, 1) = luma.at(x, y);
+    }
+  const auto positions = all_patch_positions(image.shape(), 6);
+  auto stage = make_texton(Backend::scalar);
+  stage->configure(image.shape(), d, static_cast<int>(positions.size()));
+  const RunResult r = run_stage(*stage, image.view(), positions, 30);
+  // Fixed-point resolution: each texton value is off by <= 2^-17, so a distance by at most
+  // 2 * sum|diff| * 2^-17 + tiny, for each of the two textons; below that gap they may swap.
+  const double resolution = 2.0 * (2.0 * 72 * 255.0 * std::ldexp(1.0, -17));  // both textons
+  // Asserted: no label differs from double precision outside near-ties (a bug), and, on this
+  // data, none differs at a near-tie either (the fixed-point rounding never decided a winner).
+  int near_ties = 0, mismatches = 0, near_tie_mismatches = 0;
+  double smallest_gap = std::numeric_limits<double>::infinity();
+  std::vector<int> used(30, 0);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const BruteForce bf = brute_force(d, image.view(), positions[i]);
+    ++used[static_cast<std::size_t>(r.labels[i])];
+    smallest_gap = std::min(smallest_gap, bf.second - bf.best);
+    if (bf.second - bf.best < resolution) {
+      ++near_ties;
+      near_tie_mismatches += r.labels[i] != bf.label;
+      continue;
+    }
+    if (r.labels[i] != bf.label) ++mismatches;
+  }
+  int distinct = 0;
+  for (int u : used) distinct += u > 0;
+  std::printf("paparazzi dictionary: %zu patches, %d distinct labels, smallest best/second gap "
+              "%.4f, %d near-ties (gap < %.4f), %d of them labelled differently, %d other "
+              "mismatches\n", positions.size(), distinct, smallest_gap, near_ties, resolution,
+              near_tie_mismatches, mismatches);
+  EXPECT_EQ(near_tie_mismatches, 0);
+  EXPECT_EQ(mismatches, 0);
+  EXPECT_GE(distinct, 5);
+  expect_histogram_consistent(r, 30);
+}
+
+TEST(TextonStage, ConfigureErrors) {
+  auto stage = make_texton(Backend::scalar);
+  TextonDictionary d = random_dictionary(PixelFormat::bgr, 30, 6, 1, true);
+  d.values.pop_back();
+  EXPECT_THROW(stage->configure({64, 48}, d, 25), Error);  // size mismatch
+  d = random_dictionary(PixelFormat::bgr, 30, 6, 1, true);
+  EXPECT_THROW(stage->configure({5, 48}, d, 25), Error);   // patch wider than the image
+  EXPECT_THROW(stage->configure({64, 5}, d, 25), Error);   // patch taller than the image
+  EXPECT_THROW(stage->configure({64, 48}, d, 0), Error);   // no patches
+  d.values[17] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(stage->configure({64, 48}, d, 25), Error);  // not finite
+  d = random_dictionary(PixelFormat::bgr, 30, 6, 1, false);
+  d.values[3] = 1e12f;                                     // would overflow int64 sums
+  EXPECT_THROW(stage->configure({64, 48}, d, 25), Error);
+  try {
+    d = random_dictionary(PixelFormat::grey, 30, 6, 1, true);
+    d.values.resize(10);
+    stage->configure({64, 48}, d, 25);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected 1080"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TextonStage, RunErrors) {
+  auto stage = make_texton(Backend::scalar);
+  const TextonDictionary d = random_dictionary(PixelFormat::bgr, 30, 6, 1, true);
+  stage->configure({64, 48}, d, 4);
+  const Image bgr = multi_channel_image(64, 48, 3, 1);
+  const Image grey(64, 48, 1);
+  const Image small = multi_channel_image(32, 48, 3, 1);
+  std::vector<PatchPosition> positions = {{0, 0}, {58, 42}};
+  std::vector<std::uint16_t> labels(2);
+  std::vector<float> histogram(30);
+  EXPECT_NO_THROW(stage->run(bgr.view(), positions, labels, histogram));
+  EXPECT_THROW(stage->run(grey.view(), positions, labels, histogram), Error);   // channels
+  EXPECT_THROW(stage->run(small.view(), positions, labels, histogram), Error);  // shape
+  std::vector<PatchPosition> outside = {{59, 0}};
+  std::vector<std::uint16_t> one(1);
+  EXPECT_THROW(stage->run(bgr.view(), outside, one, histogram), Error);
+  outside = {{0, -1}};
+  EXPECT_THROW(stage->run(bgr.view(), outside, one, histogram), Error);
+  EXPECT_THROW(stage->run(bgr.view(), positions, one, histogram), Error);  // labels size
+  std::vector<float> short_histogram(29);
+  EXPECT_THROW(stage->run(bgr.view(), positions, labels, short_histogram), Error);
+  std::vector<PatchPosition> many(5);
+  std::vector<std::uint16_t> many_labels(5);
+  EXPECT_THROW(stage->run(bgr.view(), many, many_labels, histogram), Error);  // > max_patches
+  // No patches: an all-zero histogram.
+  EXPECT_NO_THROW(stage->run(bgr.view(), {}, {}, histogram));
+  for (float h : histogram) EXPECT_EQ(h, 0.0f);
+  auto fresh = make_texton(Backend::scalar);
+  EXPECT_THROW(fresh->run(bgr.view(), positions, labels, histogram), Error);  // not configured
+}
+
+TEST(TextonPatches, DrawnPositionsAreUniformInsideTheRegionAndReproducible) {
+  std::vector<PatchPosition> a(2000), b(2000);
+  draw_patch_positions(10, 20, 50, 30, 6, 123, a);
+  draw_patch_positions(10, 20, 50, 30, 6, 123, b);
+  int min_x = 1 << 30, max_x = -1, min_y = 1 << 30, max_y = -1;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].x, b[i].x);
+    EXPECT_EQ(a[i].y, b[i].y);
+    min_x = std::min(min_x, a[i].x);
+    max_x = std::max(max_x, a[i].x);
+    min_y = std::min(min_y, a[i].y);
+    max_y = std::max(max_y, a[i].y);
+  }
+  EXPECT_EQ(min_x, 10);
+  EXPECT_EQ(max_x, 10 + 50 - 6);
+  EXPECT_EQ(min_y, 20);
+  EXPECT_EQ(max_y, 20 + 30 - 6);
+  // The contract: Rng(seed), x drawn before y.
+  Rng rng(123);
+  for (std::size_t i = 0; i < 10; ++i) {
+    EXPECT_EQ(a[i].x, 10 + static_cast<int>(rng.below(45)));
+    EXPECT_EQ(a[i].y, 20 + static_cast<int>(rng.below(25)));
+  }
+  std::vector<PatchPosition> c(10);
+  EXPECT_THROW(draw_patch_positions(0, 0, 5, 30, 6, 1, c), Error);
+  EXPECT_THROW(draw_patch_positions(0, 0, 30, 5, 6, 1, c), Error);
+  EXPECT_NO_THROW(draw_patch_positions(0, 0, 6, 6, 6, 1, c));
+  for (const auto& p : c) EXPECT_TRUE(p.x == 0 && p.y == 0);
+}
+
+TEST(TextonPatches, AllPositionsInRasterOrder) {
+  const auto all = all_patch_positions({8, 7}, 3);
+  ASSERT_EQ(all.size(), 6u * 5u);
+  EXPECT_EQ(all[0].x, 0);
+  EXPECT_EQ(all[1].x, 1);
+  EXPECT_EQ(all[6].x, 0);
+  EXPECT_EQ(all[6].y, 1);
+  EXPECT_EQ(all.back().x, 5);
+  EXPECT_EQ(all.back().y, 4);
+  EXPECT_TRUE(all_patch_positions({2, 7}, 3).empty());
+  EXPECT_THROW(all_patch_positions({8, 7}, 0), Error);
+}
+
+TEST(TextonPixelFormats, NamesChannelsAndParsing) {
+  for (PixelFormat f : {PixelFormat::grey, PixelFormat::bgr, PixelFormat::yuv, PixelFormat::uyvy})
+    EXPECT_EQ(parse_pixel_format(pixel_format_name(f)), f);
+  EXPECT_EQ(pixel_format_channels(PixelFormat::grey), 1);
+  EXPECT_EQ(pixel_format_channels(PixelFormat::bgr), 3);
+  EXPECT_EQ(pixel_format_channels(PixelFormat::yuv), 3);
+  EXPECT_EQ(pixel_format_channels(PixelFormat::uyvy), 2);
+  try {
+    parse_pixel_format("rgb");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("uyvy"), std::string::npos);
+  }
+  TextonDictionary d;
+  d.format = PixelFormat::uyvy;
+  d.textons = 2;
+  d.patch_size = 2;
+  EXPECT_EQ(d.texton_length(), 8u);
+  d.values.assign(16, 1.0f);
+  EXPECT_NO_THROW(d.validate());
+  d.textons = 0;
+  d.values.clear();
+  EXPECT_THROW(d.validate(), Error);
+}
+
+}  // namespace
+}  // namespace landsight
