@@ -1,0 +1,78 @@
+// Two-class Gaussian Naive Bayes on texton histograms, and the Shannon entropy of its posterior
+// (paper section "Naive Bayes Classifier" / "Shannon Entropy", METHOD.md stage 10).
+//
+// Classes: C1 = obstacle (roughness above the threshold, paper eq. 9), C2 = not obstacle.
+// Per class the model keeps a prior and, per histogram bin, a mean and a variance; a new
+// histogram's posterior is p(C1|q) = p(C1) prod_i N(q_i; mu1_i, var1_i) / (same summed over
+// both classes), computed in log space so it never overflows or underflows, for any finite input.
+// Per-image and per-cell use (3x3 grid, sliding windows) is the same call on each histogram.
+#pragma once
+
+#include <span>
+#include <vector>
+
+namespace landsight {
+
+struct NaiveBayesParams {
+  // Variance floor, added to every class variance (both are >= 0, not both 0):
+  //   var_used(c, i) = var(c, i) + variance_floor_fraction * var_all(i) + min_variance
+  // var(c, i): the maximum-likelihood variance (divide by n_c) of bin i in class c;
+  // var_all(i): that of bin i over all training histograms. The floor keeps a bin that is
+  // constant in one class (very common: a texton never seen in obstacle frames) from giving a
+  // zero variance and an infinitely confident class.
+  double variance_floor_fraction = 1e-2;  // dimensionless
+  double min_variance = 1e-6;             // in squared bin units (a bin is a fraction in [0, 1])
+  void validate() const;                  // throws Error naming the field
+};
+
+class NaiveBayes {
+ public:
+  // Trains from pairs (histograms[i], obstacle[i]); obstacle[i] = true: class C1.
+  // Every histogram must have the same number (>= 1) of bins, all finite. Throws Error for no
+  // rows, mismatched sizes, non-finite values, or a class with no samples (the classifier would
+  // be certain of the other class everywhere, and its entropy -- the "unfamiliar appearance"
+  // signal -- would read 0, the opposite of the truth: so this is an error, never a silent
+  // degenerate model; collect samples of both classes first).
+  static NaiveBayes train(std::span<const std::vector<float>> histograms,
+                          const std::vector<bool>& obstacle, const NaiveBayesParams& params = {});
+  // The same with the paper's labelling (eq. 9): obstacle[i] = roughness[i] > threshold.
+  static NaiveBayes train_thresholded(std::span<const std::vector<float>> histograms,
+                                      std::span<const double> roughness, double threshold,
+                                      const NaiveBayesParams& params = {});
+
+  // log p(C1|q) - log p(C2|q) (natural log): finite for any finite histogram (bins are clamped
+  // to +-1e100 first, so squares cannot overflow; real bins lie in [0, 1]). Throws Error for a
+  // size mismatch or a non-finite bin.
+  double log_odds(std::span<const float> histogram) const;
+  // p(C1|q) in [0, 1]: the probability that the histogram shows an obstacle. May be exactly 0
+  // or 1 when the evidence exceeds double precision. Throws as log_odds.
+  double posterior(std::span<const float> histogram) const;
+  // posterior(q) > 0.5 (ties, p = 0.5 exactly, go to C2: not obstacle).
+  bool is_obstacle(std::span<const float> histogram) const;
+
+  int features() const { return static_cast<int>(mean_[0].size()); }
+  // class_index 0 = C1 (obstacle), 1 = C2.
+  double prior(int class_index) const { return prior_[at(class_index)]; }
+  long count(int class_index) const { return count_[at(class_index)]; }
+  const std::vector<double>& mean(int class_index) const { return mean_[at(class_index)]; }
+  // The variances actually used (floor included).
+  const std::vector<double>& variance(int class_index) const { return var_[at(class_index)]; }
+
+ private:
+  static int at(int class_index);  // throws Error unless 0 or 1
+  double prior_[2] = {0, 0};
+  long count_[2] = {0, 0};
+  std::vector<double> mean_[2];
+  std::vector<double> var_[2];
+  // Per class: log prior - 0.5 * sum_i log(2 pi var_i), the part of the log joint that does
+  // not depend on q; and 1 / var_i.
+  double log_norm_[2] = {0, 0};
+  std::vector<double> inv_var_[2];
+};
+
+// Shannon entropy of a two-class posterior, in bits: H = -p log2 p - (1-p) log2 (1-p), in
+// [0, 1]; 0 for p = 0 or 1, 1 for p = 0.5 (the paper's eq. 10 lacks the minus sign). p is
+// clamped to [0, 1]; throws Error for NaN.
+double entropy(double p);
+
+}  // namespace landsight

@@ -1,0 +1,179 @@
+// Two-class Gaussian Naive Bayes; see landsight/naive_bayes.h for the contract.
+//
+// Why log space: with 30 bins and variances near the 1e-6 floor, one class's likelihood can be
+// exp(-1e5) or smaller, far below the smallest double; products of densities underflow to 0/0.
+// The posterior only needs the difference d = log joint(C1) - log joint(C2), from which
+// p(C1|q) = 1 / (1 + exp(-d)) is evaluated in the form that never overflows (log-sum-exp of two
+// terms written out).
+#include "landsight/naive_bayes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "landsight/error.h"
+
+namespace landsight {
+namespace {
+
+// Bins are clamped to this magnitude so that (q - mu)^2 / var stays finite (1e200 / 1e-6 per bin,
+// times any realistic bin count, is < 1e308). Real histogram bins are in [0, 1].
+constexpr double kMaxBin = 1e100;
+
+void check_histogram(std::span<const float> q, std::size_t bins, const char* who) {
+  if (q.size() != bins)
+    throw Error(std::string(who) + ": histogram has " + std::to_string(q.size()) +
+                " bins, the model has " + std::to_string(bins));
+  for (float v : q)
+    if (!std::isfinite(v)) throw Error(std::string(who) + ": histogram has a non-finite bin");
+}
+
+}  // namespace
+
+void NaiveBayesParams::validate() const {
+  require(std::isfinite(variance_floor_fraction) && variance_floor_fraction >= 0,
+          "naive_bayes.variance_floor_fraction: " + std::to_string(variance_floor_fraction) +
+              " must be finite and >= 0");
+  require(std::isfinite(min_variance) && min_variance >= 0,
+          "naive_bayes.min_variance: " + std::to_string(min_variance) + " must be finite and >= 0");
+  require(variance_floor_fraction > 0 || min_variance > 0,
+          "naive_bayes: variance_floor_fraction and min_variance are both 0 (one must be > 0)");
+}
+
+int NaiveBayes::at(int class_index) {
+  if (class_index != 0 && class_index != 1)
+    throw Error("naive_bayes: class index " + std::to_string(class_index) +
+                " (must be 0 = obstacle or 1 = not obstacle)");
+  return class_index;
+}
+
+NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
+                             const std::vector<bool>& obstacle, const NaiveBayesParams& params) {
+  params.validate();
+  require(!histograms.empty(), "naive_bayes: no training rows (need samples of both classes)");
+  require(histograms.size() == obstacle.size(),
+          "naive_bayes: " + std::to_string(histograms.size()) + " histograms but " +
+              std::to_string(obstacle.size()) + " labels (must be equal)");
+  const std::size_t m = histograms.front().size();
+  require(m > 0, "naive_bayes: histograms have 0 bins (need at least 1)");
+  for (std::size_t r = 0; r < histograms.size(); ++r) {
+    if (histograms[r].size() != m)
+      throw Error("naive_bayes: histogram " + std::to_string(r) + " has " +
+                  std::to_string(histograms[r].size()) + " bins, histogram 0 has " +
+                  std::to_string(m) + " (must all be equal)");
+    for (float v : histograms[r])
+      if (!std::isfinite(v))
+        throw Error("naive_bayes: histogram " + std::to_string(r) + " has a non-finite bin");
+  }
+
+  NaiveBayes nb;
+  for (bool label : obstacle) ++nb.count_[label ? 0 : 1];
+  if (nb.count_[0] == 0 || nb.count_[1] == 0)
+    throw Error("naive_bayes: training needs samples of both classes; got " +
+                std::to_string(nb.count_[0]) + " obstacle (C1) and " +
+                std::to_string(nb.count_[1]) + " not-obstacle (C2)");
+
+  // Two passes (mean, then squared deviations) rather than sum of squares: the bins are small
+  // fractions with tiny variances, where E[x^2] - E[x]^2 cancels catastrophically.
+  std::vector<double> mean_all(m, 0.0);
+  for (int c = 0; c < 2; ++c) {
+    nb.mean_[c].assign(m, 0.0);
+    nb.var_[c].assign(m, 0.0);
+  }
+  for (std::size_t r = 0; r < histograms.size(); ++r) {
+    const int c = obstacle[r] ? 0 : 1;
+    for (std::size_t i = 0; i < m; ++i) {
+      nb.mean_[c][i] += histograms[r][i];
+      mean_all[i] += histograms[r][i];
+    }
+  }
+  const auto n = static_cast<double>(histograms.size());
+  for (std::size_t i = 0; i < m; ++i) {
+    mean_all[i] /= n;
+    for (int c = 0; c < 2; ++c) nb.mean_[c][i] /= static_cast<double>(nb.count_[c]);
+  }
+  std::vector<double> var_all(m, 0.0);
+  for (std::size_t r = 0; r < histograms.size(); ++r) {
+    const int c = obstacle[r] ? 0 : 1;
+    for (std::size_t i = 0; i < m; ++i) {
+      const double dc = histograms[r][i] - nb.mean_[c][i];
+      const double da = histograms[r][i] - mean_all[i];
+      nb.var_[c][i] += dc * dc;
+      var_all[i] += da * da;
+    }
+  }
+  for (int c = 0; c < 2; ++c) {
+    nb.prior_[c] = static_cast<double>(nb.count_[c]) / n;
+    nb.inv_var_[c].assign(m, 0.0);
+    double log_norm = std::log(nb.prior_[c]);
+    for (std::size_t i = 0; i < m; ++i) {
+      double v = nb.var_[c][i] / static_cast<double>(nb.count_[c]) +
+                 params.variance_floor_fraction * (var_all[i] / n) + params.min_variance;
+      // Only reachable with min_variance = 0 and a bin constant over all the data: that bin
+      // carries no information, so give it a harmless unit variance instead of 0.
+      if (!(v > 0)) v = 1.0;
+      nb.var_[c][i] = v;
+      nb.inv_var_[c][i] = 1.0 / v;
+      log_norm -= 0.5 * std::log(2.0 * std::numbers::pi * v);
+    }
+    nb.log_norm_[c] = log_norm;
+  }
+  return nb;
+}
+
+NaiveBayes NaiveBayes::train_thresholded(std::span<const std::vector<float>> histograms,
+                                         std::span<const double> roughness, double threshold,
+                                         const NaiveBayesParams& params) {
+  require(std::isfinite(threshold),
+          "naive_bayes: threshold " + std::to_string(threshold) + " must be finite");
+  require(histograms.size() == roughness.size(),
+          "naive_bayes: " + std::to_string(histograms.size()) + " histograms but " +
+              std::to_string(roughness.size()) + " roughness values (must be equal)");
+  std::vector<bool> obstacle(roughness.size());
+  for (std::size_t i = 0; i < roughness.size(); ++i) {
+    if (!std::isfinite(roughness[i]))
+      throw Error("naive_bayes: roughness " + std::to_string(i) + " is not finite");
+    obstacle[i] = roughness[i] > threshold;
+  }
+  return train(histograms, obstacle, params);
+}
+
+double NaiveBayes::log_odds(std::span<const float> histogram) const {
+  check_histogram(histogram, mean_[0].size(), "naive_bayes");
+  double joint[2];
+  for (int c = 0; c < 2; ++c) {
+    double quad = 0.0;
+    for (std::size_t i = 0; i < histogram.size(); ++i) {
+      const double q = std::clamp(static_cast<double>(histogram[i]), -kMaxBin, kMaxBin);
+      const double d = q - mean_[c][i];
+      quad += d * d * inv_var_[c][i];
+    }
+    joint[c] = log_norm_[c] - 0.5 * quad;
+  }
+  return joint[0] - joint[1];
+}
+
+double NaiveBayes::posterior(std::span<const float> histogram) const {
+  const double d = log_odds(histogram);
+  // p = e^{l1} / (e^{l1} + e^{l2}) = 1 / (1 + e^{-d}); exp of a non-positive number only.
+  if (d >= 0) return 1.0 / (1.0 + std::exp(-d));
+  const double e = std::exp(d);
+  return e / (1.0 + e);
+}
+
+bool NaiveBayes::is_obstacle(std::span<const float> histogram) const {
+  return posterior(histogram) > 0.5;
+}
+
+double entropy(double p) {
+  if (std::isnan(p)) throw Error("entropy: p is NaN (must be a probability in [0, 1])");
+  p = std::clamp(p, 0.0, 1.0);
+  double h = 0.0;
+  // 0 log 0 = 0 (the limit), so the endpoints give exactly 0.
+  if (p > 0.0) h -= p * std::log2(p);
+  if (p < 1.0) h -= (1.0 - p) * std::log2(1.0 - p);
+  return std::clamp(h, 0.0, 1.0);
+}
+
+}  // namespace landsight
