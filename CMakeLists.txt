@@ -56,13 +56,28 @@ add_library(landsight_core STATIC
   src/core/backend_registry.cpp
   src/core/cpu_features.cpp
   src/core/corner_select.cpp
+  src/core/pyramid.cpp
   src/core/params.cpp
+  src/core/ransac_samples.cpp
+  src/core/patches.cpp
+  src/core/segment_params.cpp
+  src/learn/dictionary_learning.cpp
   src/core/embedded_files.cpp
   src/pipeline/flow_geometry.cpp
   src/pipeline/flow_pipeline.cpp
+  src/pipeline/landing.cpp
+  src/learn/regression.cpp
+  src/learn/naive_bayes.cpp
+  src/learn/metrics.cpp
+  src/learn/model_file.cpp
+  src/learn/paparazzi_format.cpp
+  src/core/atomic_write.cpp
+  src/core/crc32.cpp
   backends/scalar/fast_scalar.cpp
   backends/scalar/lk_scalar.cpp
   backends/scalar/fit_scalar.cpp
+  backends/scalar/texton_scalar.cpp
+  backends/scalar/segment_scalar.cpp
   ${LANDSIGHT_GENERATED_DIR}/embedded_kernels.cpp
   ${LANDSIGHT_GENERATED_DIR}/embedded_presets.cpp
 )
@@ -85,6 +100,8 @@ if(LANDSIGHT_HAVE_OPENCV)
     src/io/atomic_file.cpp
     src/io/preset_file.cpp
     src/io/sample_sequence.cpp
+    src/io/raw_frame.cpp
+    src/io/segment_map.cpp
   )
   target_include_directories(landsight_io PUBLIC src)
   target_link_libraries(landsight_io PUBLIC landsight_core ${OpenCV_LIBS} tomlplusplus::tomlplusplus)
@@ -94,6 +111,7 @@ if(LANDSIGHT_HAVE_OPENCV)
   add_executable(landsight
     src/cli/main.cpp
     src/cli/cli_common.cpp
+    src/cli/corner_detect.cpp
     src/cli/cmd_backends.cpp
     src/cli/cmd_corners.cpp
     src/cli/cmd_track.cpp

@@ -19,10 +19,23 @@ add_executable(landsight_core_tests
   test_fit.cpp
   test_flow_geometry.cpp
   test_flow_pipeline.cpp
+  test_regression.cpp
+  test_naive_bayes.cpp
+  test_metrics.cpp
+  test_landing.cpp
+  test_texton.cpp
+  test_segment.cpp
+  test_dictionary_learning.cpp
+  test_model_file.cpp
+  test_paparazzi_format.cpp
 )
 target_link_libraries(landsight_core_tests PRIVATE landsight_test_support GTest::gtest_main)
 target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
 landsight_set_warnings(landsight_core_tests)
+if(LANDSIGHT_HAVE_OPENCL)
+  target_sources(landsight_core_tests PRIVATE test_opencl_runtime.cpp)
+  target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/backends)
+endif()
 gtest_discover_tests(landsight_core_tests DISCOVERY_TIMEOUT 120)
 
 add_executable(landsight_alloc_tests test_no_alloc.cpp)
@@ -41,7 +54,8 @@ if(LANDSIGHT_HAVE_OPENCV)
   landsight_set_warnings(landsight_reference_tests)
   gtest_discover_tests(landsight_reference_tests DISCOVERY_TIMEOUT 120)
 
-  add_executable(landsight_cli_tests test_cli.cpp test_io.cpp)
+  add_executable(landsight_cli_tests test_cli.cpp test_io.cpp test_raw_frame.cpp
+                 test_segment_map.cpp)
   target_link_libraries(landsight_cli_tests PRIVATE landsight_test_support landsight_io
                         GTest::gtest_main)
   target_compile_definitions(landsight_cli_tests PRIVATE

@@ -12,7 +12,12 @@
 #include "landsight/fit.h"
 #include "landsight/flow_pipeline.h"
 #include "landsight/lk.h"
+#include "landsight/segment.h"
+#include "landsight/texton.h"
 #include "test_support.h"
+
+// GCC warns about free() on memory from the replaced operator new; here both sides are ours.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -128,6 +133,57 @@ TEST(FlowPipelineNoAlloc, ProcessAllocatesNothing) {
   EXPECT_EQ(allocations() - before, 0);
   EXPECT_GT(r1.tracked, 10);
   EXPECT_GT(r2.tracked, 10);
+}
+
+// A 3-channel image and an integer 30-texton 6x6x3 dictionary drawn from it.
+struct AppearanceFixture {
+  Image image{160, 120, 3};
+  TextonDictionary dictionary;
+  LinearRegression regression;
+  AppearanceFixture() {
+    const Image grey = test::textured_image(160, 120, 21);
+    for (int y = 0; y < 120; ++y)
+      for (int x = 0; x < 160; ++x)
+        for (int c = 0; c < 3; ++c) image.at(x, y, c) = grey.at((x + 7 * c) % 160, y);
+    dictionary.format = PixelFormat::bgr;
+    for (int k = 0; k < dictionary.textons; ++k)
+      for (int r = 0; r < 6; ++r)
+        for (int col = 0; col < 6; ++col)
+          for (int c = 0; c < 3; ++c)
+            dictionary.values.push_back(static_cast<float>(image.at(5 * k + col, 40 + r, c)));
+    for (int k = 0; k < dictionary.textons; ++k) regression.weights.push_back(0.1 * k);
+    regression.intercept = 0.5;
+  }
+};
+
+TEST(TextonNoAlloc, RunAllocatesNothing) {
+  const AppearanceFixture f;
+  auto texton = make_texton(Backend::scalar);
+  texton->configure(f.image.shape(), f.dictionary, 25);
+  std::vector<PatchPosition> positions(25);
+  std::vector<std::uint16_t> labels(25);
+  std::vector<float> histogram(30);
+  const long before = allocations();
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    draw_patch_positions(0, 0, 160, 120, 6, seed, positions);
+    texton->run(f.image.view(), positions, labels, histogram);
+  }
+  EXPECT_EQ(allocations() - before, 0);
+}
+
+TEST(SegmentNoAlloc, RunAllocatesNothingInBothModes) {
+  const AppearanceFixture f;
+  for (SegmentMode mode : {SegmentMode::exact, SegmentMode::sampled}) {
+    auto segment = make_segment(Backend::scalar);
+    SegmentParams params;
+    params.mode = mode;
+    segment->configure(f.image.shape(), f.dictionary, f.regression, params);
+    std::vector<float> map(static_cast<std::size_t>(segment->grid().rows) * segment->grid().cols);
+    const long before = allocations();
+    segment->run(f.image.view(), map);
+    segment->run(f.image.view(), map);
+    EXPECT_EQ(allocations() - before, 0) << segment_mode_name(mode);
+  }
 }
 
 }  // namespace

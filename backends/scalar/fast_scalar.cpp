@@ -71,11 +71,12 @@ class CpuFastStage final : public FastStage {
   }
 
   std::span<const Corner> run(const GreyView& image) override {
-    require(configured_, name_ + ": run() called before configure()");
+    require(configured_, [&] { return name_ + ": run() called before configure()"; });
     require_grey(image, "fast image");
-    require(image.shape() == shape_,
-            name_ + ": image shape " + shape_text(image.width, image.height) +
-                " does not match the configured " + shape_text(shape_.width, shape_.height));
+    require(image.shape() == shape_, [&] {
+      return name_ + ": image shape " + shape_text(image.width, image.height) +
+             " does not match the configured " + shape_text(shape_.width, shape_.height);
+    });
     std::array<std::ptrdiff_t, kCircleSize> offsets{};
     for (int k = 0; k < kCircleSize; ++k) offsets[k] = kCircle[k][0] + kCircle[k][1] * image.stride;
     return params_.nonmax ? run_nonmax(image, offsets.data()) : run_all(image, offsets.data());

@@ -7,6 +7,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace landsight {
 
@@ -15,11 +16,18 @@ class Error : public std::runtime_error {
   explicit Error(const std::string& message) : std::runtime_error(message) {}
 };
 
-// Throws Error(message) when `condition` is false. For checks in configure(); in run(), which
-// must not allocate, test first and build the message only on failure (a std::string argument
-// is built even when the check passes).
+// Throws Error(message) when `condition` is false. For checks in configure(): a std::string
+// argument is built (and allocated) even when the check passes.
 inline void require(bool condition, const std::string& message) {
   if (!condition) throw Error(message);
+}
+
+// The same with the message made only on failure: require(ok, [&] { return "..." + ...; }).
+// For checks in run(), which must not allocate.
+template <typename MakeMessage>
+  requires std::is_invocable_r_v<std::string, MakeMessage>
+inline void require(bool condition, MakeMessage&& make_message) {
+  if (!condition) throw Error(make_message());
 }
 
 }  // namespace landsight

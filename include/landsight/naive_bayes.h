@@ -8,6 +8,7 @@
 // Per-image and per-cell use (3x3 grid, sliding windows) is the same call on each histogram.
 #pragma once
 
+#include <array>
 #include <span>
 #include <vector>
 
@@ -40,6 +41,14 @@ class NaiveBayes {
                                       std::span<const double> roughness, double threshold,
                                       const NaiveBayesParams& params = {});
 
+  // Rebuilds a classifier from its stored parameters (as a model file holds them): per class
+  // (0 = C1, 1 = C2) the prior in (0, 1), the sample count >= 1, the means and the variances
+  // actually used (floor included, > 0), all of one length >= 1 and finite. Throws Error naming
+  // what is inconsistent. The result classifies exactly as the trained original.
+  static NaiveBayes from_parameters(const std::array<double, 2>& prior,
+                                    const std::array<long, 2>& count,
+                                    const std::array<std::vector<double>, 2>& mean,
+                                    const std::array<std::vector<double>, 2>& variance);
   // log p(C1|q) - log p(C2|q) (natural log): finite for any finite histogram (bins are clamped
   // to +-1e100 first, so squares cannot overflow; real bins lie in [0, 1]). Throws Error for a
   // size mismatch or a non-finite bin.
@@ -60,6 +69,8 @@ class NaiveBayes {
 
  private:
   static int at(int class_index);  // throws Error unless 0 or 1
+  // From prior_ and var_: 1 / var and the q-independent part of the log joint.
+  void finish();
   double prior_[2] = {0, 0};
   long count_[2] = {0, 0};
   std::vector<double> mean_[2];

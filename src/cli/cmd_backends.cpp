@@ -1,1 +1,42 @@
-// placeholder: to be written
+// `landsight backends`: which backends this build has and which run on this machine.
+#include <algorithm>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/cli_common.h"
+#include "landsight/backend.h"
+
+namespace landsight::cli {
+
+void add_backends_command(CLI::App& app, Action& action) {
+  CLI::App* cmd = app.add_subcommand(
+      "backends", "List the backends this build has and which run on this machine");
+  cmd->footer(
+      "Table columns: backend, compiled (built into this binary: yes/no), available (usable on "
+      "this machine now: yes/no), detail (why not, or the CPU feature / OpenCL device). The "
+      "environment variable LANDSIGHT_BACKEND picks the default backend of every command.");
+  cmd->callback([&action] {
+    action = [] {
+      std::vector<std::vector<std::string>> rows = {{"backend", "compiled", "available", "detail"}};
+      for (Backend b : kAllBackends) {
+        const BackendStatus s = backend_status(b);
+        rows.push_back({std::string(backend_name(b)), s.compiled ? "yes" : "no",
+                        s.available ? "yes" : "no", s.detail});
+      }
+      std::vector<std::size_t> width(3, 0);
+      for (const auto& r : rows)
+        for (std::size_t c = 0; c < 3; ++c) width[c] = std::max(width[c], r[c].size());
+      std::ostringstream out;
+      for (const auto& r : rows) {
+        for (std::size_t c = 0; c < 3; ++c) out << r[c] << std::string(width[c] - r[c].size() + 2, ' ');
+        out << r[3] << '\n';
+      }
+      std::cout << out.str();
+      return 0;
+    };
+  });
+}
+
+}  // namespace landsight::cli

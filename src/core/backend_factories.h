@@ -9,12 +9,16 @@
 #include "landsight/fast.h"
 #include "landsight/fit.h"
 #include "landsight/lk.h"
+#include "landsight/segment.h"
+#include "landsight/texton.h"
 
 namespace landsight {
 namespace scalar {
 std::unique_ptr<FastStage> make_fast_stage();
 std::unique_ptr<LkStage> make_lk_stage();
 std::unique_ptr<FitStage> make_fit_stage();
+std::unique_ptr<TextonStage> make_texton_stage();
+std::unique_ptr<SegmentStage> make_segment_stage();
 }  // namespace scalar
 #if LANDSIGHT_HAVE_SSE41
 namespace sse41 {

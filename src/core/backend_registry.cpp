@@ -129,4 +129,16 @@ std::unique_ptr<FitStage> make_fit(Backend backend) {
   not_implemented(backend, "fit");
 }
 
+std::unique_ptr<TextonStage> make_texton(Backend backend) {
+  require_available(backend, "texton");
+  if (backend == Backend::scalar) return scalar::make_texton_stage();
+  not_implemented(backend, "texton");
+}
+
+std::unique_ptr<SegmentStage> make_segment(Backend backend) {
+  require_available(backend, "segment");
+  if (backend == Backend::scalar) return scalar::make_segment_stage();
+  not_implemented(backend, "segment");
+}
+
 }  // namespace landsight

@@ -36,16 +36,18 @@ void CornerSelector::configure(Shape shape, const SelectParams& params) {
 }
 
 std::span<const Corner> CornerSelector::select(std::span<const Corner> candidates) {
-  require(grid_cols_ > 0, "select: select() called before configure()");
-  require(candidates.size() <= ranked_.capacity(),
-          "select: " + std::to_string(candidates.size()) +
-              " candidates exceed the configured capacity of " +
-              std::to_string(ranked_.capacity()) + " (one per pixel)");
+  require(grid_cols_ > 0, [] { return std::string("select: select() called before configure()"); });
+  require(candidates.size() <= ranked_.capacity(), [&] {
+    return "select: " + std::to_string(candidates.size()) +
+           " candidates exceed the configured capacity of " + std::to_string(ranked_.capacity()) +
+           " (one per pixel)";
+  });
   for (const Corner& c : candidates) {
-    require(c.x >= 0 && c.y >= 0 && c.x < shape_.width && c.y < shape_.height,
-            "select: candidate (" + std::to_string(c.x) + ", " + std::to_string(c.y) +
-                ") lies outside the configured " + std::to_string(shape_.width) + "x" +
-                std::to_string(shape_.height) + " image");
+    require(c.x >= 0 && c.y >= 0 && c.x < shape_.width && c.y < shape_.height, [&] {
+      return "select: candidate (" + std::to_string(c.x) + ", " + std::to_string(c.y) +
+             ") lies outside the configured " + std::to_string(shape_.width) + "x" +
+             std::to_string(shape_.height) + " image";
+    });
   }
   // Within capacity: assign() reuses the reserved buffer and never allocates.
   ranked_.assign(candidates.begin(), candidates.end());

@@ -67,10 +67,14 @@ void TextonDictionary::validate() const {
 
 void draw_patch_positions(int x0, int y0, int width, int height, int patch_size,
                           std::uint64_t seed, std::span<PatchPosition> out) {
-  require(patch_size >= 1, "patch positions: patch_size = " + std::to_string(patch_size) +
-                               " (must be >= 1)");
-  require(x0 >= 0 && y0 >= 0, "patch positions: region origin (" + std::to_string(x0) + ", " +
-                                  std::to_string(y0) + ") must be >= 0");
+  // Messages are built only on failure: stages call this per frame, where nothing may allocate.
+  if (patch_size < 1) {
+    throw Error("patch positions: patch_size = " + std::to_string(patch_size) + " (must be >= 1)");
+  }
+  if (x0 < 0 || y0 < 0) {
+    throw Error("patch positions: region origin (" + std::to_string(x0) + ", " +
+                std::to_string(y0) + ") must be >= 0");
+  }
   if (width < patch_size || height < patch_size) {
     throw Error("patch positions: a " + std::to_string(patch_size) + "x" +
                 std::to_string(patch_size) + " patch does not fit in a " + std::to_string(width) +

@@ -39,9 +39,13 @@ class TemporaryGuard {
 
 std::filesystem::path temporary_path_for(const std::filesystem::path& path) {
   static std::atomic<unsigned> counter{0};
-  const std::string name = "." + path.filename().string() + ".tmp-" +
-                           std::to_string(static_cast<long>(::getpid())) + "-" +
-                           std::to_string(counter.fetch_add(1));
+  // Built with append(): GCC 12 warns falsely (-Wrestrict) on "literal" + std::string.
+  std::string name(1, '.');
+  name.append(path.filename().string());
+  name.append(".tmp-");
+  name.append(std::to_string(static_cast<long>(::getpid())));
+  name.push_back('-');
+  name.append(std::to_string(counter.fetch_add(1)));
   return path.parent_path() / name;
 }
 

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -14,30 +15,6 @@
 
 namespace landsight::io {
 namespace {
-
-// Codec libraries (libpng, libjpeg) print their own diagnostics to stderr before OpenCV hands
-// back an empty matrix. The CLI promises one error line, so those prints are silenced for the
-// duration of a decode; the failure itself is still reported through the returned Mat.
-class SilenceStderr {
- public:
-  SilenceStderr() {
-    saved_ = ::dup(STDERR_FILENO);
-    const int null_fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-    if (saved_ >= 0 && null_fd >= 0) ::dup2(null_fd, STDERR_FILENO);
-    if (null_fd >= 0) ::close(null_fd);
-  }
-  ~SilenceStderr() {
-    if (saved_ >= 0) {
-      ::dup2(saved_, STDERR_FILENO);
-      ::close(saved_);
-    }
-  }
-  SilenceStderr(const SilenceStderr&) = delete;
-  SilenceStderr& operator=(const SilenceStderr&) = delete;
-
- private:
-  int saved_ = -1;
-};
 
 cv::Mat checked(cv::Mat img, const std::string& name) {
   if (img.empty()) {
@@ -54,6 +31,22 @@ cv::Mat checked(cv::Mat img, const std::string& name) {
 }
 
 }  // namespace
+
+StderrSilencer::StderrSilencer() {
+  std::fflush(stderr);
+  saved_ = ::dup(STDERR_FILENO);
+  const int null_fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+  if (saved_ >= 0 && null_fd >= 0) ::dup2(null_fd, STDERR_FILENO);
+  if (null_fd >= 0) ::close(null_fd);
+}
+
+StderrSilencer::~StderrSilencer() {
+  if (saved_ >= 0) {
+    std::fflush(stderr);
+    ::dup2(saved_, STDERR_FILENO);
+    ::close(saved_);
+  }
+}
 
 void require_readable_file(const std::filesystem::path& path, const char* what) {
   const std::string shown = path.string();
@@ -75,7 +68,7 @@ cv::Mat decode_grey_image(const std::vector<unsigned char>& bytes, const std::st
   if (bytes.empty()) throw Error("cannot decode image '" + name + "' (empty file)");
   cv::Mat img;
   {
-    SilenceStderr quiet;
+    StderrSilencer quiet;
     try {
       img = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
     } catch (const cv::Exception&) {

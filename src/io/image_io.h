@@ -21,6 +21,20 @@ cv::Mat decode_grey_image(const std::vector<unsigned char>& bytes, const std::st
 // message ("image", "log", ...).
 void require_readable_file(const std::filesystem::path& path, const char* what);
 
+// While alive, stderr goes to /dev/null. Codec libraries (libpng, libjpeg, GStreamer) print
+// their own diagnostics before OpenCV reports a failure; the CLI promises one error line, so
+// decoders and video probes run inside one of these. Not thread-safe (it swaps fd 2).
+class StderrSilencer {
+ public:
+  StderrSilencer();
+  ~StderrSilencer();
+  StderrSilencer(const StderrSilencer&) = delete;
+  StderrSilencer& operator=(const StderrSilencer&) = delete;
+
+ private:
+  int saved_ = -1;
+};
+
 // A non-owning view of a CV_8UC1 matrix (valid while the matrix lives).
 GreyView grey_view(const cv::Mat& grey);
 

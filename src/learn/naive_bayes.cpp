@@ -105,8 +105,6 @@ NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
   }
   for (int c = 0; c < 2; ++c) {
     nb.prior_[c] = static_cast<double>(nb.count_[c]) / n;
-    nb.inv_var_[c].assign(m, 0.0);
-    double log_norm = std::log(nb.prior_[c]);
     for (std::size_t i = 0; i < m; ++i) {
       double v = nb.var_[c][i] / static_cast<double>(nb.count_[c]) +
                  params.variance_floor_fraction * (var_all[i] / n) + params.min_variance;
@@ -114,11 +112,51 @@ NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
       // carries no information, so give it a harmless unit variance instead of 0.
       if (!(v > 0)) v = 1.0;
       nb.var_[c][i] = v;
-      nb.inv_var_[c][i] = 1.0 / v;
-      log_norm -= 0.5 * std::log(2.0 * std::numbers::pi * v);
     }
-    nb.log_norm_[c] = log_norm;
   }
+  nb.finish();
+  return nb;
+}
+
+void NaiveBayes::finish() {
+  for (int c = 0; c < 2; ++c) {
+    inv_var_[c].assign(var_[c].size(), 0.0);
+    double log_norm = std::log(prior_[c]);
+    for (std::size_t i = 0; i < var_[c].size(); ++i) {
+      inv_var_[c][i] = 1.0 / var_[c][i];
+      log_norm -= 0.5 * std::log(2.0 * std::numbers::pi * var_[c][i]);
+    }
+    log_norm_[c] = log_norm;
+  }
+}
+
+NaiveBayes NaiveBayes::from_parameters(const std::array<double, 2>& prior,
+                                       const std::array<long, 2>& count,
+                                       const std::array<std::vector<double>, 2>& mean,
+                                       const std::array<std::vector<double>, 2>& variance) {
+  const std::size_t m = mean[0].size();
+  require(m >= 1, "naive_bayes: parameters have no features");
+  NaiveBayes nb;
+  for (int c = 0; c < 2; ++c) {
+    const std::string cls = c == 0 ? "C1" : "C2";
+    require(std::isfinite(prior[c]) && prior[c] > 0 && prior[c] < 1,
+            "naive_bayes: prior of " + cls + " = " + std::to_string(prior[c]) + " is not in (0, 1)");
+    require(count[c] >= 1, "naive_bayes: count of " + cls + " = " + std::to_string(count[c]) +
+                               " must be >= 1");
+    require(mean[c].size() == m && variance[c].size() == m,
+            "naive_bayes: " + cls + " has " + std::to_string(mean[c].size()) + " means and " +
+                std::to_string(variance[c].size()) + " variances, expected " + std::to_string(m));
+    for (std::size_t i = 0; i < m; ++i) {
+      require(std::isfinite(mean[c][i]), "naive_bayes: a mean of " + cls + " is not finite");
+      require(std::isfinite(variance[c][i]) && variance[c][i] > 0,
+              "naive_bayes: a variance of " + cls + " is not a finite value > 0");
+    }
+    nb.prior_[c] = prior[c];
+    nb.count_[c] = count[c];
+    nb.mean_[c] = mean[c];
+    nb.var_[c] = variance[c];
+  }
+  nb.finish();
   return nb;
 }
 

@@ -1,0 +1,65 @@
+// Parameter presets: every stage's parameters, the camera and the roughness threshold, loaded
+// from TOML (presets/*.toml, embedded into the library, or a file), then adjusted with
+// "section.key=value" overrides (the CLI's --set).
+//
+// TOML layout (every key optional; a missing key keeps the built-in default of its struct):
+//   name, description                                   strings
+//   [fast]      threshold (int), nonmax (bool)
+//   [select]    min_distance (px), max_corners (int, 0 = no limit)
+//   [lk]        window (odd int), levels, max_iterations, epsilon (px), min_eigenvalue,
+//               max_points
+//   [fit]       model ("quadratic" | "linear"), hypotheses, inlier_threshold (px), max_points
+//   [camera]    fx, fy, cx, cy (px; negative cx/cy = image centre), fps (frames/s)
+//   [threshold] dh (m)
+// An unknown section or key is an error naming it and the file (a typo must not silently keep
+// a default). A value of the wrong type is an error. After loading and after each set of
+// overrides the whole preset is validated.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "landsight/camera.h"
+#include "landsight/fast.h"
+#include "landsight/fit.h"
+#include "landsight/flow_geometry.h"
+#include "landsight/lk.h"
+
+namespace landsight::io {
+
+struct Preset {
+  std::string name;
+  std::string description;
+  FastParams fast;
+  SelectParams select;
+  LkParams lk;
+  FitParams fit;
+  Intrinsics camera;
+  double fps = 60.0;  // frames/s: the frame interval when no log gives times
+  RoughnessThresholdParams threshold;
+  // Validates every struct; throws Error naming the bad field.
+  void validate() const;
+};
+
+// Names of the embedded presets ("paper", "ardrone2", ...), sorted.
+std::vector<std::string> preset_names();
+
+// `name_or_path`: an embedded preset's name, or a path to a .toml file (anything containing '/'
+// or ending in ".toml"). Throws Error for an unknown name (listing the known ones), a missing
+// file, TOML syntax errors (with line and column), unknown keys and invalid values.
+Preset load_preset(std::string_view name_or_path);
+
+// Parses TOML text; `source` names it in messages.
+Preset parse_preset(std::string_view toml_text, const std::string& source);
+
+// Applies "section.key=value", e.g. "fast.threshold=30", "fit.model=linear",
+// "fast.nonmax=false". Throws Error for a malformed assignment, an unknown key (listing the
+// valid keys) or a value that is not of the key's type. Does not validate: call
+// Preset::validate() after the last override.
+void apply_override(Preset& preset, std::string_view assignment);
+
+// Every "section.key" a preset accepts, in table order (for help texts and messages).
+std::vector<std::string> preset_keys();
+
+}  // namespace landsight::io

@@ -1,0 +1,398 @@
+// The segment stage (scalar) against a brute force written here: every window's histogram built
+// from an independent double-precision nearest-texton search, then intercept + weights . q.
+// Exact mode within 1e-5 relative; sampled mode exactly, over the same host-drawn positions.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/rng.h"
+#include "landsight/error.h"
+#include "landsight/segment.h"
+#include "landsight/texton.h"
+#include "test_support.h"
+
+namespace landsight {
+namespace {
+
+// gtest only (no gmock in this build): substring check that prints the whole message.
+::testing::AssertionResult has_substr(const std::string& text, const std::string& part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "'" << text << "' lacks '" << part << "'";
+}
+
+Image multi_channel_image(int width, int height, int channels, std::uint32_t seed) {
+  Image out(width, height, channels);
+  for (int c = 0; c < channels; ++c) {
+    const Image plane =
+        test::textured_image(width, height, seed + 131u * static_cast<std::uint32_t>(c));
+    for (int y = 0; y < height; ++y)
+      for (int x = 0; x < width; ++x) out.at(x, y, c) = plane.at(x, y);
+  }
+  return out;
+}
+
+// Integer textons cut from the image itself (so the labels spread over many textons), plus a
+// few random ones.
+TextonDictionary dictionary_from(const ImageView& image, PixelFormat format, int textons,
+                                 int patch_size, std::uint64_t seed) {
+  TextonDictionary d;
+  d.format = format;
+  d.textons = textons;
+  d.patch_size = patch_size;
+  const int ch = d.channels();
+  Rng rng(seed);
+  for (int k = 0; k < textons; ++k) {
+    const bool random = k % 5 == 4;
+    const int x = static_cast<int>(rng.below(static_cast<std::uint32_t>(image.width - patch_size + 1)));
+    const int y = static_cast<int>(rng.below(static_cast<std::uint32_t>(image.height - patch_size + 1)));
+    for (int r = 0; r < patch_size; ++r)
+      for (int c = 0; c < patch_size * ch; ++c)
+        d.values.push_back(random ? static_cast<float>(rng.below(256))
+                                  : static_cast<float>(image.row(y + r)[x * ch + c]));
+  }
+  return d;
+}
+
+LinearRegression random_regression(int textons, std::uint64_t seed) {
+  LinearRegression r;
+  Rng rng(seed);
+  for (int k = 0; k < textons; ++k) r.weights.push_back(rng.uniform() * 4.0 - 1.0);
+  r.intercept = 2.0;  // values in [1, 5]: a relative tolerance means something
+  return r;
+}
+
+// Independent nearest texton: double distances, strict < (lowest index on ties).
+int brute_nearest(const TextonDictionary& d, const ImageView& image, int x, int y) {
+  const int ch = d.channels();
+  const std::size_t len = d.texton_length();
+  int best = 0;
+  double best_dist = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < d.textons; ++k) {
+    double dist = 0.0;
+    std::size_t i = 0;
+    for (int r = 0; r < d.patch_size; ++r) {
+      for (int c = 0; c < d.patch_size * ch; ++c, ++i) {
+        const double diff = double(image.row(y + r)[x * ch + c]) -
+                            double(d.values[static_cast<std::size_t>(k) * len + i]);
+        dist += diff * diff;
+      }
+    }
+    if (dist < best_dist) {
+      best_dist = dist;
+      best = k;
+    }
+  }
+  return best;
+}
+
+SegmentGrid expected_grid(Shape shape, const SegmentParams& params) {
+  return {(shape.height - params.window) / params.stride + 1,
+          (shape.width - params.window) / params.stride + 1};
+}
+
+// Exact mode by brute force: every patch position of every window, histogram, regression.
+std::vector<double> brute_exact(const TextonDictionary& d, const LinearRegression& reg,
+                                const ImageView& image, const SegmentParams& params) {
+  const int p = d.patch_size;
+  const int lc = image.width - p + 1, lr = image.height - p + 1;
+  std::vector<int> labels(static_cast<std::size_t>(lc) * lr);
+  for (int y = 0; y < lr; ++y)
+    for (int x = 0; x < lc; ++x) labels[static_cast<std::size_t>(y) * lc + x] = brute_nearest(d, image, x, y);
+  const SegmentGrid g = expected_grid(image.shape(), params);
+  std::vector<double> out;
+  std::vector<long> counts(static_cast<std::size_t>(d.textons));
+  for (int i = 0; i < g.rows; ++i) {
+    for (int j = 0; j < g.cols; ++j) {
+      std::fill(counts.begin(), counts.end(), 0);
+      long n = 0;
+      for (int y = i * params.stride; y + p <= i * params.stride + params.window; ++y)
+        for (int x = j * params.stride; x + p <= j * params.stride + params.window; ++x, ++n)
+          ++counts[static_cast<std::size_t>(labels[static_cast<std::size_t>(y) * lc + x])];
+      double v = reg.intercept;
+      for (int k = 0; k < d.textons; ++k) v += reg.weights[static_cast<std::size_t>(k)] * double(counts[static_cast<std::size_t>(k)]) / double(n);
+      out.push_back(v);
+    }
+  }
+  return out;
+}
+
+// Sampled mode by brute force over the host-drawn positions (seed + window index).
+std::vector<float> brute_sampled(const TextonDictionary& d, const LinearRegression& reg,
+                                 const ImageView& image, const SegmentParams& params) {
+  const SegmentGrid g = expected_grid(image.shape(), params);
+  std::vector<PatchPosition> pos(static_cast<std::size_t>(params.patches));
+  std::vector<float> hist(static_cast<std::size_t>(d.textons));
+  std::vector<float> out;
+  for (int w = 0; w < g.rows * g.cols; ++w) {
+    draw_patch_positions((w % g.cols) * params.stride, (w / g.cols) * params.stride, params.window,
+                         params.window, d.patch_size, params.seed + static_cast<std::uint64_t>(w), pos);
+    std::vector<int> counts(static_cast<std::size_t>(d.textons), 0);
+    for (const PatchPosition& q : pos) ++counts[static_cast<std::size_t>(brute_nearest(d, image, q.x, q.y))];
+    for (int k = 0; k < d.textons; ++k)
+      hist[static_cast<std::size_t>(k)] = static_cast<float>(counts[static_cast<std::size_t>(k)]) / static_cast<float>(params.patches);
+    out.push_back(static_cast<float>(reg.predict(hist)));
+  }
+  return out;
+}
+
+std::vector<float> run_stage(SegmentStage& stage, const ImageView& image) {
+  const SegmentGrid g = stage.grid();
+  std::vector<float> map(static_cast<std::size_t>(g.rows) * g.cols, -1.0f);
+  stage.run(image, map);
+  return map;
+}
+
+struct Case {
+  PixelFormat format;
+  int width, height, patch, textons, window, stride;
+};
+
+class SegmentExact : public ::testing::TestWithParam<Case> {};
+
+TEST_P(SegmentExact, MatchesBruteForceOnSubImageViews) {
+  const Case c = GetParam();
+  const int ch = pixel_format_channels(c.format);
+  const Image base = multi_channel_image(c.width, c.height, ch, 17u + static_cast<std::uint32_t>(c.width));
+  const test::PaddedImage padded = test::embed_in_larger(base.view(), 7, 99u);
+  const TextonDictionary d = dictionary_from(base.view(), c.format, c.textons, c.patch, 5u);
+  const LinearRegression reg = random_regression(c.textons, 11u);
+  SegmentParams params;
+  params.window = c.window;
+  params.stride = c.stride;
+  params.mode = SegmentMode::exact;
+
+  auto stage = make_segment(Backend::scalar);
+  EXPECT_EQ(stage->name(), "segment/scalar");
+  stage->configure(base.shape(), d, reg, params);
+  const SegmentGrid g = stage->grid();
+  const SegmentGrid eg = expected_grid(base.shape(), params);
+  ASSERT_EQ(g.rows, eg.rows);
+  ASSERT_EQ(g.cols, eg.cols);
+
+  const std::vector<float> map = run_stage(*stage, padded.view);
+  const std::vector<double> truth = brute_exact(d, reg, base.view(), params);
+  ASSERT_EQ(map.size(), truth.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    const double rel = std::fabs(double(map[i]) - truth[i]) / std::fabs(truth[i]);
+    worst = std::max(worst, rel);
+    ASSERT_LE(rel, 1e-5) << "window " << i << ": " << map[i] << " vs " << truth[i];
+  }
+  std::printf("[segment exact %dx%d ch%d stride %d] %zu windows, worst relative deviation %.3g\n",
+              c.width, c.height, ch, c.stride, map.size(), worst);
+
+  // Label grid: the texton stage's labels at every position.
+  const std::vector<PatchPosition> all = all_patch_positions(base.shape(), c.patch);
+  auto texton = make_texton(Backend::scalar);
+  texton->configure(base.shape(), d, static_cast<int>(all.size()));
+  std::vector<std::uint16_t> labels(all.size());
+  std::vector<float> hist(static_cast<std::size_t>(c.textons));
+  texton->run(padded.view, all, labels, hist);
+  const auto grid = stage->labels();
+  ASSERT_EQ(grid.size(), labels.size());
+  EXPECT_TRUE(std::equal(grid.begin(), grid.end(), labels.begin()));
+  // The labels really spread (the test would be weak with one dominant texton).
+  const long distinct = std::count_if(hist.begin(), hist.end(), [](float q) { return q > 0.0f; });
+  EXPECT_GE(distinct, c.textons / 2);
+
+  // Run twice: identical.
+  const std::vector<float> again = run_stage(*stage, padded.view);
+  EXPECT_EQ(map, again);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Segment, SegmentExact,
+    ::testing::Values(Case{PixelFormat::bgr, 97, 71, 6, 30, 21, 1},
+                      Case{PixelFormat::bgr, 97, 71, 6, 30, 21, 4},
+                      Case{PixelFormat::grey, 83, 67, 5, 12, 16, 1},
+                      Case{PixelFormat::grey, 83, 67, 5, 12, 17, 4},
+                      Case{PixelFormat::yuv, 61, 59, 3, 7, 59, 4}),  // window = image height: one window
+    [](const ::testing::TestParamInfo<Case>& info) {
+      const Case& c = info.param;
+      return std::string(pixel_format_name(c.format)) + "_" + std::to_string(c.width) + "x" +
+             std::to_string(c.height) + "_stride" + std::to_string(c.stride);
+    });
+
+TEST(SegmentSampled, MatchesBruteForceOverHostDrawnPositions) {
+  for (PixelFormat format : {PixelFormat::bgr, PixelFormat::grey}) {
+    const int ch = pixel_format_channels(format);
+    const Image base = multi_channel_image(89, 73, ch, 23u);
+    const test::PaddedImage padded = test::embed_in_larger(base.view(), 5, 7u);
+    const TextonDictionary d = dictionary_from(base.view(), format, 30, 6, 3u);
+    const LinearRegression reg = random_regression(30, 13u);
+    SegmentParams params;
+    params.window = 25;
+    params.stride = 3;
+    params.patches = 50;
+    params.seed = 12345;
+    params.mode = SegmentMode::sampled;
+    auto stage = make_segment(Backend::scalar);
+    stage->configure(base.shape(), d, reg, params);
+    const std::vector<float> map = run_stage(*stage, padded.view);
+    EXPECT_EQ(map, brute_sampled(d, reg, base.view(), params)) << pixel_format_name(format);
+    EXPECT_EQ(map, run_stage(*stage, padded.view));
+    EXPECT_TRUE(stage->labels().empty());
+  }
+}
+
+// A gently varying dark background with a bright, noisy rectangle (the "obstacle"): textons from
+// each region, weight 1 for the obstacle's and 0 for the background's.
+TEST(SegmentModes, SampledAndExactDifferButCorrelate) {
+  const int w = 160, h = 120;
+  Image img(w, h, 3);
+  Rng rng(77);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const bool obstacle = x >= 60 && x < 130 && y >= 30 && y < 90;
+      for (int c = 0; c < 3; ++c) {
+        const int smooth = 60 + (x + 2 * y) / 16 + 10 * c + static_cast<int>(rng.below(6));
+        const int rough = 150 + static_cast<int>(rng.below(100));
+        img.at(x, y, c) = static_cast<std::uint8_t>(obstacle ? rough : smooth);
+      }
+    }
+  }
+  TextonDictionary d;
+  d.format = PixelFormat::bgr;
+  d.textons = 20;
+  d.patch_size = 6;
+  LinearRegression reg;
+  for (int k = 0; k < d.textons; ++k) {
+    const bool obstacle = k % 2 == 1;
+    const int x = obstacle ? 62 + 3 * k : 5 + 7 * k;
+    const int y = obstacle ? 35 + k : 95 + k / 2;
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 18; ++c) d.values.push_back(img.row(y + r)[x * 3 + c]);
+    reg.weights.push_back(obstacle ? 1.0 : 0.0);
+  }
+  reg.intercept = 0.0;
+  SegmentParams params;
+  params.window = 30;
+  params.stride = 4;
+  params.patches = 50;
+  params.mode = SegmentMode::exact;
+  auto exact = make_segment(Backend::scalar);
+  exact->configure(img.shape(), d, reg, params);
+  params.mode = SegmentMode::sampled;
+  auto sampled = make_segment(Backend::scalar);
+  sampled->configure(img.shape(), d, reg, params);
+  const std::vector<float> a = run_stage(*exact, img.view());
+  const std::vector<float> b = run_stage(*sampled, img.view());
+  ASSERT_EQ(a.size(), b.size());
+  double ma = 0, mb = 0, max_diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ma += a[i];
+    mb += b[i];
+    max_diff = std::max(max_diff, std::fabs(double(a[i]) - b[i]));
+  }
+  ma /= double(a.size());
+  mb /= double(b.size());
+  double sab = 0, saa = 0, sbb = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    sab += (a[i] - ma) * (b[i] - mb);
+    saa += (a[i] - ma) * (a[i] - ma);
+    sbb += (b[i] - mb) * (b[i] - mb);
+  }
+  const double corr = sab / std::sqrt(saa * sbb);
+  std::printf("[segment sampled vs exact] %zu windows: correlation %.4f, max |difference| %.4f\n",
+              a.size(), corr, max_diff);
+  EXPECT_GT(max_diff, 0.0);
+  EXPECT_GT(corr, 0.9);
+  // The map sees the obstacle: inside windows high, background windows low.
+  const SegmentGrid g = exact->grid();
+  const float inside = a[static_cast<std::size_t>(8 * g.cols + 19)];  // window at (76, 32)
+  const float outside = a[0];
+  EXPECT_GT(inside, 0.8f);
+  EXPECT_LT(outside, 0.2f);
+}
+
+TEST(SegmentModes, NamesParseAndValidate) {
+  EXPECT_EQ(segment_mode_name(SegmentMode::sampled), "sampled");
+  EXPECT_EQ(segment_mode_name(SegmentMode::exact), "exact");
+  EXPECT_EQ(parse_segment_mode("exact"), SegmentMode::exact);
+  EXPECT_EQ(parse_segment_mode("sampled"), SegmentMode::sampled);
+  try {
+    parse_segment_mode("box");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_TRUE(has_substr(e.what(), "'box'"));
+    EXPECT_TRUE(has_substr(e.what(), "sampled, exact"));
+  }
+  SegmentParams ok;
+  EXPECT_NO_THROW(ok.validate());
+  auto message = [](SegmentParams p) {
+    try {
+      p.validate();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  SegmentParams p = ok;
+  p.stride = 0;
+  EXPECT_TRUE(has_substr(message(p), "segment.stride = 0"));
+  p = ok;
+  p.window = -3;
+  EXPECT_TRUE(has_substr(message(p), "segment.window = -3"));
+  p = ok;
+  p.patches = 0;
+  EXPECT_TRUE(has_substr(message(p), "segment.patches = 0"));
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(SegmentErrors, ConfigureAndRunNameTheValue) {
+  const Image img = multi_channel_image(64, 48, 3, 5u);
+  const TextonDictionary d = dictionary_from(img.view(), PixelFormat::bgr, 10, 6, 1u);
+  const LinearRegression reg = random_regression(10, 2u);
+  auto stage = make_segment(Backend::scalar);
+  SegmentParams params;
+  params.window = 50;
+  EXPECT_TRUE(has_substr(error_of([&] { stage->configure(img.shape(), d, reg, params); }), "segment.window = 50 does not fit in the 64x48 image"));
+  params.window = 5;
+  EXPECT_TRUE(has_substr(error_of([&] { stage->configure(img.shape(), d, reg, params); }), "segment.window = 5 is smaller than the 6x6"));
+  params.window = 20;
+  LinearRegression short_reg = reg;
+  short_reg.weights.pop_back();
+  EXPECT_TRUE(has_substr(error_of([&] { stage->configure(img.shape(), d, short_reg, params); }), "9 weights, the dictionary 10 textons"));
+  LinearRegression nan_reg = reg;
+  nan_reg.weights[3] = std::nan("");
+  EXPECT_TRUE(has_substr(error_of([&] { stage->configure(img.shape(), d, nan_reg, params); }), "weight 3 is not finite"));
+  // run() before configure() (the failed configures leave it unconfigured).
+  std::vector<float> map(1);
+  EXPECT_TRUE(has_substr(error_of([&] { stage->run(img.view(), map); }), "before configure"));
+
+  for (SegmentMode mode : {SegmentMode::exact, SegmentMode::sampled}) {
+    params.mode = mode;
+    stage->configure(img.shape(), d, reg, params);
+    std::vector<float> good(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
+    const Image wrong_size = multi_channel_image(63, 48, 3, 5u);
+    EXPECT_TRUE(has_substr(error_of([&] { stage->run(wrong_size.view(), good); }), "image 63x48 with 3 channels"));
+    const Image grey = test::textured_image(64, 48, 5u);
+    EXPECT_TRUE(has_substr(error_of([&] { stage->run(grey.view(), good); }), "64x48 with 1 channels"));
+    std::vector<float> bad(good.size() + 1);
+    EXPECT_TRUE(has_substr(error_of([&] { stage->run(img.view(), bad); }), "map.size() = " + std::to_string(bad.size())));
+    EXPECT_NO_THROW(stage->run(img.view(), good));
+  }
+}
+
+TEST(SegmentErrors, NonScalarBackendsFailClearly) {
+  for (Backend b : test::non_scalar_backends()) {
+    EXPECT_THROW(make_segment(b), Error) << backend_name(b);
+  }
+}
+
+}  // namespace
+}  // namespace landsight
