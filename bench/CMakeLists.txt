@@ -5,6 +5,9 @@ add_executable(landsight_bench
   bench_fast.cpp
   bench_lk.cpp
   bench_fit.cpp
+  bench_appearance_data.cpp
+  bench_texton.cpp
+  bench_segment.cpp
 )
 target_link_libraries(landsight_bench PRIVATE landsight_io benchmark::benchmark)
 target_include_directories(landsight_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})

@@ -34,6 +34,8 @@ int main(int argc, char** argv) {
   bench::register_fast_benchmarks();
   bench::register_lk_benchmarks();
   bench::register_fit_benchmarks();
+  bench::register_texton_benchmarks();
+  bench::register_segment_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -11,5 +11,7 @@ inline constexpr std::pair<int, int> kResolutions[] = {{320, 240}, {640, 480}};
 void register_fast_benchmarks();
 void register_lk_benchmarks();
 void register_fit_benchmarks();
+void register_texton_benchmarks();
+void register_segment_benchmarks();
 
 }  // namespace landsight::bench

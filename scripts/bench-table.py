@@ -76,8 +76,33 @@ def main():
             share = fit / (best[0] + lk) * 100
             out.append(f"| fit share of FAST (best) + LK | {fmt(fit)} | | {share:.2f} % |")
         out.append("")
-    out.append("## Appearance stages (texton distribution, regression)\n")
-    out.append("Not implemented yet: paper 15.13 ms + 0.01 ms = 15.14 ms.\n")
+    out.append("## Appearance stages, 320x240 (25 patches of 6x6x3, 30 textons)\n")
+    out.append("| stage | paper (ARM, 320x240) | landsight (scalar) |")
+    out.append("|---|---|---|")
+    tex = t.get("texton/scalar/320x240/25patches")
+    reg = t.get("regression/predict")
+    out.append(f"| texton distribution | 15.13 | {fmt(tex)} |")
+    out.append(f"| regression | 0.01 | {fmt(reg)} |")
+    total = None if None in (tex, reg) else tex + reg
+    out.append(f"| **total** | **15.14** | **{fmt(total)}** |")
+    out.append("")
+    ex, sa = t.get("segment/scalar/320x240/exact"), t.get("segment/scalar/320x240/sampled")
+    out.append("## Segmentation, 320x240 (window 50, stride 4; sampled: 50 patches per window)\n")
+    out.append("| mode | landsight (scalar) |")
+    out.append("|---|---|")
+    out.append(f"| exact (every patch position, integral image) | {fmt(ex)} |")
+    out.append(f"| sampled (the paper's) | {fmt(sa)} |")
+    if ex and sa:
+        out.append(f"| sampled / exact | {sa / ex:.2f}x |")
+    out.append("")
+    others = [n for n in sorted(t) if n.startswith(("regression/", "ssl/", "texton/"))]
+    if others:
+        out.append("## Other cases\n")
+        out.append("| benchmark | median (ms) |")
+        out.append("|---|---|")
+        for n in others:
+            out.append(f"| `{n}` | {fmt(t[n])} |")
+        out.append("")
     print("\n".join(out))
 
 

@@ -1,0 +1,182 @@
+// The self-supervised loop (METHOD.md stage 12), the project's main job.
+//
+// Per frame, in order:
+//  learning phase (the drone moves):
+//   - flow between the previous and this frame (FlowPipeline) gives eps*; the frame is an
+//     obstacle frame when eps* > threshold (eq. 8 from the log's height and speed, or
+//     fixed_threshold when they are unknown);
+//   - until the dictionary is learned, the frame's patches train it (DictionaryLearner; the
+//     dictionary is frozen when its patch budget is spent or after dictionary_frames frames);
+//   - after that, every frame with a valid eps* that moves fast enough (speed >= min_speed when
+//     the speed is known) adds a sample (texton histogram of K patches, eps*);
+//   - every retrain_interval new samples, once min_samples are in: fit the regression on the
+//     first (1 - holdout_fraction) of the samples (in time order), NRMSE on the rest; when it is
+//     <= max_nrmse, refit on all samples, train the Naive Bayes on them (classes: eps* above the
+//     threshold used for each sample), and switch to the appearance phase;
+//  appearance phase (hovering is fine):
+//   - eps-hat = regression(histogram), entropy from the Naive Bayes posterior; obstacle when
+//     eps-hat > threshold; per-cell eps-hat on a grid gives the landing choice;
+//   - when the entropy stays above max_entropy for entropy_frames consecutive frames, the
+//     appearance is unfamiliar: back to the learning phase (samples are kept, new ones added,
+//     and the model is retrained by the same rule).
+// Landing: in the learning phase the longest run of safe frames (SafeRunTracker) with the
+// log's positions; in the appearance phase the grid choice (choose_landing_cell).
+// Deterministic: the same frames, log and params give the same output. Buffers of the flow and
+// texton stages are allocated once; sample storage grows with the samples collected.
+//
+// Details (implementation decisions):
+//  - Patches: the frame's K positions come from draw_patch_positions over the whole image with
+//    seed + frame.number; a grid cell's K positions from their own stream per (frame, cell).
+//    Texton matching uses the scalar backend (the reference; bit-exact with the others).
+//  - Threshold per frame: eq. 8 (roughness_threshold with f = flow.camera.fx, fps = 1 / dt) when
+//    height and speed are known and height > threshold.dh; else fixed_threshold. A frame with a
+//    known speed below min_speed adds no sample (its eps* says nothing about the ground).
+//  - The frame that completes the dictionary is training data only; samples start after it.
+//  - Appearance phase: eps-hat is judged by the threshold that labelled the training samples
+//    (the model's roughness_threshold: the median of the per-sample thresholds; for a model
+//    without one, fixed_threshold), not by the frame's own eq. 8 value, which is 0 when
+//    hovering. SslDecision::threshold reports the one used.
+//  - Naive Bayes: when the samples hold only one class, the model has no classifier (an
+//    automatic switch still happens on the NRMSE rule): entropy is reported 0 and the entropy
+//    fallback never triggers. train_now() refuses instead (throws).
+//  - Grid landing needs the frame's height (the metric move d = d_c * h / f): when the height
+//    is unknown, no grid choice is made (grid is nullopt) rather than guessing one.
+//  - eps_hat / entropy are computed whenever a model exists and the dictionary is frozen, in
+//    either phase (have_model); only the appearance phase acts on them.
+//  - The safe-run tracker sees every frame (NaN roughness when the flow is invalid; an unknown
+//    speed does not break a run); SafeRun indices count process() calls since configure().
+//  - initial_model: its dictionary format must equal params.dictionary.format (Error otherwise);
+//    its dictionary is kept for good (a fallback collects samples with it and retrains only the
+//    regression and classifier); K is params.texton_patches.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "landsight/dictionary_learning.h"
+#include "landsight/flow_pipeline.h"
+#include "landsight/landing.h"
+#include "landsight/model.h"
+#include "landsight/naive_bayes.h"
+#include "landsight/regression.h"
+#include "landsight/texton.h"
+
+namespace landsight {
+
+struct SslParams {
+  int texton_patches = 25;           // K per frame (and per grid cell)
+  int dictionary_frames = 100;       // freeze the dictionary after this many frames at most
+  int min_samples = 100;             // before the first attempt to switch
+  int retrain_interval = 25;         // samples between attempts
+  double holdout_fraction = 0.2;     // tail of the samples held out for the NRMSE check
+  double max_nrmse = 0.25;           // accept the model when the held-out NRMSE is at most this
+  double max_entropy = 0.8;          // bits; above it the appearance is unfamiliar
+  int entropy_frames = 15;           // consecutive unfamiliar frames before going back
+  double min_speed = 0.3;            // m/s: learn from flow only when moving at least this fast
+  double fixed_threshold = 0.3;      // px/frame: eps threshold when height/speed are unknown
+  int grid_rows = 3;
+  int grid_cols = 3;
+  RoughnessThresholdParams threshold;
+  DictionaryLearningParams dictionary;  // format must match the appearance images
+  RegressionParams regression;
+  NaiveBayesParams naive_bayes;
+  std::uint64_t seed = 1;
+  void validate() const;  // throws Error naming the field
+};
+
+enum class SslPhase { learning, appearance };
+std::string_view ssl_phase_name(SslPhase phase);
+
+// One frame of input. `grey` feeds the flow, `appearance` (dictionary.format's channels, same
+// size) the textons; they may be views of the same image for grey models.
+struct SslFrame {
+  GreyView grey;
+  ImageView appearance;
+  std::int64_t number = 0;            // frame number (for output and seeds)
+  double dt = 0.0;                    // s since the previous frame (> 0 except the first)
+  std::optional<GyroRates> gyro;      // for de-rotation
+  std::optional<double> height;       // m above ground
+  std::optional<double> speed;        // m/s, horizontal
+  std::optional<std::array<double, 3>> position;  // m
+};
+
+struct SslDecision {
+  std::int64_t frame = 0;
+  SslPhase phase = SslPhase::learning;  // the phase that made this frame's decision
+  bool flow_valid = false;
+  double eps_star = 0.0;        // px per frame (0 when !flow_valid)
+  double divergence = 0.0;      // 1/s
+  double threshold = 0.0;       // px per frame, used for this frame's decisions
+  bool have_model = false;      // eps_hat/entropy computed
+  double eps_hat = 0.0;
+  double entropy = 0.0;         // bits in [0, 1] (0 when no classifier)
+  bool obstacle = false;        // from eps* (learning) or eps-hat (appearance)
+  int samples = 0;              // training samples collected so far
+  bool switched = false;        // the phase changed after this frame's decision (phase() now
+                                // differs from `phase`)
+  // Landing: learning phase: the longest safe run so far; appearance: the grid choice.
+  SafeRun safe_run;
+  std::optional<GridChoice> grid;
+};
+
+class SelfSupervisedLoop {
+ public:
+  // `initial_model`: start in the appearance phase with it (e.g. loaded from a file).
+  void configure(Shape shape, const FlowConfig& flow, const SslParams& params,
+                 std::optional<Model> initial_model = std::nullopt);
+  SslDecision process(const SslFrame& frame);
+  // The current model (nullopt before the first successful training).
+  const std::optional<Model>& model() const { return model_; }
+  // Forces training on the samples collected so far (used by `landsight train` at the end of
+  // the input): throws Error when the dictionary is not learned, there are fewer than
+  // min_samples samples, or one class is missing. Does not change the phase; the holdout NRMSE
+  // is computed (last_holdout_nrmse) but does not gate it.
+  const Model& train_now();
+  SslPhase phase() const { return phase_; }
+  int samples() const { return static_cast<int>(targets_.size()); }
+  double last_holdout_nrmse() const { return last_nrmse_; }
+
+ private:
+  void freeze_dictionary(const TextonDictionary& dictionary);
+  double frame_threshold(const SslFrame& frame) const;
+  // Fills histogram_ from K patches drawn inside (x0, y0, width, height).
+  void texton_histogram(const ImageView& image, int x0, int y0, int width, int height,
+                        std::uint64_t seed);
+  double holdout_nrmse() const;
+  bool attempt_training();
+  Model build_model(bool require_classifier) const;
+
+  Shape shape_{};
+  FlowConfig flow_config_;
+  Intrinsics camera_;  // resolved, for the grid's offsets
+  SslParams params_;
+  FlowPipeline flow_;
+  std::unique_ptr<DictionaryLearner> learner_;
+  std::unique_ptr<TextonStage> texton_;
+  std::optional<TextonDictionary> dictionary_;
+  std::optional<Model> model_;
+  ModelParams dictionary_origin_;     // dictionary-learning params recorded in trained models
+  double appearance_threshold_ = 0.0;  // eps-hat threshold of the appearance phase
+  SslPhase phase_ = SslPhase::learning;
+  std::vector<std::vector<float>> histograms_;
+  std::vector<double> targets_;
+  std::vector<double> thresholds_;
+  std::vector<PatchPosition> positions_;
+  std::vector<std::uint16_t> labels_;
+  std::vector<float> histogram_;
+  std::vector<CellRect> cells_;
+  std::vector<double> cell_values_;
+  SafeRunTracker safe_runs_;
+  Image previous_grey_;
+  bool have_previous_ = false;
+  int frames_seen_ = 0;
+  int unfamiliar_run_ = 0;
+  int since_attempt_ = 0;
+  double last_nrmse_ = 0.0;
+};
+
+}  // namespace landsight
