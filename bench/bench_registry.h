@@ -13,5 +13,6 @@ void register_lk_benchmarks();
 void register_fit_benchmarks();
 void register_texton_benchmarks();
 void register_segment_benchmarks();
+void register_ssl_benchmarks();
 
 }  // namespace landsight::bench

@@ -2,16 +2,16 @@
 // camera over a flat checkerboard floor, 60 fps, motion capture). Skipped when absent.
 // Grey format; camera fx = fy = 235.5 px; heights from the mocap z, speeds from the mocap's
 // horizontal velocities (frames without a log row have neither: the fixed threshold applies).
-// The floor is flat, so every obstacle call is a false positive. Two runs:
-//  - eq. 8 thresholds from the mocap (dh = 0.03 m): measured flow-based obstacle rate 0.941
-//    (317 of 337 learning frames with valid flow; 0.871 on frames moving >= 0.3 m/s, whose
-//    median threshold is 0.051 px), appearance-based 0.935 (245 of 262) after the switch at
-//    frame 937 (135 samples, holdout NRMSE 0.237). NOT low: eq. 8 at these heights and speeds
-//    asks for less than the ~0.11 px median roughness that the unmodelled lens distortion
-//    leaves on a flat floor (test_flow_ris.cpp), and at low speed it tends to 0. Recorded
-//    (bound 0.97) rather than hidden.
-//  - no height/speed, fixed_threshold 0.3 px: flow-based rate 0.029 (6 of 209), switch at
-//    frame 809 (160 samples, NRMSE 0.189), appearance-based rate 0.000 (0 of 390). Bound 0.05.
+// The floor is flat, so every obstacle call is a false positive. Two runs, both with the
+// loop's default min_threshold (0.4 px per frame):
+//  - eq. 8 thresholds from the mocap (dh = 0.03 m): eq. 8 alone asks for ~0.05 px at these
+//    heights and speeds, less than the ~0.11 px median roughness the unmodelled lens distortion
+//    leaves on a flat floor (test_flow_ris.cpp); without the floor 94% of the frames were
+//    called obstacles. With it: flow-based rate 0.015 (5 of 337), appearance-based 0.000 (0 of
+//    262) after the switch at frame 937 (135 samples, holdout NRMSE 0.237).
+//  - no height/speed (fixed_threshold): flow-based rate 0.014 (3 of 209), switch at frame 809
+//    (160 samples, NRMSE 0.189), appearance-based rate 0.000 (0 of 390).
+// Bounds: 0.05 for every rate.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -35,7 +35,8 @@ namespace fs = std::filesystem;
 constexpr double kFocalPx = 235.5;
 constexpr double kFps = 60.0;
 // Bounds a little above the measured rates (see the top of the file).
-constexpr double kMaxEq8FlowRate = 0.97;
+constexpr double kMaxEq8FlowRate = 0.05;
+constexpr double kMaxEq8AppearanceRate = 0.05;
 constexpr double kMaxFixedFlowRate = 0.05;
 constexpr double kMaxFixedAppearanceRate = 0.05;
 
@@ -135,6 +136,9 @@ TEST(SslRis, FlatFloorObstacleRates) {
   const RisRates fixed = run_ris(dir, false);
   EXPECT_GT(eq8.flow_frames, 0);
   EXPECT_LE(eq8.flow_rate(), kMaxEq8FlowRate);
+  if (eq8.appearance_frames > 0) {
+    EXPECT_LE(eq8.appearance_rate(), kMaxEq8AppearanceRate);
+  }
   EXPECT_LE(fixed.flow_rate(), kMaxFixedFlowRate);
   if (fixed.appearance_frames > 0) {
     EXPECT_LE(fixed.appearance_rate(), kMaxFixedAppearanceRate);

@@ -4,7 +4,7 @@
 //  learning phase (the drone moves):
 //   - flow between the previous and this frame (FlowPipeline) gives eps*; the frame is an
 //     obstacle frame when eps* > threshold (eq. 8 from the log's height and speed, or
-//     fixed_threshold when they are unknown);
+//     fixed_threshold when they are unknown; at least min_threshold);
 //   - until the dictionary is learned, the frame's patches train it (DictionaryLearner; the
 //     dictionary is frozen when its patch budget is spent or after dictionary_frames frames);
 //   - after that, every frame with a valid eps* that moves fast enough (speed >= min_speed when
@@ -29,7 +29,8 @@
 //    seed + frame.number; a grid cell's K positions from their own stream per (frame, cell).
 //    Texton matching uses the scalar backend (the reference; bit-exact with the others).
 //  - Threshold per frame: eq. 8 (roughness_threshold with f = flow.camera.fx, fps = 1 / dt) when
-//    height and speed are known and height > threshold.dh; else fixed_threshold. A frame with a
+//    height and speed are known and height > threshold.dh; else fixed_threshold; never below
+//    min_threshold. A frame with a
 //    known speed below min_speed adds no sample (its eps* says nothing about the ground).
 //  - The frame that completes the dictionary is training data only; samples start after it.
 //  - Appearance phase: eps-hat is judged by the threshold that labelled the training samples
@@ -77,7 +78,16 @@ struct SslParams {
   double max_entropy = 0.8;          // bits; above it the appearance is unfamiliar
   int entropy_frames = 15;           // consecutive unfamiliar frames before going back
   double min_speed = 0.3;            // m/s: learn from flow only when moving at least this fast
-  double fixed_threshold = 0.3;      // px/frame: eps threshold when height/speed are unknown
+  double fixed_threshold = 0.4;      // px/frame: eps threshold when height/speed are unknown
+  // px/frame: the least threshold, whatever eq. 8 says. A real camera's flat-ground roughness
+  // is not 0 (tracking noise, unmodelled lens distortion); on the real ris-downward floor eps*
+  // has median 0.11 px and 95th percentile 0.39 px, while eq. 8 at 0.3-1 m and slow speeds asks
+  // for ~0.05 px. 0 restores the paper's eq. 8 alone.
+  double min_threshold = 0.4;
+  // Compute eps* in the appearance phase too (for evaluation against the flow). Off by default:
+  // after learning, the paper's drone runs only the appearance stages (texton distribution and
+  // regression), which is what makes it fast and lets it judge still images.
+  bool flow_in_appearance = false;
   int grid_rows = 3;
   int grid_cols = 3;
   RoughnessThresholdParams threshold;

@@ -10,6 +10,11 @@
 
 #include "landsight/error.h"
 
+#if __has_include(<unistd.h>)
+#include <unistd.h>
+#define LANDSIGHT_HAVE_FSYNC 1
+#endif
+
 namespace landsight {
 namespace {
 
@@ -101,6 +106,13 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view conte
   if (!content.empty() && std::fwrite(content.data(), 1, content.size(), file) != content.size()) {
     throw Error("cannot write '" + shown + "': " + errno_text(errno));
   }
+#ifdef LANDSIGHT_HAVE_FSYNC
+  // On POSIX systems (every board landsight targets) the data reaches the disk before the
+  // rename, so a power cut cannot leave the new name pointing at unwritten data.
+  if (std::fflush(file) != 0 || (::fsync(::fileno(file)) != 0 && errno != EINVAL)) {
+    throw Error("cannot write '" + shown + "': " + errno_text(errno));
+  }
+#endif
   errno = 0;
   if (!guard.close()) {
     throw Error("cannot write '" + shown + "': " +

@@ -5,9 +5,9 @@
 // a full disk, a crash) never leaves a half-written file under the destination's name, and an
 // existing destination is replaced only on success. rename() within one folder is atomic on
 // POSIX file systems, which is why the temporary lives next to the destination.
-// Not done here: fsync (the standard library has no portable way to ask for it). After a power
-// loss the new name may therefore point at data the disk had not yet stored; src/io's writer,
-// which may use POSIX, adds the fsync.
+// Where POSIX is available the file is fsync'ed before the rename (elsewhere the standard
+// library has no way to ask for it, and after a power loss the new name could point at data
+// the disk had not stored yet). The one atomic writer of the project: src/io uses it too.
 #pragma once
 
 #include <filesystem>

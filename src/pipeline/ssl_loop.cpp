@@ -64,6 +64,8 @@ void SslParams::validate() const {
   check(std::isfinite(min_speed) && min_speed >= 0, "min_speed", min_speed, "must be >= 0 m/s");
   check(std::isfinite(fixed_threshold) && fixed_threshold > 0, "fixed_threshold",
         fixed_threshold, "must be > 0 px per frame");
+  check(std::isfinite(min_threshold) && min_threshold >= 0, "min_threshold", min_threshold,
+        "must be >= 0 px per frame");
   check(grid_rows >= 1, "grid_rows", grid_rows, "must be >= 1");
   check(grid_cols >= 1, "grid_cols", grid_cols, "must be >= 1");
   check(std::isfinite(regression.ridge) && regression.ridge >= 0, "regression.ridge",
@@ -163,10 +165,11 @@ void SelfSupervisedLoop::freeze_dictionary(const TextonDictionary& dictionary) {
 
 double SelfSupervisedLoop::frame_threshold(const SslFrame& frame) const {
   if (frame.height && frame.speed && *frame.height > params_.threshold.dh && frame.dt > 0) {
-    return roughness_threshold(*frame.speed, *frame.height, flow_config_.camera.fx,
-                               1.0 / frame.dt, params_.threshold);
+    return std::max(params_.min_threshold,
+                    roughness_threshold(*frame.speed, *frame.height, flow_config_.camera.fx,
+                                        1.0 / frame.dt, params_.threshold));
   }
-  return params_.fixed_threshold;
+  return std::max(params_.min_threshold, params_.fixed_threshold);
 }
 
 void SelfSupervisedLoop::texton_histogram(const ImageView& image, int x0, int y0, int width,
@@ -194,7 +197,7 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
   d.phase = phase_;
   d.threshold = frame_threshold(frame);
 
-  if (have_previous_) {
+  if (have_previous_ && (phase_ == SslPhase::learning || params_.flow_in_appearance)) {
     const FramePairFlow f = flow_.process(previous_grey_.view(), frame.grey, frame.dt,
                                           frame.gyro, static_cast<std::uint64_t>(frame.number));
     d.flow_valid = f.fit.valid;
