@@ -134,10 +134,13 @@ class CpuFastStage final : public FastStage {
       for (int i = 0; i < pcount; ++i) {
         const int x = pxs[i];
         const std::uint8_t s = mid[x];
-        if (s > mid[x - 1] && s > mid[x + 1] && s > above[x - 1] && s > above[x] &&
-            s > above[x + 1] && s > below[x - 1] && s > below[x] && s > below[x + 1]) {
-          corners_[n++] = Corner{x, py, s};
-        }
+        // Branch-free: survival is data-dependent and mispredicts often, so the candidate is
+        // always written and kept only by advancing n (corners_ has room for every pixel).
+        const bool keep = (s > mid[x - 1]) & (s > mid[x + 1]) & (s > above[x - 1]) &
+                          (s > above[x]) & (s > above[x + 1]) & (s > below[x - 1]) &
+                          (s > below[x]) & (s > below[x + 1]);
+        corners_[n] = Corner{x, py, s};
+        n += keep ? 1 : 0;
       }
     }
     return {corners_.data(), n};

@@ -9,9 +9,10 @@
 // 16 cyclic 9-arcs of the arc's minimum, both polarities, via a sliding minimum (van Herk).
 // "Corner" is M > t and the score is M - 1: the strict segment test and cv::FAST's score in one
 // pass. A block first checks the compass pixels (0, 4, 8, 12 and 2, 6, 10, 14): every 9-arc holds
-// two adjacent ones of each set, so a block where no lane has such pairs above t is skipped. The
-// lane mask becomes a 16-bit integer by weighting lanes with powers of two and pairwise adds (NEON
-// has no movemask). Tails: widths that are not a multiple of 16 finish with one overlapping block
+// two adjacent ones of each set, so a block where no lane has such pairs above t is skipped
+// (then, per polarity still possible, the same for 1, 5, 9, 13 and 3, 7, 11, 15). The lane mask
+// becomes a 16-bit integer by weighting lanes with powers of two and pairwise adds (NEON has no
+// movemask). Tails: widths that are not a multiple of 16 finish with one overlapping block
 // ending at the last pixel (lanes already done are masked off); rows shorter than 16 pixels use the
 // scalar kernel. All loads stay inside columns x-3..x+3 of tested pixels, so never leave the image.
 #include <arm_neon.h>
@@ -62,44 +63,50 @@ unsigned to_bits(uint8x16_t mask) {
          (static_cast<unsigned>(vget_lane_u8(s, 1)) << 8);
 }
 
+// Per lane, max over the adjacent pairs (s, s+4), (s+4, s+8), (s+8, s+12), (s+12, s) of the
+// pair's minimum: every 9-arc holds one such pair of each residue class s mod 4, so the arc's
+// minimum (and M) is at most this, for every s.
+[[gnu::always_inline]] inline uint8x16_t pair_bound(const uint8x16_t* x, int s) {
+  const uint8x16_t x0 = x[s], x1 = x[s + 4], x2 = x[s + 8], x3 = x[s + 12];
+  return vmaxq_u8(vmaxq_u8(vminq_u8(x0, x1), vminq_u8(x1, x2)),
+                  vmaxq_u8(vminq_u8(x2, x3), vminq_u8(x3, x0)));
+}
+
+[[gnu::always_inline]] inline bool any_above(uint8x16_t v, uint8x16_t t) {
+  return any_lane(vcgtq_u8(v, t));
+}
+
 // Bit j set when pixel p + j is a corner; its score goes to score[j].
 [[gnu::always_inline]] inline unsigned block(const std::uint8_t* p, const std::ptrdiff_t* o,
                                              uint8x16_t t, std::uint8_t* score) {
   const uint8x16_t c = vld1q_u8(p);
-  // Pre-test: every 9-arc holds two adjacent pixels of {0, 4, 8, 12} and two adjacent ones of
-  // {2, 6, 10, 14}, all of its polarity. Per lane and polarity, the largest minimum over such
-  // adjacent pairs, and the smaller of the two sets: a lane can be a corner of that polarity
-  // only if it is above t.
-  uint8x16_t pre_b, pre_d;
-  for (int s = 0; s < 4; s += 2) {
-    const uint8x16_t v0 = vld1q_u8(p + o[s]), v1 = vld1q_u8(p + o[s + 4]);
-    const uint8x16_t v2 = vld1q_u8(p + o[s + 8]), v3 = vld1q_u8(p + o[s + 12]);
-    const uint8x16_t b0 = vqsubq_u8(v0, c), b1 = vqsubq_u8(v1, c), b2 = vqsubq_u8(v2, c),
-                     b3 = vqsubq_u8(v3, c);
-    const uint8x16_t d0 = vqsubq_u8(c, v0), d1 = vqsubq_u8(c, v1), d2 = vqsubq_u8(c, v2),
-                     d3 = vqsubq_u8(c, v3);
-    const uint8x16_t pb = vmaxq_u8(vmaxq_u8(vminq_u8(b0, b1), vminq_u8(b1, b2)),
-                                   vmaxq_u8(vminq_u8(b2, b3), vminq_u8(b3, b0)));
-    const uint8x16_t pd = vmaxq_u8(vmaxq_u8(vminq_u8(d0, d1), vminq_u8(d1, d2)),
-                                   vmaxq_u8(vminq_u8(d2, d3), vminq_u8(d3, d0)));
-    pre_b = s == 0 ? pb : vminq_u8(pre_b, pb);
-    pre_d = s == 0 ? pd : vminq_u8(pre_d, pd);
+  // Stage 1: residue classes 0 (the compass pixels 0, 4, 8, 12) and 2 (2, 6, 10, 14), both
+  // polarities. A lane can be a corner of a polarity only if both bounds are above t.
+  uint8x16_t b[kN], d[kN];
+  for (int k = 0; k < kN; k += 2) {
+    const uint8x16_t v = vld1q_u8(p + o[k]);
+    b[k] = vqsubq_u8(v, c);
+    d[k] = vqsubq_u8(c, v);
   }
-  const auto any_above = [](uint8x16_t v, uint8x16_t t) { return any_lane(vcgtq_u8(v, t)); };
+  uint8x16_t pre_b = vminq_u8(pair_bound(b, 0), pair_bound(b, 2));
+  uint8x16_t pre_d = vminq_u8(pair_bound(d, 0), pair_bound(d, 2));
   const bool need_bright = any_above(pre_b, t);
   const bool need_dark = any_above(pre_d, t);
   if (!need_bright && !need_dark) return 0;
-  // A pixel is never a corner of both polarities (9 + 9 > 16), so a polarity no lane can have
-  // adds nothing to the score of a corner of the other one and is skipped.
-  uint8x16_t x[kN];
+  // Stage 2, only for the polarities still possible: classes 1 and 3 as well, which rejects
+  // many more blocks for 8 more loads; the differences are kept for the full test. A pixel is
+  // never a corner of both polarities (9 + 9 > 16), so a polarity no lane can have adds nothing
+  // to the score of a corner of the other one and is skipped.
   uint8x16_t m = vdupq_n_u8(0);
   if (need_bright) {
-    for (int k = 0; k < kN; ++k) x[k] = vqsubq_u8(vld1q_u8(p + o[k]), c);
-    m = best_arc_min(x);
+    for (int k = 1; k < kN; k += 2) b[k] = vqsubq_u8(vld1q_u8(p + o[k]), c);
+    pre_b = vminq_u8(pre_b, vminq_u8(pair_bound(b, 1), pair_bound(b, 3)));
+    if (any_above(pre_b, t)) m = best_arc_min(b);
   }
   if (need_dark) {
-    for (int k = 0; k < kN; ++k) x[k] = vqsubq_u8(c, vld1q_u8(p + o[k]));
-    m = vmaxq_u8(m, best_arc_min(x));
+    for (int k = 1; k < kN; k += 2) d[k] = vqsubq_u8(c, vld1q_u8(p + o[k]));
+    pre_d = vminq_u8(pre_d, vminq_u8(pair_bound(d, 1), pair_bound(d, 3)));
+    if (any_above(pre_d, t)) m = vmaxq_u8(m, best_arc_min(d));
   }
   const uint8x16_t corner = vcgtq_u8(m, t);
   if (!any_lane(corner)) return 0;

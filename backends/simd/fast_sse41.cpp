@@ -8,7 +8,8 @@
 // a sliding minimum (van Herk). Then "corner" is M > t and the score is M - 1,
 // which is exactly the segment test (strict comparisons) and cv::FAST's score in one pass.
 // A block first checks the compass pixels (0, 4, 8, 12 and 2, 6, 10, 14): every 9-arc holds two
-// adjacent ones of each set, so a block where no lane has such pairs above t is skipped.
+// adjacent ones of each set, so a block where no lane has such pairs above t is skipped; then,
+// per polarity still possible, the same for 1, 5, 9, 13 and 3, 7, 11, 15.
 // Tails: widths that are not a multiple of 16 finish with one overlapping block ending at the
 // last pixel (lanes already done are masked off); rows shorter than 16 pixels use the scalar
 // kernel. All loads stay inside columns x-3..x+3 of tested pixels, so never leave the image.
@@ -49,47 +50,51 @@ Vec load(const std::uint8_t* p) { return _mm_loadu_si128(reinterpret_cast<const 
   return best;
 }
 
+// Per lane, max over the adjacent pairs (s, s+4), (s+4, s+8), (s+8, s+12), (s+12, s) of the
+// pair's minimum: every 9-arc holds one such pair of each residue class s mod 4, so the arc's
+// minimum (and M) is at most this, for every s.
+[[gnu::always_inline]] inline Vec pair_bound(const Vec* x, int s) {
+  const Vec x0 = x[s], x1 = x[s + 4], x2 = x[s + 8], x3 = x[s + 12];
+  return _mm_max_epu8(_mm_max_epu8(_mm_min_epu8(x0, x1), _mm_min_epu8(x1, x2)),
+                      _mm_max_epu8(_mm_min_epu8(x2, x3), _mm_min_epu8(x3, x0)));
+}
+
+[[gnu::always_inline]] inline bool any_above(Vec v, Vec t) {
+  const Vec a = _mm_subs_epu8(v, t);
+  return !_mm_testz_si128(a, a);
+}
+
 // Bit j set when pixel p + j is a corner; its score goes to score[j].
-[[gnu::always_inline]] inline unsigned block(const std::uint8_t* p, const std::ptrdiff_t* o, Vec t,
-                                             std::uint8_t* score) {
+[[gnu::always_inline]] inline unsigned block(const std::uint8_t* p, const std::ptrdiff_t* o,
+                                             Vec t, std::uint8_t* score) {
   const Vec c = load(p);
-  // Pre-test: every 9-arc holds two adjacent pixels of {0, 4, 8, 12} and two adjacent ones of
-  // {2, 6, 10, 14}, all of its polarity. Per lane and polarity, the largest minimum over such
-  // adjacent pairs, and the smaller of the two sets: a lane can be a corner of that polarity
-  // only if it is above t.
-  Vec pre_b, pre_d;
-  for (int s = 0; s < 4; s += 2) {
-    const Vec v0 = load(p + o[s]), v1 = load(p + o[s + 4]);
-    const Vec v2 = load(p + o[s + 8]), v3 = load(p + o[s + 12]);
-    const Vec b0 = _mm_subs_epu8(v0, c), b1 = _mm_subs_epu8(v1, c), b2 = _mm_subs_epu8(v2, c),
-              b3 = _mm_subs_epu8(v3, c);
-    const Vec d0 = _mm_subs_epu8(c, v0), d1 = _mm_subs_epu8(c, v1), d2 = _mm_subs_epu8(c, v2),
-              d3 = _mm_subs_epu8(c, v3);
-    const Vec pb = _mm_max_epu8(_mm_max_epu8(_mm_min_epu8(b0, b1), _mm_min_epu8(b1, b2)),
-                                _mm_max_epu8(_mm_min_epu8(b2, b3), _mm_min_epu8(b3, b0)));
-    const Vec pd = _mm_max_epu8(_mm_max_epu8(_mm_min_epu8(d0, d1), _mm_min_epu8(d1, d2)),
-                                _mm_max_epu8(_mm_min_epu8(d2, d3), _mm_min_epu8(d3, d0)));
-    pre_b = s == 0 ? pb : _mm_min_epu8(pre_b, pb);
-    pre_d = s == 0 ? pd : _mm_min_epu8(pre_d, pd);
+  // Stage 1: residue classes 0 (the compass pixels 0, 4, 8, 12) and 2 (2, 6, 10, 14), both
+  // polarities. A lane can be a corner of a polarity only if both bounds are above t.
+  Vec b[kN], d[kN];
+  for (int k = 0; k < kN; k += 2) {
+    const Vec v = load(p + o[k]);
+    b[k] = _mm_subs_epu8(v, c);
+    d[k] = _mm_subs_epu8(c, v);
   }
-  const auto any_above = [](Vec v, Vec t) {
-    const Vec a = _mm_subs_epu8(v, t);
-    return !_mm_testz_si128(a, a);
-  };
+  Vec pre_b = _mm_min_epu8(pair_bound(b, 0), pair_bound(b, 2));
+  Vec pre_d = _mm_min_epu8(pair_bound(d, 0), pair_bound(d, 2));
   const bool need_bright = any_above(pre_b, t);
   const bool need_dark = any_above(pre_d, t);
   if (!need_bright && !need_dark) return 0;
-  // A pixel is never a corner of both polarities (9 + 9 > 16), so a polarity no lane can have
-  // adds nothing to the score of a corner of the other one and is skipped.
-  Vec x[kN];
+  // Stage 2, only for the polarities still possible: classes 1 and 3 as well, which rejects
+  // many more blocks for 8 more loads; the differences are kept for the full test. A pixel is
+  // never a corner of both polarities (9 + 9 > 16), so a polarity no lane can have adds nothing
+  // to the score of a corner of the other one and is skipped.
   Vec m = _mm_setzero_si128();
   if (need_bright) {
-    for (int k = 0; k < kN; ++k) x[k] = _mm_subs_epu8(load(p + o[k]), c);
-    m = best_arc_min(x);
+    for (int k = 1; k < kN; k += 2) b[k] = _mm_subs_epu8(load(p + o[k]), c);
+    pre_b = _mm_min_epu8(pre_b, _mm_min_epu8(pair_bound(b, 1), pair_bound(b, 3)));
+    if (any_above(pre_b, t)) m = best_arc_min(b);
   }
   if (need_dark) {
-    for (int k = 0; k < kN; ++k) x[k] = _mm_subs_epu8(c, load(p + o[k]));
-    m = _mm_max_epu8(m, best_arc_min(x));
+    for (int k = 1; k < kN; k += 2) d[k] = _mm_subs_epu8(c, load(p + o[k]));
+    pre_d = _mm_min_epu8(pre_d, _mm_min_epu8(pair_bound(d, 1), pair_bound(d, 3)));
+    if (any_above(pre_d, t)) m = _mm_max_epu8(m, best_arc_min(d));
   }
   const Vec not_corner = _mm_cmpeq_epi8(_mm_subs_epu8(m, t), _mm_setzero_si128());
   const unsigned mask = ~static_cast<unsigned>(_mm_movemask_epi8(not_corner)) & 0xFFFFu;
