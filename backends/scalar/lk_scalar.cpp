@@ -86,36 +86,56 @@ struct Patch {
   std::ptrdiff_t stride;
 };
 
+// Bilinear weights as int16 (all <= 2^14), so that every product below is an int16 x int16 ->
+// int32 widening multiply, which compilers vectorise well on every SIMD ISA (SSE2 pmullw/pmulhw,
+// NEON vmull); the integer results are exactly those of the int arithmetic.
+struct Weights16 {
+  std::int16_t w00, w01, w10, w11;
+};
+
+Weights16 narrow(Weights w) {
+  return {static_cast<std::int16_t>(w.w00), static_cast<std::int16_t>(w.w01),
+          static_cast<std::int16_t>(w.w10), static_cast<std::int16_t>(w.w11)};
+}
+
 // One row of the template: bilinear value (x32) and gradients at the window's sub-pixel offset.
 // Separate function with restrict-qualified pointers, so that the compiler may vectorise it.
 void template_row(const std::uint8_t* __restrict s0, const std::uint8_t* __restrict s1,
                   const std::int16_t* __restrict gx0, const std::int16_t* __restrict gx1,
                   const std::int16_t* __restrict gy0, const std::int16_t* __restrict gy1,
                   std::int16_t* __restrict iv, std::int16_t* __restrict dx,
-                  std::int16_t* __restrict dy, int n, Weights w) {
+                  std::int16_t* __restrict dy, int n, Weights16 w) {
+  const std::int16_t w00 = w.w00, w01 = w.w01, w10 = w.w10, w11 = w.w11;
   for (int x = 0; x < n; ++x) {
-    iv[x] = static_cast<std::int16_t>((s0[x] * w.w00 + s0[x + 1] * w.w01 + s1[x] * w.w10 +
-                                       s1[x + 1] * w.w11 + (1 << (kWeightBits - 6))) >>
+    const std::int16_t a = s0[x], b = s0[x + 1], c = s1[x], d = s1[x + 1];
+    iv[x] = static_cast<std::int16_t>((a * w00 + b * w01 + c * w10 + d * w11 +
+                                       (1 << (kWeightBits - 6))) >>
                                       (kWeightBits - 5));
-    dx[x] = static_cast<std::int16_t>((gx0[x] * w.w00 + gx0[x + 1] * w.w01 + gx1[x] * w.w10 +
-                                       gx1[x + 1] * w.w11 + (1 << (kWeightBits - 1))) >>
+  }
+  for (int x = 0; x < n; ++x)
+    dx[x] = static_cast<std::int16_t>((gx0[x] * w00 + gx0[x + 1] * w01 + gx1[x] * w10 +
+                                       gx1[x + 1] * w11 + (1 << (kWeightBits - 1))) >>
                                       kWeightBits);
-    dy[x] = static_cast<std::int16_t>((gy0[x] * w.w00 + gy0[x + 1] * w.w01 + gy1[x] * w.w10 +
-                                       gy1[x + 1] * w.w11 + (1 << (kWeightBits - 1))) >>
+  for (int x = 0; x < n; ++x)
+    dy[x] = static_cast<std::int16_t>((gy0[x] * w00 + gy0[x + 1] * w01 + gy1[x] * w10 +
+                                       gy1[x + 1] * w11 + (1 << (kWeightBits - 1))) >>
                                       kWeightBits);
+}
+
+// One row of (next image, bilinear, x32) minus the template; |d| <= 255 * 32, so int16.
+void diff_row(const std::uint8_t* __restrict s0, const std::uint8_t* __restrict s1,
+              const std::int16_t* __restrict iv, std::int16_t* __restrict d, int n, Weights16 w) {
+  const std::int16_t w00 = w.w00, w01 = w.w01, w10 = w.w10, w11 = w.w11;
+  for (int x = 0; x < n; ++x) {
+    const std::int16_t a = s0[x], b = s0[x + 1], c = s1[x], e = s1[x + 1];
+    d[x] = static_cast<std::int16_t>(
+        ((a * w00 + b * w01 + c * w10 + e * w11 + (1 << (kWeightBits - 6))) >> (kWeightBits - 5)) -
+        iv[x]);
   }
 }
 
-// One row of (next image, bilinear, x32) minus the template.
-void diff_row(const std::uint8_t* __restrict s0, const std::uint8_t* __restrict s1,
-              const std::int16_t* __restrict iv, std::int32_t* __restrict d, int n, Weights w) {
-  for (int x = 0; x < n; ++x)
-    d[x] = ((s0[x] * w.w00 + s0[x + 1] * w.w01 + s1[x] * w.w10 + s1[x + 1] * w.w11 +
-             (1 << (kWeightBits - 6))) >> (kWeightBits - 5)) - iv[x];
-}
-
 // Adds the mismatch products of one row to OpenCV-ordered float lanes (see mismatch_sums).
-void mismatch_row(const std::int32_t* __restrict d, const std::int16_t* __restrict dx,
+void mismatch_row(const std::int16_t* __restrict d, const std::int16_t* __restrict dx,
                   const std::int16_t* __restrict dy, int n, float* __restrict px,
                   float* __restrict py, float& tx, float& ty) {
   const int n8 = n & ~7;
@@ -303,7 +323,7 @@ class ScalarLkStage final : public LkStage {
     for (int y = 0; y < win; ++y) {
       const std::int16_t* dx = ix_win_.data() + static_cast<std::size_t>(y) * win;
       const std::int16_t* dy = iy_win_.data() + static_cast<std::size_t>(y) * win;
-      const std::int32_t* d = diff_.data() + static_cast<std::size_t>(y) * win;
+      const std::int16_t* d = diff_.data() + static_cast<std::size_t>(y) * win;
       mismatch_row(d, dx, dy, win, px, py, tx, ty);
     }
     // OpenCV's lanes: qb0 holds pairs 0 and 1, qb1 pairs 2 and 3; it adds qb0 + qb1 first.
@@ -353,7 +373,7 @@ class ScalarLkStage final : public LkStage {
         std::int16_t* iv = i_win_.data() + static_cast<std::size_t>(y) * win;
         std::int16_t* dx = ix_win_.data() + static_cast<std::size_t>(y) * win;
         std::int16_t* dy = iy_win_.data() + static_cast<std::size_t>(y) * win;
-        template_row(s0, s1, gx0, gx1, gy0, gy1, iv, dx, dy, win, w);
+        template_row(s0, s1, gx0, gx1, gy0, gy1, iv, dx, dy, win, narrow(w));
       }
       const Sums a = gradient_sums();
       const float A11 = a.s11 * kSumScale;
@@ -385,7 +405,7 @@ class ScalarLkStage final : public LkStage {
           const std::uint8_t* s0 = jp.data + static_cast<std::ptrdiff_t>(y) * jp.stride;
           const std::uint8_t* s1 = s0 + jp.stride;
           diff_row(s0, s1, i_win_.data() + static_cast<std::size_t>(y) * win,
-                   diff_.data() + static_cast<std::size_t>(y) * win, win, w);
+                   diff_.data() + static_cast<std::size_t>(y) * win, win, narrow(w));
         }
         const Mismatch m = mismatch_sums();
         const float B1 = m.b1 * kSumScale;
@@ -428,7 +448,7 @@ class ScalarLkStage final : public LkStage {
   std::vector<std::int16_t> v_smooth_, v_diff_;  // one row of the separable Scharr filter
   std::vector<std::int16_t> grad_x_, grad_y_;    // (win+1)^2 Scharr derivatives
   std::vector<std::int16_t> i_win_, ix_win_, iy_win_;  // win^2 template: value x32, gradients
-  std::vector<std::int32_t> diff_;                    // win^2 next minus template, x32
+  std::vector<std::int16_t> diff_;                    // win^2 next minus template, x32
 };
 
 }  // namespace
