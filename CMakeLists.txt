@@ -66,6 +66,7 @@ add_library(landsight_core STATIC
   src/pipeline/flow_geometry.cpp
   src/pipeline/flow_pipeline.cpp
   src/pipeline/landing.cpp
+  src/pipeline/ssl_loop.cpp
   src/learn/regression.cpp
   src/learn/naive_bayes.cpp
   src/learn/metrics.cpp
@@ -97,7 +98,6 @@ if(LANDSIGHT_HAVE_OPENCV)
     src/io/image_io.cpp
     src/io/sequence.cpp
     src/io/flight_log.cpp
-    src/io/atomic_file.cpp
     src/io/preset_file.cpp
     src/io/sample_sequence.cpp
     src/io/raw_frame.cpp
@@ -117,8 +117,16 @@ if(LANDSIGHT_HAVE_OPENCV)
     src/cli/cmd_track.cpp
     src/cli/cmd_flow.cpp
     src/cli/cmd_sample.cpp
+    src/cli/appearance_common.cpp
+    src/cli/ssl_driver.cpp
+    src/cli/cmd_train.cpp
+    src/cli/cmd_predict.cpp
+    src/cli/cmd_segment.cpp
+    src/cli/cmd_run.cpp
+    src/cli/cmd_model.cpp
   )
-  target_link_libraries(landsight PRIVATE landsight_io CLI11::CLI11)
+  find_package(nlohmann_json 3 REQUIRED)
+  target_link_libraries(landsight PRIVATE landsight_io CLI11::CLI11 nlohmann_json::nlohmann_json)
   landsight_set_warnings(landsight)
 endif()
 

@@ -28,6 +28,7 @@ add_executable(landsight_core_tests
   test_dictionary_learning.cpp
   test_model_file.cpp
   test_paparazzi_format.cpp
+  test_ssl_loop.cpp
 )
 target_link_libraries(landsight_core_tests PRIVATE landsight_test_support GTest::gtest_main)
 target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
@@ -48,16 +49,17 @@ if(LANDSIGHT_HAVE_OPENCV)
     test_fast_opencv.cpp
     test_lk_opencv.cpp
     test_flow_ris.cpp
+    test_ssl_ris.cpp
   )
   target_link_libraries(landsight_reference_tests PRIVATE landsight_test_support landsight_io
                         GTest::gtest_main)
   landsight_set_warnings(landsight_reference_tests)
   gtest_discover_tests(landsight_reference_tests DISCOVERY_TIMEOUT 120)
 
-  add_executable(landsight_cli_tests test_cli.cpp test_io.cpp test_raw_frame.cpp
-                 test_segment_map.cpp)
+  add_executable(landsight_cli_tests test_cli.cpp test_cli_appearance.cpp test_io.cpp
+                 test_raw_frame.cpp test_segment_map.cpp)
   target_link_libraries(landsight_cli_tests PRIVATE landsight_test_support landsight_io
-                        GTest::gtest_main)
+                        nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(landsight_cli_tests PRIVATE
     LANDSIGHT_CLI="$<TARGET_FILE:landsight>")
   add_dependencies(landsight_cli_tests landsight)

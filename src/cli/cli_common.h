@@ -24,6 +24,11 @@ void add_corners_command(CLI::App& app, Action& action);
 void add_track_command(CLI::App& app, Action& action);
 void add_flow_command(CLI::App& app, Action& action);
 void add_sample_command(CLI::App& app, Action& action);
+void add_train_command(CLI::App& app, Action& action);
+void add_predict_command(CLI::App& app, Action& action);
+void add_segment_command(CLI::App& app, Action& action);
+void add_run_command(CLI::App& app, Action& action);
+void add_model_command(CLI::App& app, Action& action);
 
 struct PresetOptions {
   std::string preset = "paper";

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli/appearance_common.h"
 #include "cli/cli_common.h"
 #include "io/flight_log.h"
 #include "io/image_io.h"
@@ -27,6 +28,7 @@ struct FlowOptions {
   bool progress = false;
   bool dt_from_fps = false;
   PresetOptions preset;
+  RawInputOptions raw;
   CLI::Option* fps_opt = nullptr;
 };
 
@@ -66,7 +68,7 @@ int run_flow(const FlowOptions& o) {
   std::optional<io::FlightLog> log;
   if (!o.log.empty()) log = io::FlightLog::read(o.log);
 
-  io::Sequence seq = io::Sequence::open(o.input);
+  io::Sequence seq = io::Sequence::open(o.input, resolve_raw_input(o.raw));
   const std::optional<int> count = seq.frame_count();
   io::Frame prev, next;
   if (!seq.next(prev)) throw Error("sequence '" + o.input + "' has no frames");
@@ -137,7 +139,7 @@ void add_flow_command(CLI::App& app, Action& action) {
       "(eps = eps_u + eps_v); div = V_z/h in 1/s (positive when descending); valid 0 when the "
       "fit failed (then all numbers are 0). The frame interval comes from the log's times when "
       "both frames have a row, else 1/fps; gyro rates from the log de-rotate the flow.");
-  cmd->add_option("INPUT", o->input, "Folder of frames (png, jpg, jpeg, bmp, pgm, ppm, tif, tiff) or a video file")
+  cmd->add_option("INPUT", o->input, "Folder of frames (png, jpg, jpeg, bmp, pgm, ppm, tif, tiff, or raw *.uyvy with --size) or a video file")
       ->required();
   cmd->add_option("--log", o->log,
                   "Flight log CSV with a header: time (s), gyro_x/y/z (rad/s, camera axes), height (m), "
@@ -157,6 +159,7 @@ void add_flow_command(CLI::App& app, Action& action) {
                 "times jitter more than the camera's clock)");
   cmd->add_flag("--progress", o->progress,
                 "Show 'frame i/N' on stderr even when stderr is not a terminal");
+  add_raw_input_options(*cmd, o->raw);
   add_preset_options(*cmd, o->preset);
   add_output_option(*cmd, o->output);
   cmd->callback([o, &action] { action = [o] { return run_flow(*o); }; });

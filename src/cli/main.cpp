@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
     cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
     CLI::App app{
         "landsight: optical-flow surface roughness for drone landing (FAST corners, pyramidal "
-        "Lucas-Kanade, RANSAC flow-field fit).\nRun 'landsight COMMAND --help' for a command's "
+        "Lucas-Kanade, RANSAC flow-field fit) and the self-supervised appearance model learned "
+        "from it (textons, regression, Naive Bayes, segmentation, landing).\nRun 'landsight COMMAND --help' for a command's "
         "options.",
         "landsight"};
     app.require_subcommand(1, 1);
@@ -50,6 +51,11 @@ int main(int argc, char** argv) {
     cli::add_track_command(app, action);
     cli::add_flow_command(app, action);
     cli::add_sample_command(app, action);
+    cli::add_train_command(app, action);
+    cli::add_predict_command(app, action);
+    cli::add_segment_command(app, action);
+    cli::add_run_command(app, action);
+    cli::add_model_command(app, action);
     // CLI11 reports an unknown command as "A subcommand is required"; name it instead.
     if (argc > 1 && argv[1][0] != '-') {
       bool known = false;

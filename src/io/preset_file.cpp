@@ -49,6 +49,23 @@ int to_int(const Value& v, const std::string& key) {
   return static_cast<int>(i);
 }
 
+// Seeds are uint64 in the structs, but TOML integers are signed: negative ones are refused
+// rather than wrapped.
+std::uint64_t to_seed(const Value& v, const std::string& key) {
+  const auto i = std::get<std::int64_t>(v);
+  if (i < 0) throw Error(key + " = " + std::to_string(i) + " is out of range (must be >= 0)");
+  return static_cast<std::uint64_t>(i);
+}
+
+// The loop's checks (SslParams::validate names the field without its section).
+void validate_ssl(const SslParams& s) {
+  try {
+    s.validate();
+  } catch (const Error& e) {
+    throw Error(std::string("[ssl]: ") + e.what());
+  }
+}
+
 const std::vector<Param>& params() {
   static const std::vector<Param> table = {
       {"", "name", Kind::text, [](Preset& p, const Value& v) { p.name = std::get<std::string>(v); }},
@@ -84,6 +101,70 @@ const std::vector<Param>& params() {
       {"camera", "cy", Kind::real, [](Preset& p, const Value& v) { p.camera.cy = std::get<double>(v); }},
       {"camera", "fps", Kind::real, [](Preset& p, const Value& v) { p.fps = std::get<double>(v); }},
       {"threshold", "dh", Kind::real, [](Preset& p, const Value& v) { p.threshold.dh = std::get<double>(v); }},
+      // [ssl]: SslParams, with the nested dictionary / regression / Naive Bayes fields flat.
+      {"ssl", "texton_patches", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.texton_patches = to_int(v, "ssl.texton_patches"); }},
+      {"ssl", "dictionary_frames", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.dictionary_frames = to_int(v, "ssl.dictionary_frames"); }},
+      {"ssl", "min_samples", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.min_samples = to_int(v, "ssl.min_samples"); }},
+      {"ssl", "retrain_interval", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.retrain_interval = to_int(v, "ssl.retrain_interval"); }},
+      {"ssl", "holdout_fraction", Kind::real,
+       [](Preset& p, const Value& v) { p.ssl.holdout_fraction = std::get<double>(v); }},
+      {"ssl", "max_nrmse", Kind::real, [](Preset& p, const Value& v) { p.ssl.max_nrmse = std::get<double>(v); }},
+      {"ssl", "max_entropy", Kind::real, [](Preset& p, const Value& v) { p.ssl.max_entropy = std::get<double>(v); }},
+      {"ssl", "entropy_frames", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.entropy_frames = to_int(v, "ssl.entropy_frames"); }},
+      {"ssl", "min_speed", Kind::real, [](Preset& p, const Value& v) { p.ssl.min_speed = std::get<double>(v); }},
+      {"ssl", "fixed_threshold", Kind::real,
+       [](Preset& p, const Value& v) { p.ssl.fixed_threshold = std::get<double>(v); }},
+      {"ssl", "min_threshold", Kind::real,
+       [](Preset& p, const Value& v) { p.ssl.min_threshold = std::get<double>(v); }},
+      {"ssl", "flow_in_appearance", Kind::boolean,
+       [](Preset& p, const Value& v) { p.ssl.flow_in_appearance = std::get<bool>(v); }},
+      {"ssl", "grid_rows", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.grid_rows = to_int(v, "ssl.grid_rows"); }},
+      {"ssl", "grid_cols", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.grid_cols = to_int(v, "ssl.grid_cols"); }},
+      {"ssl", "seed", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.seed = to_seed(v, "ssl.seed"); }},
+      {"ssl", "format", Kind::text,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.format = parse_pixel_format(std::get<std::string>(v)); }},
+      {"ssl", "textons", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.textons = to_int(v, "ssl.textons"); }},
+      {"ssl", "patch_size", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.patch_size = to_int(v, "ssl.patch_size"); }},
+      {"ssl", "patches_per_image", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.patches_per_image = to_int(v, "ssl.patches_per_image"); }},
+      {"ssl", "patch_budget", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.patch_budget = std::get<std::int64_t>(v); }},
+      {"ssl", "schedule", Kind::text,
+       [](Preset& p, const Value& v) {
+         p.ssl.dictionary.schedule = parse_learning_rate_schedule(std::get<std::string>(v));
+       }},
+      {"ssl", "alpha", Kind::real, [](Preset& p, const Value& v) { p.ssl.dictionary.alpha = std::get<double>(v); }},
+      {"ssl", "half_life", Kind::real,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.half_life = std::get<double>(v); }},
+      {"ssl", "init", Kind::text,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.init = parse_dictionary_init(std::get<std::string>(v)); }},
+      {"ssl", "dictionary_seed", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.dictionary.seed = to_seed(v, "ssl.dictionary_seed"); }},
+      {"ssl", "ridge", Kind::real, [](Preset& p, const Value& v) { p.ssl.regression.ridge = std::get<double>(v); }},
+      {"ssl", "variance_floor_fraction", Kind::real,
+       [](Preset& p, const Value& v) { p.ssl.naive_bayes.variance_floor_fraction = std::get<double>(v); }},
+      {"ssl", "min_variance", Kind::real,
+       [](Preset& p, const Value& v) { p.ssl.naive_bayes.min_variance = std::get<double>(v); }},
+      {"segment", "window", Kind::integer,
+       [](Preset& p, const Value& v) { p.segment.window = to_int(v, "segment.window"); }},
+      {"segment", "stride", Kind::integer,
+       [](Preset& p, const Value& v) { p.segment.stride = to_int(v, "segment.stride"); }},
+      {"segment", "patches", Kind::integer,
+       [](Preset& p, const Value& v) { p.segment.patches = to_int(v, "segment.patches"); }},
+      {"segment", "mode", Kind::text,
+       [](Preset& p, const Value& v) { p.segment.mode = parse_segment_mode(std::get<std::string>(v)); }},
+      {"segment", "seed", Kind::integer,
+       [](Preset& p, const Value& v) { p.segment.seed = to_seed(v, "segment.seed"); }},
   };
   return table;
 }
@@ -204,11 +285,27 @@ void Preset::validate() const {
   fit.validate();
   camera.validate();
   threshold.validate();
+  validate_ssl(ssl_params());
+  try {
+    segment.validate();
+  } catch (const Error& e) {
+    throw Error(std::string("[segment]: ") + e.what());
+  }
+  if (segment.window < ssl.dictionary.patch_size) {
+    throw Error("segment.window = " + std::to_string(segment.window) +
+                " is invalid: must be >= ssl.patch_size (" + std::to_string(ssl.dictionary.patch_size) + ")");
+  }
   if (!(std::isfinite(fps) && fps > 0 && fps <= 100000)) {
     std::ostringstream msg;
     msg << "camera.fps = " << fps << " is invalid: must be > 0 frames/s";
     throw Error(msg.str());
   }
+}
+
+SslParams Preset::ssl_params() const {
+  SslParams s = ssl;
+  s.threshold = threshold;
+  return s;
 }
 
 std::vector<std::string> preset_names() {

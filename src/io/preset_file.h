@@ -11,6 +11,18 @@
 //   [fit]       model ("quadratic" | "linear"), hypotheses, inlier_threshold (px), max_points
 //   [camera]    fx, fy, cx, cy (px; negative cx/cy = image centre), fps (frames/s)
 //   [threshold] dh (m)
+//   [ssl]       the self-supervised loop (landsight/ssl_loop.h SslParams), flat keys:
+//               texton_patches (K per image and per grid cell), dictionary_frames, min_samples,
+//               retrain_interval, holdout_fraction, max_nrmse, max_entropy (bits),
+//               entropy_frames, min_speed (m/s), fixed_threshold (px/frame), min_threshold
+//               (px/frame), flow_in_appearance (bool), grid_rows,
+//               grid_cols, seed; dictionary learning: format ("grey" | "bgr" | "yuv" | "uyvy"),
+//               textons, patch_size (px), patches_per_image, patch_budget, schedule
+//               ("constant" | "decaying"), alpha, half_life (updates), init ("first_distinct" |
+//               "random_patches"), dictionary_seed; ridge (regression); variance_floor_fraction,
+//               min_variance (Naive Bayes)
+//   [segment]   window (px), stride (px), patches (per window, sampled mode), mode
+//               ("sampled" | "exact"), seed
 // An unknown section or key is an error naming it and the file (a typo must not silently keep
 // a default). A value of the wrong type is an error. After loading and after each set of
 // overrides the whole preset is validated.
@@ -25,6 +37,8 @@
 #include "landsight/fit.h"
 #include "landsight/flow_geometry.h"
 #include "landsight/lk.h"
+#include "landsight/segment.h"
+#include "landsight/ssl_loop.h"
 
 namespace landsight::io {
 
@@ -38,6 +52,12 @@ struct Preset {
   Intrinsics camera;
   double fps = 60.0;  // frames/s: the frame interval when no log gives times
   RoughnessThresholdParams threshold;
+  // The loop's parameters. ssl.threshold is not read from [ssl]: ssl_params() copies
+  // `threshold` above into it, so [threshold] stays the one place for dh.
+  SslParams ssl;
+  SegmentParams segment;
+  // `ssl` with threshold filled in from [threshold]: what SelfSupervisedLoop::configure takes.
+  SslParams ssl_params() const;
   // Validates every struct; throws Error naming the bad field.
   void validate() const;
 };

@@ -1,0 +1,247 @@
+// `landsight predict IMAGE --model MODEL`: appearance-based roughness of one still image (the
+// hovering case: no motion needed), optionally per grid cell with the landing choice.
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <tuple>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/appearance_common.h"
+#include "cli/cli_common.h"
+#include "landsight/error.h"
+#include "landsight/landing.h"
+#include "landsight/model.h"
+#include "landsight/naive_bayes.h"
+
+namespace landsight::cli {
+namespace {
+
+struct PredictOptions {
+  std::string image, model, patches, grid;
+  bool json = false;
+  std::uint64_t seed = 1;
+  double threshold = 0, height = 0;
+  CLI::Option* threshold_opt = nullptr;
+  CLI::Option* height_opt = nullptr;
+  RawInputOptions raw;
+  PresetOptions preset;
+};
+
+struct Judgement {
+  std::vector<float> histogram;
+  double eps_hat = 0, entropy = 0;
+  std::size_t patches = 0;
+};
+
+Judgement judge(const Model& model, const ImageView& image, std::span<const PatchPosition> positions) {
+  Judgement j;
+  j.histogram = texton_histogram(image, model.dictionary, positions);
+  j.eps_hat = model.regression.predict(j.histogram);
+  if (model.naive_bayes) j.entropy = entropy(model.naive_bayes->posterior(j.histogram));
+  j.patches = positions.size();
+  return j;
+}
+
+// "all" -> nullopt (every position); a number >= 1 -> K.
+std::optional<int> parse_patches(const std::string& text, int model_k) {
+  if (text.empty()) return model_k;
+  if (text == "all") return std::nullopt;
+  std::size_t used = 0;
+  long k = 0;
+  try {
+    k = std::stol(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != text.size() || k < 1 || k > 100000000) {
+    throw Error("--patches '" + text + "' is invalid: a number of patches >= 1, or 'all'");
+  }
+  return static_cast<int>(k);
+}
+
+std::pair<int, int> parse_grid(const std::string& text) {
+  try {
+    const Shape s = io::parse_frame_size(text, "--grid");
+    return {s.width, s.height};  // "RxC": rows first
+  } catch (const Error&) {
+    throw Error("--grid '" + text + "' is invalid: expected ROWSxCOLS, e.g. 3x3");
+  }
+}
+
+std::vector<PatchPosition> draw_or_all(int x0, int y0, int w, int h, int p, std::optional<int> k,
+                                       std::uint64_t seed) {
+  if (!k) return positions_in(x0, y0, w, h, p);
+  std::vector<PatchPosition> out(static_cast<std::size_t>(*k));
+  draw_patch_positions(x0, y0, w, h, p, seed, out);
+  return out;
+}
+
+int run_predict(const PredictOptions& o) {
+  io::Preset preset = resolve_preset(o.preset);
+  preset.validate();
+  io::RawInput raw = resolve_raw_input(o.raw);
+  const Model model = load_model(o.model);
+  const io::Still still = io::read_still(o.image, model.params.format, raw);
+  const ImageView image = still.appearance.view();
+  const Shape shape{image.width, image.height};
+  const int p = model.dictionary.patch_size;
+  require_min_size(shape, p, "image '" + o.image + "'", "texton patch of the model");
+  const std::optional<int> k = parse_patches(o.patches, model.params.patches_per_image);
+
+  std::optional<double> threshold;
+  if (o.threshold_opt->count() > 0) {
+    if (!std::isfinite(o.threshold)) throw Error("--threshold must be finite");
+    threshold = o.threshold;
+  } else if (model.params.roughness_threshold) {
+    threshold = model.params.roughness_threshold;
+  }
+  if (o.height_opt->count() > 0 && !(std::isfinite(o.height) && o.height > 0)) {
+    throw Error("--height " + number_text(o.height) + " is invalid: must be > 0 m");
+  }
+
+  const Judgement whole = judge(model, image, draw_or_all(0, 0, shape.width, shape.height, p, k, o.seed));
+  auto obstacle_of = [&](double eps) -> std::optional<bool> {
+    if (!threshold) return std::nullopt;
+    return eps > *threshold;
+  };
+
+  struct Cell {
+    int row, col;
+    Judgement j;
+  };
+  std::vector<Cell> cells;
+  std::optional<GridChoice> choice;
+  int rows = 0, cols = 0;
+  if (!o.grid.empty()) {
+    std::tie(rows, cols) = parse_grid(o.grid);
+    const std::vector<CellRect> rects = grid_cells(shape.width, shape.height, rows, cols);
+    std::vector<double> values;
+    for (std::size_t i = 0; i < rects.size(); ++i) {
+      const CellRect& r = rects[i];
+      if (r.width < p || r.height < p) {
+        throw Error("--grid " + o.grid + ": cells of " + std::to_string(r.width) + "x" +
+                    std::to_string(r.height) + " px are smaller than the model's " +
+                    std::to_string(p) + "x" + std::to_string(p) + " px patch");
+      }
+      // Cell i draws from seed + 1 + i: independent of the whole image's draw (seed).
+      cells.push_back({static_cast<int>(i) / cols, static_cast<int>(i) % cols,
+                       judge(model, image, draw_or_all(r.x, r.y, r.width, r.height, p, k, o.seed + 1 + i))});
+      values.push_back(cells.back().j.eps_hat);
+    }
+    GridLandingParams lp;
+    lp.rows = rows;
+    lp.cols = cols;
+    // No threshold: every cell counts as safe, so the lowest one is still reported.
+    lp.threshold = threshold ? *threshold : std::numeric_limits<double>::infinity();
+    const Intrinsics camera = preset.camera.resolved(shape.width, shape.height);
+    choice = choose_landing_cell(values, lp, shape.width, shape.height, camera,
+                                 o.height_opt->count() > 0 ? o.height : 1.0);
+  }
+  const bool have_height = o.height_opt->count() > 0;
+
+  std::ostringstream out;
+  if (o.json) {
+    nlohmann::json j;
+    j["eps_hat"] = whole.eps_hat;
+    j["entropy"] = whole.entropy;
+    j["classifier"] = model.naive_bayes.has_value();
+    j["threshold"] = threshold ? nlohmann::json(*threshold) : nlohmann::json(nullptr);
+    j["obstacle"] = threshold ? nlohmann::json(whole.eps_hat > *threshold) : nlohmann::json(nullptr);
+    j["patches"] = whole.patches;
+    j["histogram"] = whole.histogram;
+    if (choice) {
+      nlohmann::json arr = nlohmann::json::array();
+      for (const Cell& c : cells) {
+        const auto ob = obstacle_of(c.j.eps_hat);
+        arr.push_back({{"row", c.row}, {"col", c.col}, {"eps_hat", c.j.eps_hat}, {"entropy", c.j.entropy},
+                       {"obstacle", ob ? nlohmann::json(*ob) : nlohmann::json(nullptr)}});
+      }
+      j["cells"] = arr;
+      nlohmann::json l = {{"row", choice->row},
+                          {"col", choice->col},
+                          {"index", choice->index},
+                          {"eps_hat", choice->value},
+                          {"safe", threshold ? nlohmann::json(!choice->no_safe_cell) : nlohmann::json(nullptr)},
+                          {"offset_x_px", choice->offset_x_px},
+                          {"offset_y_px", choice->offset_y_px}};
+      if (have_height) {
+        l["move_x_m"] = choice->move_x_m;
+        l["move_y_m"] = choice->move_y_m;
+      }
+      j["landing"] = l;
+    }
+    out << j.dump() << '\n';
+  } else {
+    out << "eps_hat " << fixed(whole.eps_hat, 6);
+    if (threshold) {
+      out << " (threshold " << number_text(*threshold) << ": " << (whole.eps_hat > *threshold ? "obstacle" : "safe") << ")\n";
+    } else {
+      out << " (no threshold in the model: give --threshold to judge obstacles)\n";
+    }
+    if (model.naive_bayes) {
+      out << "entropy " << fixed(whole.entropy, 4) << " bits\n";
+    } else {
+      out << "entropy 0 (no classifier)\n";
+    }
+    out << "patches " << whole.patches << (k ? " (random, seed " + std::to_string(o.seed) + ")" : std::string(" (every position)"))
+        << ", " << model.dictionary.textons << " textons\n";
+    if (choice) {
+      out << "grid " << rows << "x" << cols << " eps_hat:\n";
+      for (int r = 0; r < rows; ++r) {
+        out << " ";
+        for (int c = 0; c < cols; ++c) out << ' ' << fixed(cells[static_cast<std::size_t>(r * cols + c)].j.eps_hat, 4);
+        out << '\n';
+      }
+      out << "landing cell row " << choice->row << " col " << choice->col << " (eps_hat " << fixed(choice->value, 4) << ")";
+      if (threshold && choice->no_safe_cell) out << ": no safe cell";
+      if (have_height && !choice->no_safe_cell) {
+        out << ", move x " << fixed(choice->move_x_m, 3) << " m, y " << fixed(choice->move_y_m, 3) << " m";
+      }
+      out << '\n';
+    }
+  }
+  emit("", out.str());
+  return 0;
+}
+
+}  // namespace
+
+void add_predict_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<PredictOptions>();
+  CLI::App* cmd = app.add_subcommand("predict", "Roughness eps-hat of one still image from a model");
+  cmd->footer(
+      "Texton histogram of IMAGE (K random patches, or every patch position with --patches all), "
+      "eps_hat = intercept + sum w_k h_k, the Naive Bayes entropy (bits, 0 without a classifier) "
+      "and obstacle = eps_hat > threshold (--threshold, else the model's roughness threshold; a "
+      "model without one, e.g. an imported on-board model, reports obstacle as unknown / null). "
+      "With --grid RxC the same per cell (cell i draws from seed + 1 + i) and the landing cell: "
+      "the lowest eps_hat; with --height the move in m that brings the camera over it "
+      "(d = offset_px * height / f, f from the preset's camera). --json prints one object: "
+      "eps_hat, entropy, classifier, threshold, obstacle, patches, histogram, and with --grid "
+      "cells [{row, col, eps_hat, entropy, obstacle}] and landing {row, col, index, eps_hat, "
+      "safe, offset_x_px, offset_y_px, move_x_m, move_y_m}.");
+  cmd->add_option("IMAGE", o->image, "Image file, or a raw UYVY frame (*.uyvy or --pixel-format uyvy, with --size)")
+      ->required();
+  cmd->add_option("--model", o->model, "Model file (.lsm, from train or model import-paparazzi)")->required();
+  cmd->add_option("--patches", o->patches,
+                  "Patches per image (and per cell): a number >= 1, or 'all' (every position, "
+                  "stride 1: deterministic); default the model's K");
+  cmd->add_option("--grid", o->grid, "Also judge an ROWSxCOLS grid of cells and choose the landing cell, e.g. 3x3");
+  cmd->add_option("--seed", o->seed, "Seed of the random patch positions")->capture_default_str();
+  o->threshold_opt = cmd->add_option("--threshold", o->threshold,
+                                     "Obstacle threshold on eps_hat (the model's units, px per frame "
+                                     "for landsight models); default the model's");
+  o->height_opt = cmd->add_option("--height", o->height, "Height above the ground in m: adds the metric move to the landing cell");
+  cmd->add_flag("--json", o->json, "Print one JSON object instead of text");
+  add_raw_input_options(*cmd, o->raw);
+  add_preset_options(*cmd, o->preset);
+  cmd->callback([o, &action] { action = [o] { return run_predict(*o); }; });
+}
+
+}  // namespace landsight::cli
