@@ -11,3 +11,6 @@ build/landsight sample "$sample"
 build/landsight flow "$sample/frames" --log "$sample/log.csv" -o "$sample/flow.csv"
 echo "per-frame roughness and divergence: $sample/flow.csv" >&2
 head -n 6 "$sample/flow.csv"
+build/landsight run "$sample/frames" --log "$sample/log.csv" -o "$sample/run"
+echo "self-supervised loop, per-frame decisions: $sample/run/frames.csv" >&2
+head -n 6 "$sample/run/frames.csv"
