@@ -27,26 +27,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // A fresh folder per test, removed afterwards.
-class TempDir {
- public:
-  TempDir() {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    path_ = fs::temp_directory_path() /
-            ("landsight_io_" + std::string(info->test_suite_name()) + "_" + info->name() + "_" +
-             std::to_string(::getpid()));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-  fs::path operator/(const std::string& name) const { return path_ / name; }
-
- private:
-  fs::path path_;
-};
+using test::TempDir;
 
 std::string read_text(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -294,23 +275,23 @@ TEST(Preset, Overrides) {
 TEST(Preset, FileWithUnknownKeyOrBadValue) {
   TempDir dir;
   write_text(dir / "p.toml", "name = \"mine\"\n[fast]\nthreshold = 30\n[camera]\nfx = 300\n");
-  const io::Preset p = io::load_preset((dir / "p.toml").string());
+  const io::Preset p = io::load_preset((dir / "p.toml"));
   EXPECT_EQ(p.name, "mine");
   EXPECT_EQ(p.fast.threshold, 30);
   EXPECT_DOUBLE_EQ(p.camera.fx, 300.0);  // an integer for a real parameter
   EXPECT_EQ(p.lk.window, LkParams{}.window);  // missing keys keep the defaults
 
   write_text(dir / "typo.toml", "[fast]\nthreshhold = 30\n");
-  expect_error([&] { io::load_preset((dir / "typo.toml").string()); },
+  expect_error([&] { io::load_preset((dir / "typo.toml")); },
                {"typo.toml", "unknown key 'fast.threshhold'", "threshold"});
   write_text(dir / "section.toml", "[fasst]\nthreshold = 30\n");
-  expect_error([&] { io::load_preset((dir / "section.toml").string()); }, {"unknown section [fasst]"});
+  expect_error([&] { io::load_preset((dir / "section.toml")); }, {"unknown section [fasst]"});
   write_text(dir / "type.toml", "[fast]\nthreshold = \"high\"\n");
-  expect_error([&] { io::load_preset((dir / "type.toml").string()); }, {"fast.threshold", "integer"});
+  expect_error([&] { io::load_preset((dir / "type.toml")); }, {"fast.threshold", "integer"});
   write_text(dir / "range.toml", "[lk]\nlevels = 12\n");
-  expect_error([&] { io::load_preset((dir / "range.toml").string()); }, {"range.toml", "lk.levels"});
+  expect_error([&] { io::load_preset((dir / "range.toml")); }, {"range.toml", "lk.levels"});
   write_text(dir / "syntax.toml", "[fast\nthreshold = 30\n");
-  expect_error([&] { io::load_preset((dir / "syntax.toml").string()); }, {"syntax.toml", "line 1"});
+  expect_error([&] { io::load_preset((dir / "syntax.toml")); }, {"syntax.toml", "line 1"});
 }
 
 // --- image_io and sequence ------------------------------------------------------------------
@@ -425,10 +406,10 @@ TEST(SampleFlight, WritesFramesAndCanonicalLog) {
   for (int i = 0; i < 5; ++i) {
     char name[16];
     std::snprintf(name, sizeof name, "%05d.png", i);
-    const cv::Mat m = io::read_grey_image(dir / "out" / "frames" / name);
+    const cv::Mat m = io::read_grey_image(dir.path() / "out" / "frames" / name);
     EXPECT_EQ(m.cols, 64);
   }
-  const auto log = io::FlightLog::read(dir / "out" / "log.csv");
+  const auto log = io::FlightLog::read(dir.path() / "out" / "log.csv");
   ASSERT_EQ(log.entries().size(), 5u);
   EXPECT_EQ(log.match_mode(), io::LogMatch::by_frame);
   EXPECT_TRUE(log.has_gyro());

@@ -19,29 +19,14 @@
 #include "core/crc32.h"
 #include "landsight/error.h"
 #include "landsight/model.h"
+#include "test_support.h"
 
 namespace landsight {
 namespace {
 
 namespace fs = std::filesystem;
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device rd;
-    path_ = fs::temp_directory_path() /
-            ("landsight-model-test-" + std::to_string(rd()) + "-" + std::to_string(rd()));
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
+using test::TempDir;
 
 std::vector<std::string> entries(const fs::path& dir) {
   std::vector<std::string> names;

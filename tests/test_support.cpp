@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <random>
 #include <sstream>
 
 #include "core/rng.h"
@@ -87,6 +88,24 @@ bool skip_unless_available(Backend backend) {
     return true;
   }
   return true;
+}
+
+TempDir::TempDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = "landsight-test";
+  if (info != nullptr) name += std::string("-") + info->test_suite_name() + "-" + info->name();
+  for (char& c : name)
+    if (c == '/') c = '_';  // parameterised test names
+  std::random_device device;
+  name += "-" + std::to_string(device()) + std::to_string(device());
+  path_ = std::filesystem::temp_directory_path() / name;
+  std::filesystem::remove_all(path_);
+  std::filesystem::create_directories(path_);
+}
+
+TempDir::~TempDir() {
+  std::error_code ignored;
+  std::filesystem::remove_all(path_, ignored);
 }
 
 std::string shared_data(const std::string& relative) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,23 @@ bool skip_unless_available(Backend backend);
 // Path inside ../shared/data (LANDSIGHT_SHARED_DATA); empty when the folder is absent.
 std::string shared_data(const std::string& relative);
 // Usage:  auto dir = shared_data("ris-downward"); if (dir.empty()) GTEST_SKIP() << "...";
+
+// A fresh folder under the system's temporary directory, named after the running test (plus
+// the process id and a random token, so parallel test processes never share one), removed
+// with everything in it when the object goes out of scope.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  // The path of `name` inside the folder, as a string (ready for a command line).
+  std::string operator/(const std::string& name) const { return (path_ / name).string(); }
+
+ private:
+  std::filesystem::path path_;
+};
 
 // Name for parameterised tests: the backend's name.
 struct BackendName {
