@@ -22,6 +22,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "io/flight_log.h"
+#include "cli_runner.h"
 #include "test_support.h"
 
 namespace landsight {
@@ -30,48 +31,10 @@ namespace {
 namespace fs = std::filesystem;
 
 using test::TempDir;
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_text(const fs::path& p, const std::string& s) {
-  std::ofstream out(p, std::ios::binary);
-  out << s;
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct CliResult {
-  int code = -1;
-  std::string out;
-  std::string err;
-};
-
-// Runs the CLI with `args`, stdout and stderr captured in files of `dir`. `env` is prepended
-// (e.g. "LANDSIGHT_BACKEND=foo"); LANDSIGHT_BACKEND from the caller's environment is kept
-// otherwise, so CI can run these tests per backend.
-CliResult run_cli(const std::vector<std::string>& args, const TempDir& dir, const std::string& env = "") {
-  std::string cmd = env.empty() ? "" : env + " ";
-  cmd += quote(LANDSIGHT_CLI);
-  // append() rather than "literal" + std::string: GCC 12 warns falsely (-Wrestrict) on that.
-  for (const auto& a : args) cmd.append(1, ' ').append(quote(a));
-  const std::string out = dir / ".stdout", err = dir / ".stderr";
-  cmd.append(" >").append(quote(out)).append(" 2>").append(quote(err));
-  const int status = std::system(cmd.c_str());
-  CliResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_text(out);
-  r.err = read_text(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
+using test::CliResult;
+using test::read_text;
+using test::run_cli;
+using test::write_text;
 
 std::vector<std::vector<std::string>> parse_csv(const std::string& text, std::vector<std::string>* header) {
   std::vector<std::vector<std::string>> rows;

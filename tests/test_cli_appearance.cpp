@@ -21,6 +21,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "io/raw_frame.h"
+#include "cli_runner.h"
 #include "test_support.h"
 
 namespace landsight {
@@ -29,42 +30,10 @@ namespace {
 namespace fs = std::filesystem;
 
 using test::TempDir;
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_text(const fs::path& p, const std::string& s) {
-  std::ofstream out(p, std::ios::binary);
-  out << s;
-}
-
-std::string quote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
-}
-
-struct CliResult {
-  int code = -1;
-  std::string out, err;
-};
-
-CliResult run_cli(const std::vector<std::string>& args, const TempDir& dir) {
-  std::string cmd = quote(LANDSIGHT_CLI);
-  for (const auto& a : args) cmd.append(1, ' ').append(quote(a));
-  const std::string out = dir / ".stdout", err = dir / ".stderr";
-  cmd.append(" >").append(quote(out)).append(" 2>").append(quote(err));
-  const int status = std::system(cmd.c_str());
-  CliResult r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = read_text(out);
-  r.err = read_text(err);
-  fs::remove(out);
-  fs::remove(err);
-  return r;
-}
+using test::CliResult;
+using test::read_text;
+using test::run_cli;
+using test::write_text;
 
 // Exit 1, one line "landsight: error: ..." containing `needle`, `output` absent, no temporary.
 void expect_clean_failure(const CliResult& r, const std::string& needle, const TempDir& dir,

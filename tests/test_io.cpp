@@ -28,16 +28,8 @@ namespace fs = std::filesystem;
 
 // A fresh folder per test, removed afterwards.
 using test::TempDir;
-
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-void write_text(const fs::path& p, const std::string& s) {
-  std::ofstream out(p, std::ios::binary);
-  out << s;
-}
+using test::read_text;
+using test::write_text;
 
 int count_entries(const fs::path& dir) {
   int n = 0;

@@ -55,6 +55,10 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// Whole-file text helpers (binary mode).
+std::string read_text(const std::filesystem::path& path);
+void write_text(const std::filesystem::path& path, const std::string& text);
+
 // Name for parameterised tests: the backend's name.
 struct BackendName {
   std::string operator()(const ::testing::TestParamInfo<Backend>& info) const {
