@@ -16,9 +16,13 @@ def load(path):
     with open(path) as f:
         data = json.load(f)
     times, plain = {}, {}
+    # UseRealTime() (the OpenCL cases) appends "/real_time" to a benchmark's name.
+    def base(name):
+        return name[: -len("/real_time")] if name.endswith("/real_time") else name
     for b in data["benchmarks"]:
+        b = dict(b, run_name=base(b.get("run_name", b["name"])))
         if b.get("error_occurred"):
-            times[b.get("run_name", b["name"])] = None
+            times[b["run_name"]] = None
             continue
         unit = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}[b.get("time_unit", "ns")]
         ms = b["real_time"] * unit
@@ -35,7 +39,9 @@ def load(path):
 
 
 def fmt(ms):
-    return "n/a" if ms is None else (f"{ms:.3f}" if ms < 10 else f"{ms:.2f}")
+    if ms is None:
+        return "n/a"
+    return f"{ms:.2f}" if ms >= 10 else f"{ms:.3g}"
 
 
 def main():

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs landsight_bench on this board and writes results/<board>/bench.json (as produced by
-# Google Benchmark, 5 repetitions with median aggregates) and results/<board>/table.md (the
+# Google Benchmark, 7 repetitions with median aggregates) and results/<board>/table.md (the
 # paper-shaped per-stage table, generated from the JSON by scripts/bench-table.py).
 # Usage: scripts/run-bench.sh BOARD [extra benchmark flags...]
 set -euo pipefail
@@ -12,7 +12,7 @@ mkdir -p "$out"
 cmake --preset default >/dev/null
 cmake --build --preset default --target landsight_bench
 LANDSIGHT_BOARD="$board" build/bench/landsight_bench \
-  --benchmark_repetitions=5 --benchmark_min_time=0.2 \
+  --benchmark_repetitions=7 --benchmark_min_time=0.5 \
   --benchmark_out="$out/bench.json.tmp" --benchmark_out_format=json "$@"
 mv "$out/bench.json.tmp" "$out/bench.json"
 python3 scripts/bench-table.py "$out/bench.json" > "$out/table.md.tmp"
