@@ -98,8 +98,17 @@ void Pyramid::build(const GreyView& base) {
     pyr_down(views_[static_cast<std::size_t>(i) - 1], origin, v.stride, tmp_.data());
     if (b == 0) continue;
     // Left and right margins of the interior rows, then whole padded rows above and below.
+    // When the margin is narrower than the level, reflect-101 is a single mirror: x -> -x on the
+    // left, w + k -> w - 2 - k on the right, without the general index loop.
+    const bool single = b < v.width;
     for (int y = 0; y < v.height; ++y) {
       std::uint8_t* row = origin + static_cast<std::ptrdiff_t>(y) * v.stride;
+      if (single) {
+        for (int x = 1; x <= b; ++x) row[-x] = row[x];
+        std::uint8_t* right = row + v.width;
+        for (int k = 0; k < b; ++k) right[k] = row[v.width - 2 - k];
+        continue;
+      }
       for (int x = -b; x < 0; ++x) row[x] = row[reflect101(x, v.width)];
       for (int x = v.width; x < v.width + b; ++x) row[x] = row[reflect101(x, v.width)];
     }
