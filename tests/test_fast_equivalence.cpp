@@ -16,20 +16,6 @@
 namespace landsight {
 namespace {
 
-// A backend whose fast stage is still a placeholder (being written in parallel) makes its
-// cases skip, not fail; any other construction error fails the test as usual.
-std::string not_written_yet(Backend backend) {
-  try {
-    (void)make_fast(backend);
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    if (what.find("not written yet") != std::string::npos ||
-        what.find("backend yet") != std::string::npos)
-      return "fast/" + std::string(backend_name(backend)) + " is not implemented yet: " + what;
-  }
-  return {};
-}
-
 class FastEquivalence : public ::testing::TestWithParam<Backend> {};
 
 struct Tally {
@@ -77,14 +63,12 @@ void compare(Backend backend, const ImageView& img, const FastParams& params, Ta
 TEST_P(FastEquivalence, NameIsSelfReported) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  if (const auto why = not_written_yet(b); !why.empty()) GTEST_SKIP() << why;
   EXPECT_EQ(make_fast(b)->name(), "fast/" + std::string(backend_name(b)));
 }
 
 TEST_P(FastEquivalence, BitExactWithScalarOnManyShapes) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  if (const auto why = not_written_yet(b); !why.empty()) GTEST_SKIP() << why;
   Tally tally;
   const int widths[] = {7, 8, 15, 16, 17, 22, 31, 32, 33, 38, 63, 64, 65, 321, 640};
   const int heights[] = {7, 9, 40};
@@ -107,7 +91,6 @@ TEST_P(FastEquivalence, BitExactWithScalarOnManyShapes) {
 TEST_P(FastEquivalence, BitExactOnLargerImagesAndAllThresholds) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  if (const auto why = not_written_yet(b); !why.empty()) GTEST_SKIP() << why;
   Tally tally;
   const Image img = test::textured_image(321, 241, 77);
   for (int t : {1, 5, 10, 20, 40, 80, 254}) {
@@ -125,7 +108,6 @@ TEST_P(FastEquivalence, BitExactOnLargerImagesAndAllThresholds) {
 TEST_P(FastEquivalence, BitExactOnExtremeIntensities) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  if (const auto why = not_written_yet(b); !why.empty()) GTEST_SKIP() << why;
   Tally tally;
   Image img(67, 35);
   std::uint32_t state = 99;
@@ -146,7 +128,6 @@ TEST_P(FastEquivalence, BitExactOnExtremeIntensities) {
 TEST_P(FastEquivalence, BitExactOnSubImageViews) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  if (const auto why = not_written_yet(b); !why.empty()) GTEST_SKIP() << why;
   Tally tally;
   for (int w : {17, 33, 65, 321}) {
     const Image img = test::textured_image(w, 37, static_cast<std::uint32_t>(w));
@@ -173,7 +154,6 @@ TEST_P(FastEquivalence, BitExactOnSubImageViews) {
 TEST_P(FastEquivalence, ReconfigureBetweenShapes) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  if (const auto why = not_written_yet(b); !why.empty()) GTEST_SKIP() << why;
   auto stage = make_fast(b);
   auto reference = make_fast(Backend::scalar);
   for (int w : {65, 31, 100}) {
@@ -190,7 +170,6 @@ TEST_P(FastEquivalence, ReconfigureBetweenShapes) {
 TEST_P(FastEquivalence, RejectsBadShapes) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  if (const auto why = not_written_yet(b); !why.empty()) GTEST_SKIP() << why;
   auto stage = make_fast(b);
   EXPECT_THROW(stage->configure({6, 20}, FastParams{}), Error);
   EXPECT_THROW(stage->configure({20, 20}, FastParams{0, true}), Error);

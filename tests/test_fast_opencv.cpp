@@ -136,15 +136,6 @@ class FastOpenCVBackends : public ::testing::TestWithParam<Backend> {};
 TEST_P(FastOpenCVBackends, RealFramesMatchCvFast) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  try {
-    (void)make_fast(b);
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    if (what.find("not written yet") != std::string::npos ||
-        what.find("backend yet") != std::string::npos) {
-      GTEST_SKIP() << "fast/" << backend_name(b) << " is not implemented yet: " << what;
-    }
-  }
   const auto frames = load_frames(true);
   if (frames.empty()) GTEST_SKIP() << "shared data ris-downward/frames not found";
   std::size_t compared = 0, mismatches = 0;
