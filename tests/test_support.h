@@ -11,6 +11,13 @@
 #include "landsight/backend.h"
 #include "landsight/image.h"
 
+#include <ostream>
+
+namespace landsight {
+// GoogleTest prints parameters with PrintTo (found by ADL): backend names instead of bytes.
+inline void PrintTo(Backend backend, std::ostream* os) { *os << backend_name(backend); }
+}  // namespace landsight
+
 namespace landsight::test {
 
 // A deterministic, richly textured grey image (sum of blobs and edges from a seed): plenty of
