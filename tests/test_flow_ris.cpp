@@ -28,6 +28,7 @@
 #include "io/preset_file.h"
 #include "io/sequence.h"
 #include "landsight/flow_pipeline.h"
+#include "landsight/metrics.h"
 #include "test_support.h"
 
 namespace landsight {
@@ -45,19 +46,7 @@ struct Correlation {
 };
 
 Correlation correlate(const std::vector<double>& expected, const std::vector<double>& measured) {
-  const double n = static_cast<double>(expected.size());
-  double mx = 0, my = 0;
-  for (std::size_t i = 0; i < expected.size(); ++i) mx += expected[i], my += measured[i];
-  mx /= n, my /= n;
-  double sxy = 0, sxx = 0, syy = 0, xx = 0, xy = 0;
-  for (std::size_t i = 0; i < expected.size(); ++i) {
-    sxy += (expected[i] - mx) * (measured[i] - my);
-    sxx += (expected[i] - mx) * (expected[i] - mx);
-    syy += (measured[i] - my) * (measured[i] - my);
-    xx += expected[i] * expected[i];
-    xy += expected[i] * measured[i];
-  }
-  return {sxy / std::sqrt(sxx * syy), xy / xx};
+  return {pearson(expected, measured), gain_through_origin(expected, measured).slope};
 }
 
 double percentile(std::vector<double> v, double p) {

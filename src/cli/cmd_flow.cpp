@@ -36,19 +36,6 @@ Backend stage_backend(const std::string& stage_flag, const std::string& all_flag
   return resolve_backend(!stage_flag.empty() ? stage_flag : all_flag);
 }
 
-// Gyro rates for a pair: the mean of both frames' rows when both have them (the rates over the
-// interval), else the one that has them.
-std::optional<GyroRates> pair_gyro(const io::LogEntry* a, const io::LogEntry* b) {
-  const bool ga = a != nullptr && a->gyro.has_value(), gb = b != nullptr && b->gyro.has_value();
-  if (ga && gb) {
-    return GyroRates{(a->gyro->wx + b->gyro->wx) / 2, (a->gyro->wy + b->gyro->wy) / 2,
-                     (a->gyro->wz + b->gyro->wz) / 2};
-  }
-  if (ga) return a->gyro;
-  if (gb) return b->gyro;
-  return std::nullopt;
-}
-
 int run_flow(const FlowOptions& o) {
   io::Preset preset = resolve_preset(o.preset);
   if (o.fps_opt->count() > 0) preset.fps = o.fps;
@@ -102,7 +89,7 @@ int run_flow(const FlowOptions& o) {
       }
     }
     const FramePairFlow r = pipeline.process(io::grey_view(prev.grey), io::grey_view(next.grey), dt,
-                                             pair_gyro(e0, e1), static_cast<std::uint64_t>(prev.index));
+                                             io::interval_gyro(e0, e1), static_cast<std::uint64_t>(prev.index));
     const FitResult& f = r.fit;
     csv << prev.number << ',' << r.corners << ',' << r.tracked << ',' << f.inliers_u << ',' << f.inliers_v
         << ',' << fixed(f.eps_u, 6) << ',' << fixed(f.eps_v, 6) << ',' << fixed(f.eps, 6) << ','

@@ -12,23 +12,6 @@
 #include "landsight/flow_pipeline.h"
 
 namespace landsight::cli {
-namespace {
-
-// Gyro rates over the interval from the previous frame: the mean of both rows when both have
-// them, else the one that has them (as `flow` does).
-std::optional<GyroRates> interval_gyro(const io::LogEntry* a, const io::LogEntry* b) {
-  const bool ga = a != nullptr && a->gyro.has_value(), gb = b != nullptr && b->gyro.has_value();
-  if (ga && gb) {
-    return GyroRates{(a->gyro->wx + b->gyro->wx) / 2, (a->gyro->wy + b->gyro->wy) / 2,
-                     (a->gyro->wz + b->gyro->wz) / 2};
-  }
-  if (ga) return a->gyro;
-  if (gb) return b->gyro;
-  return std::nullopt;
-}
-
-}  // namespace
-
 void add_loop_options(CLI::App& cmd, LoopOptions& o) {
   cmd.add_option("INPUT", o.input,
                  "Folder of frames (image files sorted by name, or raw *.uyvy with --size) or a video file")
@@ -105,7 +88,7 @@ LoopSummary drive_loop(const LoopOptions& o, SelfSupervisedLoop& loop, std::opti
                       std::to_string(entry->line) + " do not increase");
         }
       }
-      in.gyro = interval_gyro(previous_entry, entry);
+      in.gyro = io::interval_gyro(previous_entry, entry);
     }
     if (entry != nullptr) {
       in.height = entry->height;

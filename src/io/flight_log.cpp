@@ -289,4 +289,15 @@ const LogEntry* FlightLog::find(int frame_index, long frame_number, double fps) 
   return nullptr;
 }
 
+std::optional<GyroRates> interval_gyro(const LogEntry* a, const LogEntry* b) {
+  const bool ga = a != nullptr && a->gyro.has_value(), gb = b != nullptr && b->gyro.has_value();
+  if (ga && gb) {
+    return GyroRates{(a->gyro->wx + b->gyro->wx) / 2, (a->gyro->wy + b->gyro->wy) / 2,
+                     (a->gyro->wz + b->gyro->wz) / 2};
+  }
+  if (ga) return a->gyro;
+  if (gb) return b->gyro;
+  return std::nullopt;
+}
+
 }  // namespace landsight::io

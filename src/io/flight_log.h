@@ -46,6 +46,10 @@ struct LogEntry {
   std::optional<double> horizontal_speed() const;
 };
 
+// Gyro rates over the interval between two frames' log rows: the mean of both when both have
+// rates, else the one that has them; none when neither does (a row may be absent: nullptr).
+std::optional<GyroRates> interval_gyro(const LogEntry* a, const LogEntry* b);
+
 enum class LogMatch { by_frame, by_time, by_index };
 std::string_view log_match_name(LogMatch match);
 
