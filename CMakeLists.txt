@@ -48,6 +48,20 @@ landsight_embed_files(landsight_embedded_kernels ${LANDSIGHT_GENERATED_DIR}/embe
                       ${LANDSIGHT_KERNELS})
 landsight_embed_files(landsight_embedded_presets ${LANDSIGHT_GENERATED_DIR}/embedded_presets.cpp
                       ${LANDSIGHT_PRESETS})
+# The scenes of the evaluation and the demo (synthetic flights), built into `landsight` so that
+# `landsight demo` and `landsight eval` need no files beside the binary.
+set(LANDSIGHT_SCENES
+  scenes/demo.toml
+  scenes/outdoor/01-meadow-cars.toml scenes/outdoor/02-gravel-trees.toml
+  scenes/outdoor/03-parking-lot.toml scenes/outdoor/04-farmyard.toml scenes/outdoor/05-park.toml
+  scenes/outdoor/06-rocky-field.toml scenes/outdoor/07-orchard.toml
+  scenes/outdoor/08-construction.toml scenes/outdoor/09-village.toml
+  scenes/indoor/01-office-tables.toml scenes/indoor/02-kitchen-chairs.toml
+  scenes/indoor/03-living-room.toml scenes/indoor/04-warehouse.toml scenes/indoor/05-library.toml
+  scenes/indoor/06-workshop.toml scenes/indoor/07-classroom.toml scenes/indoor/08-gym.toml
+  scenes/indoor/09-lobby.toml)
+landsight_embed_files(landsight_embedded_scenes ${LANDSIGHT_GENERATED_DIR}/embedded_scenes.cpp
+                      ${LANDSIGHT_SCENES})
 
 # ---------------------------------------------------------------------------------------------
 # Core library: standard library + Eigen (+ OpenCL). Builds for a board; no OpenCV here.
@@ -108,6 +122,35 @@ if(LANDSIGHT_HAVE_OPENCV)
   target_include_directories(landsight_io SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
   landsight_set_warnings(landsight_io)
 
+  # Synthetic flights (renderer, textures, scenes): OpenCV reads photographs and writes frames.
+  add_library(landsight_synth STATIC
+    src/synth/texture.cpp
+    src/synth/procedural_texture.cpp
+    src/synth/gimp_pattern.cpp
+    src/synth/scene.cpp
+    src/synth/render.cpp
+    src/synth/flight.cpp
+    src/synth/builtin_scenes.cpp
+    ${LANDSIGHT_GENERATED_DIR}/embedded_scenes.cpp
+  )
+  target_link_libraries(landsight_synth PUBLIC landsight_io)
+  target_compile_definitions(landsight_synth PRIVATE
+    LANDSIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  landsight_set_warnings(landsight_synth)
+
+  # The paper's experiments on rendered scenes and real data (`landsight eval`).
+  find_package(nlohmann_json 3 REQUIRED)
+  add_library(landsight_eval STATIC
+    src/eval/scene_record.cpp
+    src/eval/appearance_eval.cpp
+    src/eval/real_sequence.cpp
+    src/eval/experiments.cpp
+    src/eval/plot.cpp
+    src/eval/report.cpp
+  )
+  target_link_libraries(landsight_eval PUBLIC landsight_synth nlohmann_json::nlohmann_json)
+  landsight_set_warnings(landsight_eval)
+
   add_executable(landsight
     src/cli/main.cpp
     src/cli/cli_common.cpp
@@ -124,9 +167,13 @@ if(LANDSIGHT_HAVE_OPENCV)
     src/cli/cmd_segment.cpp
     src/cli/cmd_run.cpp
     src/cli/cmd_model.cpp
+    src/cli/overlay.cpp
+    src/cli/cmd_synth.cpp
+    src/cli/cmd_eval.cpp
+    src/cli/cmd_demo.cpp
   )
-  find_package(nlohmann_json 3 REQUIRED)
-  target_link_libraries(landsight PRIVATE landsight_io CLI11::CLI11 nlohmann_json::nlohmann_json)
+  target_link_libraries(landsight PRIVATE landsight_io landsight_synth landsight_eval CLI11::CLI11
+                        nlohmann_json::nlohmann_json)
   landsight_set_warnings(landsight)
 endif()
 

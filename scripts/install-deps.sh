@@ -33,7 +33,14 @@ for p in "${packages[@]}"; do
   fi
 done
 
+# The renderer's texture photographs (Debian packages downloaded, not installed; optional: the
+# renderer falls back to procedural textures, and fetch-textures.sh says why it failed).
+fetch_textures() {
+  "$(dirname "${BASH_SOURCE[0]}")/fetch-textures.sh" || true
+}
+
 if [ "${#missing[@]}" -eq 0 ]; then
+  fetch_textures
   exit 0
 fi
 
@@ -46,3 +53,4 @@ echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}" >&2
 export DEBIAN_FRONTEND=noninteractive
 apt-get update -qq >/dev/null
 apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fetch_textures

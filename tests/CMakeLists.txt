@@ -60,6 +60,27 @@ if(LANDSIGHT_HAVE_OPENCV)
   landsight_set_warnings(landsight_reference_tests)
   gtest_discover_tests(landsight_reference_tests DISCOVERY_TIMEOUT 120)
 
+  add_executable(landsight_synth_tests test_synth_texture.cpp test_synth_scene.cpp
+                 test_synth_render.cpp test_synth_flight.cpp)
+  target_link_libraries(landsight_synth_tests PRIVATE landsight_test_support landsight_synth
+                        GTest::gtest_main)
+  landsight_set_warnings(landsight_synth_tests)
+  gtest_discover_tests(landsight_synth_tests DISCOVERY_TIMEOUT 120)
+
+  # The evaluation: fast unit tests of its parts, and the rendered-scene experiments the issue
+  # asks for (labelled "slow": minutes under the sanitizers, so that build skips them; the
+  # release run has them).
+  add_executable(landsight_eval_tests test_eval_splits.cpp)
+  target_link_libraries(landsight_eval_tests PRIVATE landsight_test_support landsight_eval
+                        GTest::gtest_main)
+  landsight_set_warnings(landsight_eval_tests)
+  gtest_discover_tests(landsight_eval_tests DISCOVERY_TIMEOUT 120)
+  add_executable(landsight_eval_scene_tests test_eval_scenes.cpp)
+  target_link_libraries(landsight_eval_scene_tests PRIVATE landsight_test_support landsight_eval
+                        GTest::gtest_main)
+  landsight_set_warnings(landsight_eval_scene_tests)
+  gtest_discover_tests(landsight_eval_scene_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS slow)
+
   add_executable(landsight_cli_tests test_cli.cpp test_cli_appearance.cpp test_io.cpp
                  test_raw_frame.cpp test_segment_map.cpp)
   target_link_libraries(landsight_cli_tests PRIVATE landsight_test_support landsight_io

@@ -80,6 +80,11 @@ class DictionaryLearner {
   // Learns from one image (params.format's channel count; any stride; the patch must fit).
   // Does nothing once the budget is spent. Throws Error for a wrong channel count or size.
   void add_image(const ImageView& image);
+  // Learns from the patches at `positions` of `image`, in order (e.g. patches collected from
+  // many frames into one atlas image, where random positions would straddle two patches). With
+  // random_patches init, the first `textons` positions initialise the dictionary. Does nothing
+  // once the budget is spent. Throws Error for a wrong channel count or a patch outside.
+  void add_patches(const ImageView& image, std::span<const PatchPosition> positions);
 
   bool done() const { return used_ >= params_.patch_budget; }
   std::int64_t patches_used() const { return used_; }  // init patches included

@@ -14,6 +14,7 @@
 #include "landsight/fit.h"
 #include "landsight/flow_geometry.h"
 #include "landsight/lk.h"
+#include "landsight/stage_times.h"
 
 namespace landsight {
 
@@ -44,6 +45,8 @@ class FlowPipeline {
   // dt: seconds between the frames (> 0). gyro: rates for de-rotation, if known.
   FramePairFlow process(const GreyView& prev, const GreyView& next, double dt,
                         const std::optional<GyroRates>& gyro, std::uint64_t frame_index);
+  // Time per stage over every process() since configure() (flow half only).
+  const StageTimes& times() const { return times_; }
 
  private:
   FlowConfig config_;
@@ -56,6 +59,7 @@ class FlowPipeline {
   std::vector<Point2f> tracked_;
   std::vector<std::uint8_t> status_;
   std::vector<FlowVector> flow_;
+  StageTimes times_;
 };
 
 }  // namespace landsight

@@ -64,6 +64,7 @@
 #include "landsight/model.h"
 #include "landsight/naive_bayes.h"
 #include "landsight/regression.h"
+#include "landsight/stage_times.h"
 #include "landsight/texton.h"
 
 namespace landsight {
@@ -149,6 +150,9 @@ class SelfSupervisedLoop {
   SslPhase phase() const { return phase_; }
   int samples() const { return static_cast<int>(targets_.size()); }
   double last_holdout_nrmse() const { return last_nrmse_; }
+  // Time per stage since configure(): the flow half from the flow pipeline, the appearance half
+  // (the frame's texton distribution and regression, for frames that computed eps-hat).
+  StageTimes times() const;
 
  private:
   void freeze_dictionary(const TextonDictionary& dictionary);
@@ -187,6 +191,7 @@ class SelfSupervisedLoop {
   int unfamiliar_run_ = 0;
   int since_attempt_ = 0;
   double last_nrmse_ = 0.0;
+  StageTimes times_;  // appearance half
 };
 
 }  // namespace landsight

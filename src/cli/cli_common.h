@@ -29,6 +29,9 @@ void add_predict_command(CLI::App& app, Action& action);
 void add_segment_command(CLI::App& app, Action& action);
 void add_run_command(CLI::App& app, Action& action);
 void add_model_command(CLI::App& app, Action& action);
+void add_synth_command(CLI::App& app, Action& action);
+void add_eval_command(CLI::App& app, Action& action);
+void add_demo_command(CLI::App& app, Action& action);
 
 struct PresetOptions {
   std::string preset = "paper";

@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "cli/overlay.h"
 #include "cli/ssl_driver.h"
 #include "io/atomic_file.h"
 #include "landsight/error.h"
@@ -32,36 +33,6 @@ struct RunOptions {
 constexpr const char* kFramesHeader =
     "frame,phase,flow_valid,eps_star,threshold,eps_hat,entropy,obstacle,samples,landing_x,landing_y,"
     "grid_cell,move_x,move_y\n";
-
-// The decision drawn on the frame: grid, chosen cell, eps-hat per cell, phase and obstacle flag.
-cv::Mat overlay_image(const io::Frame& frame, const SslDecision& d, const std::optional<Model>& model,
-                      const SslParams& params) {
-  cv::Mat img;
-  cv::cvtColor(frame.grey, img, cv::COLOR_GRAY2BGR);
-  const std::vector<CellRect> cells = grid_cells(img.cols, img.rows, params.grid_rows, params.grid_cols);
-  const double font = std::max(0.3, img.cols / 900.0);
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    const CellRect& c = cells[i];
-    const bool chosen = d.grid && !d.grid->no_safe_cell && d.grid->index == static_cast<int>(i);
-    cv::rectangle(img, cv::Rect(c.x, c.y, c.width, c.height),
-                  chosen ? cv::Scalar(0, 220, 0) : cv::Scalar(200, 200, 200), chosen ? 3 : 1);
-    if (d.have_model && model && ImageView(frame.appearance.view()).width > 0 &&
-        c.width >= model->dictionary.patch_size && c.height >= model->dictionary.patch_size) {
-      // Per-cell eps-hat for display: K patches of the cell, as the loop draws them per cell.
-      std::vector<PatchPosition> pos(static_cast<std::size_t>(params.texton_patches));
-      draw_patch_positions(c.x, c.y, c.width, c.height, model->dictionary.patch_size,
-                           params.seed + static_cast<std::uint64_t>(frame.number) * 131 + i, pos);
-      const double v = model->regression.predict(texton_histogram(frame.appearance.view(), model->dictionary, pos));
-      cv::putText(img, fixed(v, 3), cv::Point(c.x + 4, c.y + c.height / 2), cv::FONT_HERSHEY_SIMPLEX, font,
-                  v > d.threshold ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
-    }
-  }
-  std::string line = "frame " + std::to_string(d.frame) + "  " + std::string(ssl_phase_name(d.phase));
-  line += d.obstacle ? "  OBSTACLE" : "  safe";
-  cv::putText(img, line, cv::Point(4, static_cast<int>(14 * font / 0.35)), cv::FONT_HERSHEY_SIMPLEX, font,
-              d.obstacle ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 0), 1, cv::LINE_AA);
-  return img;
-}
 
 int run_run(const RunOptions& o) {
   if (o.overlay_every < 0) throw Error("--overlay-every " + std::to_string(o.overlay_every) + " must be >= 0");
@@ -95,7 +66,7 @@ int run_run(const RunOptions& o) {
     csv << '\n';
     if (o.overlay_every > 0 && f.index % o.overlay_every == 0) {
       std::vector<unsigned char> png;
-      if (!cv::imencode(".png", overlay_image(f, d, loop.model(), used), png)) {
+      if (!cv::imencode(".png", overlay_image(f.grey, f.appearance.view(), f.number, d, loop.model(), used), png)) {
         throw Error("cannot encode the overlay of frame '" + f.name + "' as PNG");
       }
       char name[64];

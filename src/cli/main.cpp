@@ -56,6 +56,9 @@ int main(int argc, char** argv) {
     cli::add_segment_command(app, action);
     cli::add_run_command(app, action);
     cli::add_model_command(app, action);
+    cli::add_synth_command(app, action);
+    cli::add_eval_command(app, action);
+    cli::add_demo_command(app, action);
     // CLI11 reports an unknown command as "A subcommand is required"; name it instead.
     if (argc > 1 && argv[1][0] != '-') {
       bool known = false;

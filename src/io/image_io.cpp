@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "landsight/error.h"
 
@@ -66,16 +67,23 @@ void require_readable_file(const std::filesystem::path& path, const char* what) 
 
 cv::Mat decode_grey_image(const std::vector<unsigned char>& bytes, const std::string& name) {
   if (bytes.empty()) throw Error("cannot decode image '" + name + "' (empty file)");
+  // Decoded as colour, then converted with cvtColor: the same grey levels as the commands that
+  // read colour for the appearance and convert for the flow (libpng/libjpeg's own grey
+  // conversion, IMREAD_GRAYSCALE, differs from it by one level in about half the pixels).
+  // Grey files come back exactly: BGR2GRAY of (g, g, g) is g.
   cv::Mat img;
   {
     StderrSilencer quiet;
     try {
-      img = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+      img = cv::imdecode(bytes, cv::IMREAD_COLOR);
     } catch (const cv::Exception&) {
       img.release();
     }
   }
-  return checked(img, name);
+  if (img.empty() || img.type() != CV_8UC3) return checked(img, name);  // the error
+  cv::Mat grey;
+  cv::cvtColor(img, grey, cv::COLOR_BGR2GRAY);
+  return checked(grey, name);
 }
 
 cv::Mat read_grey_image(const std::filesystem::path& path) {

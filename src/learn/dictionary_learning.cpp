@@ -134,6 +134,38 @@ void DictionaryLearner::add_image(const ImageView& image) {
   }
 }
 
+void DictionaryLearner::add_patches(const ImageView& image,
+                                    std::span<const PatchPosition> positions) {
+  if (done()) return;
+  const int ps = params_.patch_size;
+  require_image(image, pixel_format_channels(params_.format), ps, "dictionary learning");
+  for (const PatchPosition& p : positions) {
+    require(p.x >= 0 && p.y >= 0 && p.x + ps <= image.width && p.y + ps <= image.height, [&] {
+      return "dictionary learning: patch at (" + std::to_string(p.x) + ", " + std::to_string(p.y) +
+             ") leaves the " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+             " image";
+    });
+  }
+  std::size_t next = 0;
+  if (chosen_ == 0 && params_.init == DictionaryInit::random_patches) {
+    require(positions.size() >= static_cast<std::size_t>(params_.textons), [&] {
+      return "dictionary learning: random_patches init needs at least " +
+             std::to_string(params_.textons) + " patches in the first call, got " +
+             std::to_string(positions.size());
+    });
+    for (int k = 0; k < params_.textons; ++k) {
+      read_patch(image, positions[static_cast<std::size_t>(k)].x,
+                 positions[static_cast<std::size_t>(k)].y, ps,
+                 values_.data() + static_cast<std::size_t>(k) * length_);
+    }
+    chosen_ = params_.textons;
+    next = static_cast<std::size_t>(params_.textons);
+  }
+  for (; next < positions.size() && !done(); ++next) {
+    take_patch(image, positions[next].x, positions[next].y);
+  }
+}
+
 void DictionaryLearner::take_patch(const ImageView& image, int x, int y) {
   read_patch(image, x, y, params_.patch_size, patch_.data());
   ++used_;

@@ -2,6 +2,7 @@
 #include "landsight/flow_pipeline.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -33,6 +34,7 @@ int selection_bound(Shape shape, const SelectParams& select) {
 }  // namespace
 
 void FlowPipeline::configure(Shape shape, const FlowConfig& config) {
+  times_ = StageTimes{};
   require(shape.width >= 7 && shape.height >= 7,
           "flow pipeline: image " + std::to_string(shape.width) + "x" +
               std::to_string(shape.height) + " is too small (at least 7x7)");
@@ -74,8 +76,11 @@ FramePairFlow FlowPipeline::process(const GreyView& prev, const GreyView& next, 
   }
 
   FramePairFlow out;
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point t0 = Clock::now();
   const std::span<const Corner> corners = fast_->run(prev);
   const std::span<const Corner> selected = selector_.select(corners);
+  const Clock::time_point t1 = Clock::now();
   // The selector is bounded by max_corners; with max_corners == 0 selection_bound() is a proven
   // upper bound, so this only guards against a selector that breaks its contract.
   if (selected.size() > points_.size()) {
@@ -91,6 +96,7 @@ FramePairFlow FlowPipeline::process(const GreyView& prev, const GreyView& next, 
   const std::span<Point2f> tracked(tracked_.data(), n);
   const std::span<std::uint8_t> status(status_.data(), n);
   if (n > 0) lk_->run(prev, next, points, tracked, status);
+  const Clock::time_point t2 = Clock::now();
 
   std::size_t m = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -104,6 +110,11 @@ FramePairFlow FlowPipeline::process(const GreyView& prev, const GreyView& next, 
   out.corners = static_cast<int>(n);
   out.tracked = static_cast<int>(m);
   out.fit = fit_->run(flow, config_.seed + frame_index);
+  const Clock::time_point t3 = Clock::now();
+  times_.corner_detection += std::chrono::duration<double>(t1 - t0).count();
+  times_.tracking += std::chrono::duration<double>(t2 - t1).count();
+  times_.flow_fitting += std::chrono::duration<double>(t3 - t2).count();
+  ++times_.flow_frames;
   out.divergence = out.fit.valid ? out.fit.divergence_per_frame / dt : 0.0;
   out.selected = selected;
   out.flow = flow;

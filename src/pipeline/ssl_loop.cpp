@@ -5,6 +5,7 @@
 #include "landsight/ssl_loop.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -82,6 +83,7 @@ std::string_view ssl_phase_name(SslPhase phase) {
 void SelfSupervisedLoop::configure(Shape shape, const FlowConfig& flow, const SslParams& params,
                                    std::optional<Model> initial_model) {
   params.validate();
+  times_ = StageTimes{};
   const int patch = initial_model ? initial_model->dictionary.patch_size
                                   : params.dictionary.patch_size;
   require(shape.width >= patch && shape.height >= patch,
@@ -224,13 +226,20 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
   }
 
   const bool have_histogram = dictionary_.has_value() && !dictionary_frame;
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point t0 = Clock::now();
   if (have_histogram) {
     texton_histogram(frame.appearance, 0, 0, shape_.width, shape_.height,
                      params_.seed + static_cast<std::uint64_t>(frame.number));
   }
   if (have_histogram && model_) {
     d.have_model = true;
+    const Clock::time_point t1 = Clock::now();
     d.eps_hat = model_->regression.predict(histogram_);
+    const Clock::time_point t2 = Clock::now();
+    times_.texton_distribution += std::chrono::duration<double>(t1 - t0).count();
+    times_.regression += std::chrono::duration<double>(t2 - t1).count();
+    ++times_.appearance_frames;
     d.entropy = model_->naive_bayes ? entropy(model_->naive_bayes->posterior(histogram_)) : 0.0;
   }
 
@@ -358,6 +367,14 @@ const Model& SelfSupervisedLoop::train_now() {
   appearance_threshold_ = *m.params.roughness_threshold;
   model_ = std::move(m);
   return *model_;
+}
+
+StageTimes SelfSupervisedLoop::times() const {
+  StageTimes t = flow_.times();
+  t.texton_distribution = times_.texton_distribution;
+  t.regression = times_.regression;
+  t.appearance_frames = times_.appearance_frames;
+  return t;
 }
 
 }  // namespace landsight

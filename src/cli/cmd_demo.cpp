@@ -1,0 +1,218 @@
+// `landsight demo`: the whole idea in under a minute, on nothing but the binary: renders the
+// built-in demo flight (a pass over obstacles, then a hover), runs the self-supervised loop on
+// it (learning from flow while moving, appearance only while hovering), and prints the decisions
+// and the per-stage processing times; writes the segmentation map and the landing overlay.
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include <unistd.h>
+
+#include <opencv2/core.hpp>
+
+#include "cli/cli_common.h"
+#include "cli/overlay.h"
+#include "cli/synth_common.h"
+#include "io/atomic_file.h"
+#include "io/segment_map.h"
+#include "landsight/error.h"
+#include "landsight/segment.h"
+#include "landsight/ssl_loop.h"
+#include "synth/builtin_scenes.h"
+#include "synth/flight.h"
+
+namespace landsight::cli {
+namespace {
+
+struct DemoOptions {
+  std::string outdir = "demo-output";
+  std::string scene = "demo";
+  std::string textures;
+  PresetOptions preset;
+  bool progress = false;
+};
+
+std::string ms(double seconds, long n, int digits = 2) {
+  return n > 0 ? fixed(1000.0 * seconds / static_cast<double>(n), digits) : std::string("-");
+}
+
+int run_demo(const DemoOptions& o) {
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<synth::NamedScene> scenes = synth::resolve_scenes(o.scene);
+  require(scenes.size() == 1, "demo: '" + o.scene + "' must be one scene");
+  const synth::Scene& scene = scenes.front().scene;
+  io::Preset preset = resolve_preset(o.preset);
+  preset.validate();
+  SslParams params = preset.ssl_params();
+  require(params.dictionary.format == PixelFormat::bgr || params.dictionary.format == PixelFormat::grey,
+          "demo: the preset's appearance format must be bgr or grey");
+
+  synth::TextureLibrary textures(resolve_texture_search(o.textures), scene.seed);
+  synth::FlightRenderer flight(scene, textures);
+  FlowConfig flow;
+  flow.fast = preset.fast;
+  flow.select = preset.select;
+  flow.lk = preset.lk;
+  flow.fit = preset.fit;
+  flow.camera = flight.camera();
+  SelfSupervisedLoop loop;
+  loop.configure(scene.image, flow, params);
+
+  std::cout << "landsight demo: scene '" << scene.name << "' (" << scene.description << "), "
+            << flight.frame_count() << " frames " << scene.image.width << "x" << scene.image.height
+            << " at " << fixed(scene.fps, 0) << " fps\n\n"
+            << "frame  time   phase       eps*    thr     eps-hat  entropy  decision\n";
+  const bool show = o.progress || ::isatty(STDERR_FILENO) == 1;
+  synth::SynthFrame frame, previous;
+  bool have_previous = false;
+  SslDecision last{};
+  synth::SynthFrame last_frame;
+  double render_s = 0;
+  int switched_at = -1, obstacles_flow = 0, obstacles_appearance = 0, learning = 0, appearance = 0;
+  while (true) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!flight.next(frame)) break;
+    render_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    SslFrame in;
+    in.grey = frame.grey.view();
+    in.appearance = params.dictionary.format == PixelFormat::bgr ? frame.bgr.view() : frame.grey.view();
+    in.number = frame.index;
+    in.dt = have_previous ? 1.0 / scene.fps : 0.0;
+    if (have_previous) {
+      const GyroRates& a = previous.state.gyro;
+      const GyroRates& b = frame.state.gyro;
+      in.gyro = GyroRates{(a.wx + b.wx) / 2, (a.wy + b.wy) / 2, (a.wz + b.wz) / 2};
+    }
+    in.height = frame.state.pose.z;
+    in.speed = std::hypot(frame.state.velocity[0], frame.state.velocity[1]);
+    in.position = std::array<double, 3>{frame.state.pose.x, frame.state.pose.y, frame.state.pose.z};
+    const SslDecision d = loop.process(in);
+    (d.phase == SslPhase::learning ? learning : appearance)++;
+    if (d.obstacle) (d.phase == SslPhase::learning ? obstacles_flow : obstacles_appearance)++;
+    if (d.switched && switched_at < 0) switched_at = frame.index;
+    if (frame.index % 30 == 0 || d.switched || frame.index + 1 == flight.frame_count()) {
+      char line[160];
+      std::snprintf(line, sizeof line, "%5d  %5.2f  %-10s  %6s  %6s  %7s  %7s  %s%s\n", frame.index,
+                    frame.state.time, std::string(ssl_phase_name(d.phase)).c_str(),
+                    d.flow_valid ? fixed(d.eps_star, 3).c_str() : "-", fixed(d.threshold, 3).c_str(),
+                    d.have_model ? fixed(d.eps_hat, 3).c_str() : "-",
+                    d.have_model ? fixed(d.entropy, 2).c_str() : "-",
+                    d.obstacle ? "OBSTACLE" : "safe",
+                    d.switched ? "   <- model learned, switching to appearance" : "");
+      std::cout << line;
+    }
+    if (show) std::fprintf(stderr, "\rdemo: frame %d/%d", frame.index + 1, flight.frame_count());
+    last = d;
+    previous = frame;
+    have_previous = true;
+  }
+  if (show) std::fprintf(stderr, "\n");
+  last_frame = previous;
+
+  const StageTimes t = loop.times();
+  std::cout << "\nPer-stage processing time on this machine (ms per frame, scalar; paper: "
+               "AR.Drone 2, ARM Cortex-A8):\n\n"
+            << "| stage | landsight | paper |\n|---|---|---|\n"
+            << "| corner detection | " << ms(t.corner_detection, t.flow_frames) << " | 14.04 |\n"
+            << "| corner tracking | " << ms(t.tracking, t.flow_frames) << " | 4.01 |\n"
+            << "| flow fitting | " << ms(t.flow_fitting, t.flow_frames, 3) << " | 2.01 |\n"
+            << "| optical flow total | "
+            << ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames) << " | 20.06 |\n"
+            << "| texton distribution (" << params.texton_patches << " patches) | "
+            << ms(t.texton_distribution, t.appearance_frames, 3) << " | 15.13 |\n"
+            << "| regression | " << ms(t.regression, t.appearance_frames, 4) << " | 0.01 |\n"
+            << "| appearance total | " << ms(t.texton_distribution + t.regression, t.appearance_frames, 3)
+            << " | 15.14 |\n\n"
+            << "Rendering: " << ms(render_s, flight.frame_count(), 1) << " ms per frame (not part of "
+            << "the pipeline).\n\n";
+
+  std::cout << "Decisions: " << learning << " frames learning from flow (" << obstacles_flow
+            << " with an obstacle), " << appearance << " frames from appearance alone ("
+            << obstacles_appearance << " with an obstacle); ";
+  if (switched_at >= 0) {
+    std::cout << "the model was learned at frame " << switched_at << ".\n";
+  } else {
+    std::cout << "no model was accepted (held-out NRMSE above " << params.max_nrmse << ").\n";
+  }
+  if (last.grid) {
+    if (last.grid->no_safe_cell) {
+      std::cout << "Landing: every cell of the " << params.grid_rows << "x" << params.grid_cols
+                << " grid looks rough: no safe place in view.\n";
+    } else {
+      std::cout << "Landing: cell " << last.grid->index << " of the " << params.grid_rows << "x"
+                << params.grid_cols << " grid, move " << fixed(last.grid->move_x_m, 2) << " m right, "
+                << fixed(last.grid->move_y_m, 2) << " m down in the image (eps-hat "
+                << fixed(last.grid->value, 3) << ").\n";
+    }
+  } else if (last.safe_run.found()) {
+    std::cout << "Landing: middle of the longest safe run, at (" << fixed(last.safe_run.landing[0], 2)
+              << ", " << fixed(last.safe_run.landing[1], 2) << ") m.\n";
+  }
+
+  // Outputs: the segmentation map and the landing overlay of the last frame.
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(o.outdir, ec);
+  if (ec || !fs::is_directory(o.outdir)) throw Error("cannot create folder '" + o.outdir + "'");
+  const cv::Mat bgr(last_frame.bgr.height(), last_frame.bgr.width(), CV_8UC3,
+                    const_cast<std::uint8_t*>(last_frame.bgr.data()));
+  std::vector<std::string> written;
+  if (loop.model()) {
+    const Model& model = *loop.model();
+    auto stage = make_segment(Backend::scalar);
+    SegmentParams sp = preset.segment;
+    stage->configure(scene.image, model.dictionary, model.regression, sp);
+    const SegmentGrid grid = stage->grid();
+    std::vector<float> map(static_cast<std::size_t>(grid.rows) * grid.cols);
+    stage->run(params.dictionary.format == PixelFormat::bgr ? last_frame.bgr.view() : last_frame.grey.view(), map);
+    io::SegmentMapRender render;
+    render.high = 2 * last.threshold;
+    render.alpha = 0.6;
+    const fs::path seg = fs::path(o.outdir) / "segmentation.png";
+    io::write_png_atomic(seg, io::render_segment_map(
+                                  map, io::SegmentMapGeometry{scene.image, grid, sp.window, sp.stride},
+                                  render, bgr));
+    written.push_back(seg.string());
+  }
+  const fs::path landing = fs::path(o.outdir) / "landing.png";
+  io::write_png_atomic(landing, overlay_image(bgr,
+                                              params.dictionary.format == PixelFormat::bgr
+                                                  ? last_frame.bgr.view()
+                                                  : last_frame.grey.view(),
+                                              last_frame.index, last, loop.model(), params));
+  written.push_back(landing.string());
+  std::cout << "\nWrote";
+  for (const std::string& w : written) std::cout << " " << w;
+  std::cout << " (in " << fixed(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 1)
+            << " s).\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_demo_command(CLI::App& app, Action& action) {
+  auto o = std::make_shared<DemoOptions>();
+  CLI::App* cmd = app.add_subcommand("demo", "Render a flight, learn from flow, land by appearance");
+  cmd->footer(
+      "Renders the built-in demo flight (scenes/demo.toml: a pass over a meadow with cars and "
+      "trees, then a hover beside a car), runs the self-supervised loop on it (learning the "
+      "appearance model from the flow's roughness while moving, then appearance alone while "
+      "hovering), prints the decisions and the per-stage processing times beside the paper's, "
+      "and writes OUTDIR/segmentation.png (sliding-window roughness of the last frame, light = "
+      "obstacle) and OUTDIR/landing.png (the 3x3 landing grid, chosen cell in green).");
+  cmd->add_option("-o,--output", o->outdir, "Output folder (created if missing)")->capture_default_str();
+  cmd->add_option("--scene", o->scene, "Scene file or built-in name")->capture_default_str();
+  cmd->add_option("--textures", o->textures, "Folder with fetched textures, or 'procedural'")
+      ->type_name("DIR|procedural");
+  add_preset_options(*cmd, o->preset);
+  cmd->add_flag("--progress", o->progress, "Show progress on stderr even when not a terminal");
+  cmd->callback([o, &action] { action = [o] { return run_demo(*o); }; });
+}
+
+}  // namespace landsight::cli

@@ -1,0 +1,192 @@
+// Training and testing appearance models on recorded scenes (see appearance_eval.h).
+#include "eval/appearance_eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "landsight/backend.h"
+#include "eval/statistics.h"
+#include "landsight/error.h"
+
+namespace landsight::eval {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+bool regression_sample(const FrameRecord& r) { return r.flow_valid && r.moving; }
+
+
+}  // namespace
+
+AtlasHistograms::AtlasHistograms(const TextonDictionary& dictionary)
+    : dictionary_(dictionary), stage_(make_texton(Backend::scalar)) {}
+
+const std::vector<float>& AtlasHistograms::histogram(const SceneRecord& record, int frame) {
+  const ImageView row = atlas_row(record, frame);
+  if (!(row.shape() == configured_)) {
+    stage_->configure(row.shape(), dictionary_, record.patches_per_frame);
+    configured_ = row.shape();
+    positions_.resize(static_cast<std::size_t>(record.patches_per_frame));
+    for (int i = 0; i < record.patches_per_frame; ++i) {
+      positions_[static_cast<std::size_t>(i)] = PatchPosition{i * record.patch_size, 0};
+    }
+    labels_.resize(positions_.size());
+    histogram_.resize(static_cast<std::size_t>(dictionary_.textons));
+  }
+  stage_->run(row, positions_, labels_, histogram_);
+  return histogram_;
+}
+
+std::vector<FrameRef> all_frames(const std::vector<SceneRecord>& records, int scene) {
+  std::vector<FrameRef> out;
+  const int n = static_cast<int>(records[static_cast<std::size_t>(scene)].frames.size());
+  for (int f = 0; f < n; ++f) out.push_back({scene, f});
+  return out;
+}
+
+std::vector<Fold> kfold_blocks(const std::vector<SceneRecord>& records,
+                               const std::vector<int>& scenes, int k) {
+  require(k >= 2, "eval: K-fold needs k >= 2");
+  std::vector<Fold> folds(static_cast<std::size_t>(k));
+  for (int i = 0; i < k; ++i) folds[static_cast<std::size_t>(i)].name = "block " + std::to_string(i + 1);
+  for (int s : scenes) {
+    const long n = static_cast<long>(records[static_cast<std::size_t>(s)].frames.size());
+    for (long f = 0; f < n; ++f) {
+      const int block = static_cast<int>((f * k) / n);
+      for (int i = 0; i < k; ++i) {
+        auto& fold = folds[static_cast<std::size_t>(i)];
+        (i == block ? fold.test : fold.train).push_back({s, static_cast<int>(f)});
+      }
+    }
+  }
+  return folds;
+}
+
+std::vector<Fold> leave_one_scene_out(const std::vector<SceneRecord>& records,
+                                      const std::vector<int>& scenes) {
+  std::vector<Fold> folds;
+  for (int held : scenes) {
+    Fold fold;
+    fold.name = records[static_cast<std::size_t>(held)].name;
+    for (int s : scenes) {
+      std::vector<FrameRef> frames = all_frames(records, s);
+      auto& into = s == held ? fold.test : fold.train;
+      into.insert(into.end(), frames.begin(), frames.end());
+    }
+    folds.push_back(std::move(fold));
+  }
+  return folds;
+}
+
+Fold time_split(const std::vector<SceneRecord>& records, const std::vector<int>& scenes,
+                double fraction, const std::string& name) {
+  Fold fold;
+  fold.name = name;
+  for (int s : scenes) {
+    const int n = static_cast<int>(records[static_cast<std::size_t>(s)].frames.size());
+    const int cut = static_cast<int>(std::lround(fraction * n));
+    for (int f = 0; f < n; ++f) (f < cut ? fold.train : fold.test).push_back({s, f});
+  }
+  return fold;
+}
+
+AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
+                                 const std::vector<FrameRef>& train,
+                                 const AppearanceOptions& options) {
+  require(!train.empty(), "eval: no training frames");
+  AppearanceModel model;
+  {
+    DictionaryLearner learner(options.dictionary);
+    // Patches of the training frames, interleaved across scenes (frame by frame, round robin)
+    // so that a budget spent early does not leave the last scenes out.
+    std::vector<PatchPosition> positions;
+    for (const FrameRef& ref : train) {
+      if (learner.done()) break;
+      const SceneRecord& rec = records[static_cast<std::size_t>(ref.scene)];
+      const int take = std::min(options.dictionary.patches_per_image, rec.patches_per_frame);
+      positions.resize(static_cast<std::size_t>(take));
+      // Every k-th stored patch, so the dictionary sees the frame's spread of positions.
+      const int step = std::max(1, rec.patches_per_frame / take);
+      for (int i = 0; i < take; ++i) {
+        positions[static_cast<std::size_t>(i)] = PatchPosition{(i * step) * rec.patch_size, 0};
+      }
+      learner.add_patches(atlas_row(rec, ref.frame), positions);
+    }
+    model.dictionary = learner.dictionary();
+  }
+  AtlasHistograms histograms(model.dictionary);
+  std::vector<std::vector<float>> q;
+  std::vector<double> eps;
+  std::vector<double> thresholds;
+  std::vector<bool> obstacle;
+  for (const FrameRef& ref : train) {
+    const SceneRecord& rec = records[static_cast<std::size_t>(ref.scene)];
+    const FrameRecord& r = rec.frames[static_cast<std::size_t>(ref.frame)];
+    if (!regression_sample(r)) continue;
+    q.push_back(histograms.histogram(rec, ref.frame));
+    eps.push_back(r.eps_star);
+    thresholds.push_back(r.threshold);
+    obstacle.push_back(r.eps_star > r.threshold);
+  }
+  require(q.size() >= 2, [&] {
+    return "eval: only " + std::to_string(q.size()) +
+           " training frames with a valid eps* while moving (need >= 2)";
+  });
+  model.regression = fit_regression(q, eps, options.regression);
+  model.threshold = median(thresholds);
+  model.samples = static_cast<int>(q.size());
+  const bool both = std::find(obstacle.begin(), obstacle.end(), true) != obstacle.end() &&
+                    std::find(obstacle.begin(), obstacle.end(), false) != obstacle.end();
+  if (both) model.naive_bayes = NaiveBayes::train(q, obstacle, options.naive_bayes);
+  return model;
+}
+
+AppearanceResult test_appearance(const AppearanceModel& model,
+                                 const std::vector<SceneRecord>& records,
+                                 const std::vector<FrameRef>& test) {
+  AppearanceResult out;
+  AtlasHistograms histograms(model.dictionary);
+  std::vector<bool> truth, nb_decision;
+  std::vector<double> moving_pred, moving_eps;
+  double entropy_sum = 0.0;
+  for (const FrameRef& ref : test) {
+    const SceneRecord& rec = records[static_cast<std::size_t>(ref.scene)];
+    const FrameRecord& r = rec.frames[static_cast<std::size_t>(ref.frame)];
+    const std::vector<float>& q = histograms.histogram(rec, ref.frame);
+    const double eps_hat = model.regression.predict(q);
+    out.eps_hat.push_back(eps_hat);
+    truth.push_back(r.obstacle);
+    if (model.naive_bayes) {
+      const double h = entropy(model.naive_bayes->posterior(q));
+      out.entropy.push_back(h);
+      entropy_sum += h;
+      nb_decision.push_back(model.naive_bayes->is_obstacle(q));
+    } else {
+      out.entropy.push_back(kNaN);
+    }
+    if (regression_sample(r)) {
+      moving_pred.push_back(eps_hat);
+      moving_eps.push_back(r.eps_star);
+    }
+  }
+  out.frames = static_cast<int>(test.size());
+  out.positives = static_cast<int>(std::count(truth.begin(), truth.end(), true));
+  out.moving_frames = static_cast<int>(moving_eps.size());
+  const bool both = out.positives > 0 && out.positives < out.frames;
+  out.auc = both ? auc(out.eps_hat, truth) : kNaN;
+  if (both) out.roc = roc_curve(out.eps_hat, truth);
+  out.nrmse = moving_eps.size() >= 2 ? nrmse(moving_pred, moving_eps) : kNaN;
+  out.confusion = confusion_at(out.eps_hat, truth, model.threshold);
+  if (model.naive_bayes && !test.empty()) {
+    out.naive_bayes_error = confusion(nb_decision, truth).error();
+    out.mean_entropy = entropy_sum / static_cast<double>(test.size());
+  } else {
+    out.naive_bayes_error = kNaN;
+    out.mean_entropy = kNaN;
+  }
+  return out;
+}
+
+}  // namespace landsight::eval

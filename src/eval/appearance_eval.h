@@ -1,0 +1,105 @@
+// The appearance experiments' building blocks: train a model (dictionary, regression, Naive
+// Bayes) on some frames of some scenes, test it on others, and the splits the paper uses.
+//
+// Training follows the self-supervised loop's rules (ssl_loop.h): the dictionary learns from the
+// training frames' appearance patches (all of them, moving or not, in time order, scene by
+// scene, until its budget is spent); the regression and the Naive Bayes learn from the training
+// frames with a valid eps* while moving (eps* says nothing about the ground when hovering); the
+// Naive Bayes classes are eps* above the frame's threshold (self-supervised, eq. 9), never the
+// ground truth.
+// Testing: eps-hat and the entropy on every test frame; against the ground truth label
+// (obstacle in view): ROC/AUC of eps-hat, TP/FP of eps-hat > threshold (the median of the
+// training frames' thresholds, as the loop does), the Naive Bayes error (FP + FN) / n; against
+// eps* on the moving test frames: NRMSE (paper eq. 6).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "eval/scene_record.h"
+#include "landsight/dictionary_learning.h"
+#include "landsight/metrics.h"
+#include "landsight/naive_bayes.h"
+#include "landsight/regression.h"
+#include "landsight/texton.h"
+
+namespace landsight::eval {
+
+struct FrameRef {
+  int scene = 0;  // index into the records
+  int frame = 0;
+};
+
+struct Fold {
+  std::string name;
+  std::vector<FrameRef> train;
+  std::vector<FrameRef> test;
+};
+
+struct AppearanceOptions {
+  DictionaryLearningParams dictionary;  // format must match the records' atlas channels
+  RegressionParams regression;
+  NaiveBayesParams naive_bayes;
+};
+
+struct AppearanceModel {
+  TextonDictionary dictionary;
+  LinearRegression regression;
+  std::optional<NaiveBayes> naive_bayes;  // none when the training samples hold one class
+  double threshold = 0.0;                 // px/frame, median of the training thresholds
+  int samples = 0;                        // regression samples
+};
+
+struct AppearanceResult {
+  int frames = 0;          // test frames
+  int positives = 0;       // of them, with an obstacle in view (ground truth)
+  int moving_frames = 0;   // test frames with a valid eps* while moving (NRMSE)
+  double auc = 0.0;        // NaN when the test frames hold one class only
+  double nrmse = 0.0;      // NaN with fewer than 2 moving frames
+  Confusion confusion;     // eps-hat > threshold against the ground truth
+  double naive_bayes_error = 0.0;  // NaN without a classifier
+  double mean_entropy = 0.0;       // bits; NaN without a classifier
+  std::vector<RocPoint> roc;       // empty when AUC is NaN
+  std::vector<double> eps_hat;     // per test frame, in test order
+  std::vector<double> entropy;     // per test frame (NaN without a classifier)
+};
+
+// Every frame of records[scene].
+std::vector<FrameRef> all_frames(const std::vector<SceneRecord>& records, int scene);
+// Splits each scene of `scenes` into `k` contiguous blocks of (nearly) equal length; fold i
+// tests on block i of every scene and trains on the rest (the paper's K-fold 1).
+std::vector<Fold> kfold_blocks(const std::vector<SceneRecord>& records,
+                               const std::vector<int>& scenes, int k);
+// Fold i tests on scene scenes[i] and trains on the others (the paper's K-fold 2).
+std::vector<Fold> leave_one_scene_out(const std::vector<SceneRecord>& records,
+                                      const std::vector<int>& scenes);
+// The first `fraction` of each scene's frames (in time order) train, the rest test.
+Fold time_split(const std::vector<SceneRecord>& records, const std::vector<int>& scenes,
+                double fraction, const std::string& name);
+
+// Throws Error when the training frames give no dictionary (too few distinct patches) or fewer
+// than 2 regression samples.
+AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
+                                 const std::vector<FrameRef>& train,
+                                 const AppearanceOptions& options);
+AppearanceResult test_appearance(const AppearanceModel& model,
+                                 const std::vector<SceneRecord>& records,
+                                 const std::vector<FrameRef>& test);
+
+// The normalised texton histogram of a frame's atlas patches under `dictionary`.
+class AtlasHistograms {
+ public:
+  explicit AtlasHistograms(const TextonDictionary& dictionary);
+  const std::vector<float>& histogram(const SceneRecord& record, int frame);
+
+ private:
+  TextonDictionary dictionary_;
+  std::unique_ptr<TextonStage> stage_;
+  Shape configured_{};
+  std::vector<PatchPosition> positions_;
+  std::vector<std::uint16_t> labels_;
+  std::vector<float> histogram_;
+};
+
+}  // namespace landsight::eval

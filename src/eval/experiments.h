@@ -1,0 +1,100 @@
+// `landsight eval`: the paper's experiments on rendered scenes and on the real sequence
+// (METHOD.md "Evaluation"; the list), computed into one EvalResults.
+//
+//  - Detection from eps* (paper Table II): per scene, over the moving frames with a valid fit,
+//    eps* > threshold (eq. 8 with the scene's dh, at least the preset's floor) against the ground
+//    truth label; also the AUC of eps* itself.
+//  - Appearance per scene (Table III): first train_fraction of the frames train, the rest test.
+//  - K-fold 1 (Table IV): per environment, each scene cut into k blocks; fold i tests block i of
+//    every scene. K-fold 2: per environment, leave one scene out.
+//  - Two environments: trained on one environment (its first train_fraction), tested on the
+//    rest of it and on all of the other.
+//  - Flow accuracy: endpoint error of every tracked corner against the ground-truth flow.
+//  - The real sequence (real_sequence.h).
+#pragma once
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "eval/appearance_eval.h"
+#include "eval/real_sequence.h"
+#include "eval/scene_record.h"
+
+namespace landsight::eval {
+
+struct EvalOptions {
+  RecordOptions record;
+  AppearanceOptions appearance;
+  synth::TextureSearch textures;
+  int kfold = 9;
+  double train_fraction = 0.8;
+  RealSequenceOptions real;
+  int threads = 2;  // scenes rendered and flown in parallel
+};
+
+struct DetectionRow {
+  int scene = 0;
+  int frames = 0;        // moving frames with a valid fit
+  int positives = 0;     // of them with an obstacle in view
+  Confusion confusion;
+  double auc_eps = 0.0;  // AUC of eps* against the label (NaN with one class)
+  double median_threshold = 0.0;
+  double median_eps_clear = 0.0;     // px/frame, frames without obstacle
+  double median_eps_obstacle = 0.0;  // frames with one
+};
+
+struct FlowAccuracyRow {
+  int scene = 0;
+  long corners = 0;
+  double median = 0.0, p95 = 0.0, mean = 0.0;  // px
+};
+
+struct FoldResult {
+  std::string name;
+  int train_frames = 0;
+  int samples = 0;
+  AppearanceResult result;
+};
+
+struct Experiment {
+  std::string name;          // e.g. "kfold1/outdoor"
+  std::string environment;
+  std::vector<FoldResult> folds;
+  double mean_auc = 0.0, mean_nrmse = 0.0, mean_entropy = 0.0;  // over folds with a value
+  std::vector<RocPoint> pooled_roc;  // ROC of every fold's test frames together
+  double pooled_auc = 0.0;
+};
+
+struct TransferRow {
+  std::string train_environment;
+  std::string test_environment;
+  bool same = false;
+  AppearanceResult result;
+};
+
+struct EvalResults {
+  std::vector<SceneRecord> records;
+  std::vector<DetectionRow> detection;
+  std::vector<FoldResult> per_scene;  // Table III, one per scene (name = scene name)
+  std::vector<AppearanceModel> per_scene_models;  // the models of per_scene (segmentation plots)
+  std::vector<Experiment> kfold1, kfold2;
+  std::vector<TransferRow> transfer;
+  std::vector<FlowAccuracyRow> flow_accuracy;
+  RealSequenceResult real;
+  StageTimes times;               // flow half over every scene
+  double render_seconds = 0.0;
+  double total_seconds = 0.0;
+};
+
+struct SceneInput {
+  synth::Scene scene;
+  std::string file;
+};
+
+// Progress: (stage text, done, total). Throws Error for bad options or scenes.
+EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOptions& options,
+                           const std::function<void(const std::string&, int, int)>& progress);
+
+}  // namespace landsight::eval

@@ -1,0 +1,534 @@
+// Writing the evaluation's JSON, Markdown report and plots (see report.h).
+#include "eval/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "eval/plot.h"
+#include "io/atomic_file.h"
+#include "io/segment_map.h"
+#include "landsight/error.h"
+#include "landsight/model.h"
+#include "landsight/segment.h"
+
+namespace landsight::eval {
+namespace {
+
+using nlohmann::json;
+
+// The paper's numbers (METHOD.md "Evaluation", paper Tables II-IV and the timing table).
+constexpr double kPaperDetectTp[] = {0.99, 0.95, 0.96, 0.91};
+constexpr double kPaperDetectFp[] = {0.12, 0.24, 0.01, 0.00};
+constexpr double kPaperNrmse[] = {10.8, 12.7, 20.7, 19.1};
+constexpr double kPaperAppTp[] = {0.96, 0.96, 0.97, 0.96};
+constexpr double kPaperAppFp[] = {0.00, 0.20, 0.51, 0.18};
+const std::map<std::string, std::vector<double>> kPaperKfold = {
+    {"kfold1/outdoor/auc", {0.79, 0.77, 0.83, 0.84, 0.80, 0.81, 0.81, 0.80, 0.80}},
+    {"kfold1/outdoor/nrmse", {15.4, 17.5, 16.4, 16.1, 16.2, 18.9, 14.0, 14.4, 12.9}},
+    {"kfold1/indoor/auc", {0.72, 0.75, 0.81, 0.67, 0.77, 0.78, 0.80, 0.75, 0.64}},
+    {"kfold1/indoor/nrmse", {13.0, 13.6, 17.7, 14.8, 12.8, 15.2, 15.9, 13.9, 13.4}},
+    {"kfold2/outdoor/auc", {0.23, 0.68, 0.31, 0.90, 0.83, 0.22, 0.85, 0.75, 0.93}},
+    {"kfold2/outdoor/nrmse", {84.2, 87.2, 43.8, 22.9, 33.2, 27.0, 21.8, 52.9, 18.1}},
+    {"kfold2/indoor/auc", {0.52, 0.68, 0.37, 0.73, 0.65, 0.69, 0.82, 0.44, 0.85}},
+    {"kfold2/indoor/nrmse", {30.0, 29.1, 34.8, 22.2, 83.3, 24.1, 28.9, 72.1, 27.6}},
+};
+
+std::string fmt(double v, int decimals) {
+  if (!std::isfinite(v)) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+std::string pct(double fraction, int decimals = 1) { return fmt(100.0 * fraction, decimals); }
+
+json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+json confusion_json(const Confusion& c) {
+  return {{"tp", c.tp}, {"fp", c.fp}, {"tn", c.tn}, {"fn", c.fn},
+          {"tp_rate", number(c.tp_rate())}, {"fp_rate", number(c.fp_rate())}};
+}
+
+json roc_json(const std::vector<RocPoint>& roc) {
+  json a = json::array();
+  for (const RocPoint& p : roc) a.push_back({number(p.fpr), number(p.tpr)});
+  return a;
+}
+
+json appearance_json(const AppearanceResult& r) {
+  return {{"frames", r.frames},
+          {"positives", r.positives},
+          {"moving_frames", r.moving_frames},
+          {"auc", number(r.auc)},
+          {"nrmse", number(r.nrmse)},
+          {"confusion", confusion_json(r.confusion)},
+          {"naive_bayes_error", number(r.naive_bayes_error)},
+          {"mean_entropy", number(r.mean_entropy)},
+          {"roc", roc_json(r.roc)}};
+}
+
+json fold_json(const FoldResult& f) {
+  return {{"name", f.name}, {"train_frames", f.train_frames}, {"samples", f.samples},
+          {"test", appearance_json(f.result)}};
+}
+
+json experiment_json(const Experiment& e) {
+  json folds = json::array();
+  for (const FoldResult& f : e.folds) folds.push_back(fold_json(f));
+  return {{"name", e.name},           {"environment", e.environment},
+          {"mean_auc", number(e.mean_auc)}, {"mean_nrmse", number(e.mean_nrmse)},
+          {"mean_entropy", number(e.mean_entropy)}, {"pooled_auc", number(e.pooled_auc)},
+          {"pooled_roc", roc_json(e.pooled_roc)}, {"folds", folds}};
+}
+
+double per_frame_ms(double seconds, long frames) {
+  return frames > 0 ? 1000.0 * seconds / static_cast<double>(frames) : std::nan("");
+}
+
+struct Range {
+  double lo = INFINITY, hi = -INFINITY;
+  void add(double v) {
+    if (std::isfinite(v)) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  std::string text(int d, double scale = 1.0) const {
+    if (!(lo <= hi)) return "–";
+    return fmt(lo * scale, d) + "–" + fmt(hi * scale, d);
+  }
+};
+
+void write_png(const std::filesystem::path& path, const cv::Mat& image) {
+  io::write_png_atomic(path, image);
+}
+
+// Roughness trace of one scene: eps* per frame, the threshold, eps-hat of the Table III model on
+// its test frames, and the frames with an obstacle in view shaded.
+cv::Mat trace_plot(const SceneRecord& rec, const FoldResult& fold, double train_fraction) {
+  Chart c;
+  c.title = rec.name + " (" + rec.environment + "): roughness per frame";
+  c.x_label = "frame";
+  c.y_label = "px/frame";
+  c.band_label = "obstacle in view (truth)";
+  Series eps{{}, {}, cv::Scalar(180, 119, 31), 1, false, "eps* (flow)"};
+  Series thr{{}, {}, cv::Scalar(40, 39, 214), 1, true, "threshold (eq. 8)"};
+  Series hat{{}, {}, cv::Scalar(44, 160, 44), 2, false, "eps-hat (appearance, test)"};
+  const int n = static_cast<int>(rec.frames.size());
+  const int cut = static_cast<int>(std::lround(train_fraction * n));
+  int band_start = -1;
+  for (int f = 0; f < n; ++f) {
+    const FrameRecord& r = rec.frames[static_cast<std::size_t>(f)];
+    eps.x.push_back(f);
+    eps.y.push_back(r.flow_valid && r.moving ? r.eps_star : NAN);
+    thr.x.push_back(f);
+    thr.y.push_back(r.moving ? r.threshold : NAN);
+    if (f >= cut && static_cast<std::size_t>(f - cut) < fold.result.eps_hat.size()) {
+      hat.x.push_back(f);
+      hat.y.push_back(fold.result.eps_hat[static_cast<std::size_t>(f - cut)]);
+    }
+    if (r.obstacle && band_start < 0) band_start = f;
+    if ((!r.obstacle || f == n - 1) && band_start >= 0) {
+      c.bands.push_back({band_start - 0.5, f + 0.5});
+      band_start = -1;
+    }
+  }
+  double ymax = 0;
+  for (double v : eps.y) {
+    if (std::isfinite(v)) ymax = std::max(ymax, v);
+  }
+  c.x_min = 0;
+  c.x_max = std::max(1, n - 1);
+  c.y_min = 0;
+  c.y_max = std::max(0.1, ymax * 1.1);
+  c.series = {eps, thr, hat};
+  return draw_chart(c);
+}
+
+cv::Mat roc_plot(const Experiment& e) {
+  Chart c;
+  c.title = e.name + ": ROC of eps-hat per fold (pooled AUC " + fmt(e.pooled_auc, 2) + ")";
+  c.x_label = "false positive rate";
+  c.y_label = "true positive rate";
+  c.x_min = 0;
+  c.x_max = 1;
+  c.y_min = 0;
+  c.y_max = 1;
+  c.diagonal = true;
+  for (std::size_t i = 0; i < e.folds.size(); ++i) {
+    Series s;
+    s.colour = series_colour(static_cast<int>(i));
+    for (const RocPoint& p : e.folds[i].result.roc) {
+      s.x.push_back(p.fpr);
+      s.y.push_back(p.tpr);
+    }
+    if (e.folds.size() <= 10) s.label = e.folds[i].name + " (" + fmt(e.folds[i].result.auc, 2) + ")";
+    c.series.push_back(std::move(s));
+  }
+  Series pooled;
+  pooled.colour = cv::Scalar(0, 0, 0);
+  pooled.thickness = 3;
+  pooled.label = "pooled";
+  for (const RocPoint& p : e.pooled_roc) {
+    pooled.x.push_back(p.fpr);
+    pooled.y.push_back(p.tpr);
+  }
+  c.series.push_back(std::move(pooled));
+  return draw_chart(c, 720, 560);
+}
+
+// The keyframe beside its segmentation map (exact mode) under the scene's Table III model.
+cv::Mat segmentation_plot(const Image& bgr, const AppearanceModel& model, const SegmentParams& p,
+                          double threshold) {
+  SegmentParams params = p;
+  params.mode = SegmentMode::exact;
+  auto stage = make_segment(Backend::scalar);
+  stage->configure(bgr.shape(), model.dictionary, model.regression, params);
+  const SegmentGrid grid = stage->grid();
+  std::vector<float> map(static_cast<std::size_t>(grid.rows) * grid.cols);
+  stage->run(bgr.view(), map);
+  const cv::Mat frame(bgr.height(), bgr.width(), CV_8UC3, const_cast<std::uint8_t*>(bgr.data()));
+  io::SegmentMapRender render;
+  render.low = 0;
+  render.high = 2 * threshold;
+  const cv::Mat seg = io::render_segment_map(
+      map, io::SegmentMapGeometry{bgr.shape(), grid, params.window, params.stride}, render);
+  cv::Mat both;
+  cv::hconcat(frame, seg, both);
+  return both;
+}
+
+std::string markdown(const EvalResults& res, const EvalOptions& options, const ReportContext& ctx,
+                     const std::vector<std::string>& plots) {
+  const auto& recs = res.records;
+  std::ostringstream md;
+  md << "# The paper's experiments, side by side\n\n"
+     << "Generated by `" << ctx.command << "` (preset `" << ctx.preset << "`, seed " << ctx.seed
+     << "): " << recs.size() << " rendered scenes";
+  long frames = 0;
+  int photo = 0, procedural = 0;
+  std::map<std::string, std::string> textures;
+  for (const SceneRecord& r : recs) {
+    frames += static_cast<long>(r.frames.size());
+    for (const auto& [name, source] : r.texture_sources) textures[name] = source;
+  }
+  for (const auto& [name, source] : textures) (source.rfind("photo:", 0) == 0 ? photo : procedural)++;
+  md << ", " << frames << " frames at " << recs.front().scene.image.width << "x"
+     << recs.front().scene.image.height << ", " << photo << " textures from photographs and "
+     << procedural << " procedural; the real sequence "
+     << (res.real.available ? "ris-downward" : "absent (" + res.real.reason + ")") << ". "
+     << "Everything ran in " << fmt(res.total_seconds, 0) << " s. The machine-readable numbers "
+     << "are in `paper-experiments.json`, the plots in `paper-experiments/`.\n\n"
+     << "The paper's flights are not public, so the rendered scenes stand in for them "
+     << "(`scenes/`, `landsight synth`). Settings: the `" << ctx.preset << "` preset (FAST "
+     << "threshold " << options.record.preset.fast.threshold << ", at most "
+     << options.record.preset.select.max_corners << " corners, LK window "
+     << options.record.preset.lk.window << ", " << options.record.preset.lk.levels
+     << " pyramid levels, " << flow_model_name(options.record.preset.fit.model)
+     << " fit); eq. 8 with each scene's smallest obstacle height dh, never below the scene's "
+     << "floor for the rendered camera (`[detect]` in the scene files: dh, min_threshold); eps* "
+     << "counts only while "
+     << "moving at >= " << fmt(options.record.preset.ssl.min_speed, 1) << " m/s. Appearance: "
+     << options.appearance.dictionary.textons << " textons of "
+     << options.appearance.dictionary.patch_size << "x" << options.appearance.dictionary.patch_size
+     << " " << pixel_format_name(options.appearance.dictionary.format) << " patches, "
+     << ctx.appearance_patches << " random patches per frame for the histogram "
+     << "(the paper flew 25; see the notes). Ground truth: a frame shows an obstacle when at "
+     << "least " << pct(recs.front().scene.detect.min_fraction, 0)
+     << " % of its pixels see one (the renderer's mask).\n\n";
+
+  md << "## Scenes\n\n| scene | environment | frames | obstacle frames | height (m) | ground | "
+        "texture sources |\n|---|---|---|---|---|---|---|\n";
+  for (const SceneRecord& r : recs) {
+    int obst = 0;
+    for (const FrameRecord& f : r.frames) obst += f.obstacle;
+    int ph = 0;
+    for (const auto& [n, s] : r.texture_sources) ph += s.rfind("photo:", 0) == 0;
+    md << "| " << r.name << " | " << r.environment << " | " << r.frames.size() << " | " << obst
+       << " | " << fmt(r.scene.flight.start_z, 1) << " | " << r.scene.ground_texture << " | " << ph
+       << " photo, " << r.texture_sources.size() - static_cast<std::size_t>(ph)
+       << " procedural |\n";
+  }
+
+  // --- Table II
+  md << "\n## 1. Obstacle detection from the flow's roughness eps* (paper Table II)\n\n"
+     << "Frames while moving, eps* > threshold against the ground truth.\n\n"
+     << "| scene | env | frames | obstacle frames | TP rate | FP rate | AUC of eps* | median "
+        "threshold | median eps* clear / obstacle |\n|---|---|---|---|---|---|---|---|---|\n";
+  Range tp, fp;
+  for (const DetectionRow& d : res.detection) {
+    const SceneRecord& r = recs[static_cast<std::size_t>(d.scene)];
+    tp.add(d.confusion.tp_rate());
+    fp.add(d.confusion.fp_rate());
+    md << "| " << r.name << " | " << r.environment << " | " << d.frames << " | " << d.positives
+       << " | " << fmt(d.confusion.tp_rate(), 2) << " | " << fmt(d.confusion.fp_rate(), 2) << " | "
+       << fmt(d.auc_eps, 2) << " | " << fmt(d.median_threshold, 3) << " | "
+       << fmt(d.median_eps_clear, 3) << " / " << fmt(d.median_eps_obstacle, 3) << " |\n";
+  }
+  md << "\nOurs: TP rate " << tp.text(2) << ", FP rate " << fp.text(2)
+     << ". Paper (4 flights): TP rate";
+  for (double v : kPaperDetectTp) md << " " << fmt(v, 2);
+  md << ", FP rate";
+  for (double v : kPaperDetectFp) md << " " << fmt(v, 2);
+  md << ".\n";
+
+  // --- Table III
+  md << "\n## 2. Appearance: trained on the first " << pct(ctx.train_fraction, 0)
+     << " % of a scene, tested on the rest (paper Table III)\n\n"
+     << "NRMSE of eps-hat against eps* on the moving test frames; TP/FP of eps-hat > threshold "
+        "and AUC of eps-hat against the ground truth on every test frame.\n\n"
+     << "| scene | training samples | test frames | obstacle test frames | NRMSE % | TP rate | "
+        "FP rate | AUC |\n|---|---|---|---|---|---|---|---|\n";
+  Range nr, atp, afp;
+  for (const FoldResult& f : res.per_scene) {
+    nr.add(f.result.nrmse);
+    atp.add(f.result.confusion.tp_rate());
+    afp.add(f.result.confusion.fp_rate());
+    md << "| " << f.name << " | " << f.samples << " | " << f.result.frames << " | "
+       << f.result.positives << " | " << pct(f.result.nrmse) << " | "
+       << fmt(f.result.confusion.tp_rate(), 2) << " | " << fmt(f.result.confusion.fp_rate(), 2)
+       << " | " << fmt(f.result.auc, 2) << " |\n";
+  }
+  md << "\nOurs: NRMSE " << nr.text(1, 100) << " %, TP rate " << atp.text(2) << ", FP rate "
+     << afp.text(2) << ". Paper: NRMSE";
+  for (double v : kPaperNrmse) md << " " << fmt(v, 1);
+  md << " %, TP rate";
+  for (double v : kPaperAppTp) md << " " << fmt(v, 2);
+  md << ", FP rate";
+  for (double v : kPaperAppFp) md << " " << fmt(v, 2);
+  md << ".\n";
+
+  // --- Table IV
+  md << "\n## 3. K-fold cross-validation (paper Table IV)\n\n"
+     << "K-fold 1: each scene cut into " << ctx.kfold << " blocks in time; fold i tests block i "
+        "of every scene of the environment. K-fold 2: leave one scene out. AUC of eps-hat "
+        "against the ground truth, NRMSE (%) against eps*, mean Naive Bayes entropy (bits) of the "
+        "test frames.\n\n";
+  const auto kfold_table = [&](const std::vector<Experiment>& exps, const std::string& kind) {
+    for (const Experiment& e : exps) {
+      md << "**" << e.name << "**\n\n| | ";
+      for (const FoldResult& f : e.folds) md << f.name << " | ";
+      md << "mean |\n|---|";
+      for (std::size_t i = 0; i <= e.folds.size(); ++i) md << "---|";
+      md << "\n| AUC | ";
+      for (const FoldResult& f : e.folds) md << fmt(f.result.auc, 2) << " | ";
+      md << fmt(e.mean_auc, 2) << " |\n| NRMSE % | ";
+      for (const FoldResult& f : e.folds) md << pct(f.result.nrmse) << " | ";
+      md << pct(e.mean_nrmse) << " |\n| entropy | ";
+      for (const FoldResult& f : e.folds) md << fmt(f.result.mean_entropy, 2) << " | ";
+      md << fmt(e.mean_entropy, 2) << " |\n";
+      for (const char* metric : {"auc", "nrmse"}) {
+        const auto it = kPaperKfold.find(kind + "/" + e.environment + "/" + metric);
+        if (it == kPaperKfold.end()) continue;
+        md << "| paper " << (std::string(metric) == "auc" ? "AUC" : "NRMSE %") << " | ";
+        double sum = 0;
+        for (std::size_t i = 0; i < e.folds.size(); ++i) {
+          md << (i < it->second.size() ? fmt(it->second[i], std::string(metric) == "auc" ? 2 : 1)
+                                       : "") << " | ";
+        }
+        for (double v : it->second) sum += v;
+        md << fmt(sum / static_cast<double>(it->second.size()), std::string(metric) == "auc" ? 2 : 1)
+           << " |\n";
+      }
+      md << "\nPooled over the folds: AUC " << fmt(e.pooled_auc, 2) << ". ROC: "
+         << "![ROC " << e.name << "](paper-experiments/roc_" << e.environment << "_" << kind
+         << ".png)\n\n";
+    }
+  };
+  kfold_table(res.kfold1, "kfold1");
+  kfold_table(res.kfold2, "kfold2");
+  if (res.kfold2.size() < res.kfold1.size()) {
+    md << "K-fold 2 needs at least two scenes of an environment; environments with one are "
+          "left out.\n\n";
+  }
+
+  // --- Two environments
+  md << "## 4. Two environments: the Naive Bayes classifier outside its training environment\n\n"
+     << "Trained on the first " << pct(ctx.train_fraction, 0)
+     << " % of every scene of one environment (classes from eps*, self-supervised); error "
+        "(FP + FN) / n against the ground truth.\n\n"
+     << "| trained on | tested on | frames | Naive Bayes error % | mean entropy (bits) | AUC of "
+        "eps-hat |\n|---|---|---|---|---|---|\n";
+  for (const TransferRow& t : res.transfer) {
+    md << "| " << t.train_environment << " | " << t.test_environment
+       << (t.same ? " (held-out part)" : "") << " | " << t.result.frames << " | "
+       << pct(t.result.naive_bayes_error, 2) << " | " << fmt(t.result.mean_entropy, 3) << " | "
+       << fmt(t.result.auc, 2) << " |\n";
+  }
+  md << "\nPaper: 4.67 % on the training environment, 11.37 % on the other.\n";
+
+  // --- Flow accuracy
+  md << "\n## 5. Flow accuracy against the renderer's ground truth\n\n"
+     << "Endpoint error of every tracked corner (both de-rotated with the logged rates; occluded "
+        "points left out).\n\n| scene | corners | median (px) | 95th percentile (px) | mean "
+        "(px) |\n|---|---|---|---|---|\n";
+  for (const FlowAccuracyRow& a : res.flow_accuracy) {
+    md << "| " << recs[static_cast<std::size_t>(a.scene)].name << " | " << a.corners << " | "
+       << fmt(a.median, 3) << " | " << fmt(a.p95, 3) << " | " << fmt(a.mean, 3) << " |\n";
+  }
+
+  // --- Real data
+  md << "\n## 6. Real data: ris-downward (flat floor, motion capture)\n\n";
+  if (res.real.available) {
+    const RealSequenceResult& r = res.real;
+    md << "| pairs | valid | div vs smoothed -vz/z: correlation | gain | eps* median / p95 (px) | "
+          "FP rate (floor " << fmt(r.min_threshold, 2) << " px) | FP rate, eq. 8 alone |\n"
+       << "|---|---|---|---|---|---|---|\n| " << r.pairs << " | " << r.valid << " | "
+       << fmt(r.div_correlation, 3) << " | " << fmt(r.div_gain, 2) << " | "
+       << fmt(r.eps_median, 3) << " / " << fmt(r.eps_p95, 3) << " | " << pct(r.fp_rate) << " % | "
+       << pct(r.fp_rate_eq8_only) << " % |\n\n"
+       << "The floor is flat, so every detection is a false positive. ![divergence]"
+          "(paper-experiments/real_divergence.png)\n";
+  } else {
+    md << res.real.reason << ".\n";
+  }
+
+  // --- Timing
+  const StageTimes& t = res.times;
+  md << "\n## 7. Processing time per stage\n\n"
+     << "Measured during this evaluation (scalar backends, " << options.threads
+     << " scenes in parallel, so not a benchmark: see `results/<board>/` for those).\n\n"
+     << "| | corner detection | tracking | flow fitting | total |\n|---|---|---|---|---|\n"
+     << "| ours (ms/frame) | " << fmt(per_frame_ms(t.corner_detection, t.flow_frames), 2) << " | "
+     << fmt(per_frame_ms(t.tracking, t.flow_frames), 2) << " | "
+     << fmt(per_frame_ms(t.flow_fitting, t.flow_frames), 3) << " | "
+     << fmt(per_frame_ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames), 2)
+     << " |\n| paper, on the drone (ms/frame) | 14.04 | 4.01 | 2.01 | 20.06 |\n\n"
+     << "Rendering took " << fmt(per_frame_ms(res.render_seconds, frames), 1)
+     << " ms per frame.\n";
+
+  md << "\n## Plots\n\n";
+  for (const std::string& p : plots) md << "![" << p << "](paper-experiments/" << p << ")\n";
+  return md.str();
+}
+
+}  // namespace
+
+void write_report(const std::filesystem::path& outdir, const EvalResults& res,
+                  const EvalOptions& options, const ReportContext& ctx) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(outdir / "paper-experiments", ec);
+  if (ec || !fs::is_directory(outdir / "paper-experiments")) {
+    throw Error("cannot create folder '" + (outdir / "paper-experiments").string() + "'" +
+                (ec ? ": " + ec.message() : std::string()));
+  }
+  std::vector<std::string> plots;
+  for (std::size_t i = 0; i < res.records.size(); ++i) {
+    const SceneRecord& rec = res.records[i];
+    const std::string trace = "trace_" + rec.environment + "_" + rec.name + ".png";
+    write_png(outdir / "paper-experiments" / trace,
+              trace_plot(rec, res.per_scene[i], ctx.train_fraction));
+    plots.push_back(trace);
+    // One segmentation map per scene: the keyframe with the most obstacle pixels.
+    const std::pair<int, Image>* best = nullptr;
+    for (const auto& k : rec.keyframes) {
+      if (!best || rec.frames[static_cast<std::size_t>(k.first)].obstacle_fraction >
+                       rec.frames[static_cast<std::size_t>(best->first)].obstacle_fraction) {
+        best = &k;
+      }
+    }
+    if (best) {
+      const std::string seg = "segment_" + rec.environment + "_" + rec.name + ".png";
+      write_png(outdir / "paper-experiments" / seg,
+                segmentation_plot(best->second, res.per_scene_models[i],
+                                  options.record.preset.segment,
+                                  res.per_scene_models[i].threshold));
+      plots.push_back(seg);
+    }
+  }
+  for (const auto* exps : {&res.kfold1, &res.kfold2}) {
+    for (const Experiment& e : *exps) {
+      const std::string kind = e.name.substr(0, e.name.find('/'));
+      write_png(outdir / "paper-experiments" / ("roc_" + e.environment + "_" + kind + ".png"),
+                roc_plot(e));
+    }
+  }
+  if (res.real.available && !res.real.div.empty()) {
+    Chart c;
+    c.title = "ris-downward: flow divergence against motion capture";
+    c.x_label = "frame pair";
+    c.y_label = "1/s";
+    Series a{{}, res.real.expected_div, cv::Scalar(40, 39, 214), 2, false, "-vz/z (mocap, smoothed)"};
+    Series b{{}, res.real.div, cv::Scalar(180, 119, 31), 1, false, "div (flow fit)"};
+    for (std::size_t i = 0; i < res.real.div.size(); ++i) {
+      a.x.push_back(static_cast<double>(i));
+      b.x.push_back(static_cast<double>(i));
+    }
+    double lo = 0, hi = 0;
+    for (double v : a.y) { lo = std::min(lo, v); hi = std::max(hi, v); }
+    c.y_min = lo * 1.6;
+    c.y_max = hi * 1.6;
+    c.series = {b, a};
+    write_png(outdir / "paper-experiments" / "real_divergence.png", draw_chart(c, 900, 380));
+  }
+
+  json j;
+  j["command"] = ctx.command;
+  j["preset"] = ctx.preset;
+  j["seed"] = ctx.seed;
+  j["appearance_patches"] = ctx.appearance_patches;
+  j["kfold"] = ctx.kfold;
+  j["train_fraction"] = ctx.train_fraction;
+  j["total_seconds"] = res.total_seconds;
+  json scenes = json::array();
+  for (std::size_t i = 0; i < res.records.size(); ++i) {
+    const SceneRecord& r = res.records[i];
+    const DetectionRow& d = res.detection[i];
+    const FlowAccuracyRow& a = res.flow_accuracy[i];
+    json frames = json::array();
+    for (const FrameRecord& f : r.frames) {
+      frames.push_back({f.index, f.moving, f.flow_valid, number(f.eps_star), number(f.threshold),
+                        number(f.obstacle_fraction), f.obstacle});
+    }
+    scenes.push_back(
+        {{"name", r.name},
+         {"environment", r.environment},
+         {"file", r.file},
+         {"textures", r.texture_sources},
+         {"detection",
+          {{"frames", d.frames}, {"positives", d.positives}, {"confusion", confusion_json(d.confusion)},
+           {"auc_eps", number(d.auc_eps)}, {"median_threshold", number(d.median_threshold)},
+           {"median_eps_clear", number(d.median_eps_clear)},
+           {"median_eps_obstacle", number(d.median_eps_obstacle)}}},
+         {"appearance_80_20", fold_json(res.per_scene[i])},
+         {"flow_endpoint_error",
+          {{"corners", a.corners}, {"median", number(a.median)}, {"p95", number(a.p95)},
+           {"mean", number(a.mean)}}},
+         {"frame_columns", {"frame", "moving", "flow_valid", "eps_star", "threshold",
+                            "obstacle_fraction", "obstacle"}},
+         {"frames", frames}});
+  }
+  j["scenes"] = scenes;
+  json k1 = json::array(), k2 = json::array(), tr = json::array();
+  for (const Experiment& e : res.kfold1) k1.push_back(experiment_json(e));
+  for (const Experiment& e : res.kfold2) k2.push_back(experiment_json(e));
+  for (const TransferRow& t : res.transfer) {
+    tr.push_back({{"train", t.train_environment}, {"test", t.test_environment},
+                  {"held_out_part", t.same}, {"result", appearance_json(t.result)}});
+  }
+  j["kfold1"] = k1;
+  j["kfold2"] = k2;
+  j["two_environments"] = tr;
+  const RealSequenceResult& r = res.real;
+  j["real"] = {{"available", r.available}, {"reason", r.reason}, {"pairs", r.pairs},
+               {"valid", r.valid}, {"compared", r.compared},
+               {"div_correlation", number(r.div_correlation)}, {"div_gain", number(r.div_gain)},
+               {"eps_median", number(r.eps_median)}, {"eps_p95", number(r.eps_p95)},
+               {"fp_rate", number(r.fp_rate)}, {"fp_rate_eq8_only", number(r.fp_rate_eq8_only)},
+               {"min_threshold", r.min_threshold}};
+  const StageTimes& t = res.times;
+  j["times_ms_per_frame"] = {
+      {"corner_detection", number(per_frame_ms(t.corner_detection, t.flow_frames))},
+      {"tracking", number(per_frame_ms(t.tracking, t.flow_frames))},
+      {"flow_fitting", number(per_frame_ms(t.flow_fitting, t.flow_frames))}};
+  io::write_file_atomic(outdir / "paper-experiments.json", j.dump(1) + "\n");
+  io::write_file_atomic(outdir / "paper-experiments.md", markdown(res, options, ctx, plots));
+}
+
+}  // namespace landsight::eval

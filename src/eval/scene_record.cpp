@@ -1,0 +1,156 @@
+// Rendering a scene and running the flow half on it, frame by frame, keeping only what the
+// experiments need (see scene_record.h).
+#include "eval/scene_record.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <optional>
+
+#include "landsight/error.h"
+#include "landsight/flow_geometry.h"
+#include "landsight/flow_pipeline.h"
+#include "landsight/texton.h"
+#include "synth/flight.h"
+
+namespace landsight::eval {
+namespace {
+
+FlowConfig flow_config(const io::Preset& preset, const Intrinsics& camera, std::uint64_t seed) {
+  FlowConfig c;
+  c.fast = preset.fast;
+  c.select = preset.select;
+  c.lk = preset.lk;
+  c.fit = preset.fit;
+  c.camera = camera;
+  c.seed = seed;
+  return c;
+}
+
+GyroRates mean_rates(const GyroRates& a, const GyroRates& b) {
+  return {(a.wx + b.wx) / 2, (a.wy + b.wy) / 2, (a.wz + b.wz) / 2};
+}
+
+}  // namespace
+
+ImageView atlas_row(const SceneRecord& record, int frame) {
+  return record.atlas.view().sub(0, frame * record.patch_size,
+                                 record.patches_per_frame * record.patch_size, record.patch_size);
+}
+
+SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
+                         const synth::TextureSearch& textures, const RecordOptions& options) {
+  options.preset.validate();
+  require(options.appearance_patches >= 1, "eval: appearance_patches must be >= 1");
+  const SslParams ssl = options.preset.ssl_params();
+  const PixelFormat format = ssl.dictionary.format;
+  require(format == PixelFormat::bgr || format == PixelFormat::grey, [&] {
+    return "eval: the appearance format must be bgr or grey (the rendered frames), not " +
+           std::string(pixel_format_name(format));
+  });
+  synth::Scene scene = scene_in;
+  scene.seed += options.seed - 1;
+
+  SceneRecord rec;
+  rec.name = scene.name;
+  rec.environment = scene.environment;
+  rec.file = file;
+  rec.scene = scene;
+  rec.patch_size = ssl.dictionary.patch_size;
+  rec.patches_per_frame = options.appearance_patches;
+
+  synth::TextureLibrary library(textures, scene.seed);
+  synth::FlightRenderer renderer(scene, library, options.frames);
+  const int n = renderer.frame_count();
+  const Intrinsics camera = renderer.camera();
+  const Shape shape = scene.image;
+  const double dt = 1.0 / scene.fps;
+  const int ps = rec.patch_size;
+  const int channels = pixel_format_channels(format);
+  rec.atlas = Image(options.appearance_patches * ps, n * ps, channels);
+
+  FlowPipeline flow;
+  flow.configure(shape, flow_config(options.preset, camera, options.seed));
+  std::vector<PatchPosition> positions(static_cast<std::size_t>(options.appearance_patches));
+  std::vector<int> keep;
+  for (int k = 0; k < options.keyframes; ++k) {
+    keep.push_back(static_cast<int>((static_cast<long>(2 * k + 1) * n) / (2 * options.keyframes)));
+  }
+
+  synth::SynthFrame previous, current;
+  bool have_previous = false;
+  using Clock = std::chrono::steady_clock;
+  for (int f = 0; f < n; ++f) {
+    const Clock::time_point t0 = Clock::now();
+    require(renderer.next(current), "eval: the renderer ended early");
+    rec.render_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+
+    FrameRecord r;
+    r.index = f;
+    r.time = current.state.time;
+    r.height = current.state.pose.z;
+    r.speed = std::hypot(current.state.velocity[0], current.state.velocity[1]);
+    r.moving = r.speed >= ssl.min_speed;
+    r.true_divergence = r.height > 0 ? -current.state.velocity[2] / r.height : 0.0;
+    r.obstacle_fraction = current.obstacle_fraction;
+    r.obstacle = current.obstacle_in_view;
+    // Eq. 8 with the scene's smallest obstacle height (the height is always known here), never
+    // below the rendered camera's floor (the scene's; the preset's floor is a real camera's).
+    RoughnessThresholdParams tp;
+    tp.dh = scene.detect.dh;
+    const double threshold =
+        r.height > tp.dh ? roughness_threshold(r.speed, r.height, camera.fx, scene.fps, tp)
+                         : ssl.fixed_threshold;
+    r.threshold = std::max(threshold, scene.detect.min_threshold);
+
+    if (have_previous) {
+      const GyroRates gyro = mean_rates(previous.state.gyro, current.state.gyro);
+      const FramePairFlow out =
+          flow.process(previous.grey.view(), current.grey.view(), dt, gyro,
+                       static_cast<std::uint64_t>(f));
+      r.corners = out.corners;
+      r.tracked = out.tracked;
+      r.flow_valid = out.fit.valid;
+      r.eps_star = out.fit.valid ? out.fit.eps : 0.0;
+      r.divergence = out.divergence;
+      // Endpoint error of each tracked corner against the ground truth, both de-rotated with
+      // the same rates (the pipeline's flow is de-rotated). FAST corners lie on pixel centres,
+      // where the ground truth is exact.
+      for (const FlowVector& v : out.flow) {
+        const int x = static_cast<int>(std::lround(v.x));
+        const int y = static_cast<int>(std::lround(v.y));
+        const std::size_t at = 2 * (static_cast<std::size_t>(y) * shape.width + x);
+        FlowVector truth{v.x, v.y, previous.flow[at], previous.flow[at + 1]};
+        if (!std::isfinite(truth.u) || !std::isfinite(truth.v)) continue;  // occluded
+        derotate(std::span<FlowVector>(&truth, 1), gyro, dt, camera);
+        rec.endpoint_errors.push_back(std::hypot(v.u - truth.u, v.v - truth.v));
+      }
+    }
+
+    // Appearance patches of this frame into its atlas row.
+    const Image& source = channels == 3 ? current.bgr : current.grey;
+    draw_patch_positions(0, 0, shape.width, shape.height, ps,
+                         ssl.seed + options.seed * 1000003 + static_cast<std::uint64_t>(f),
+                         positions);
+    for (int i = 0; i < options.appearance_patches; ++i) {
+      const PatchPosition& p = positions[static_cast<std::size_t>(i)];
+      for (int y = 0; y < ps; ++y) {
+        std::memcpy(rec.atlas.row(f * ps + y) + static_cast<std::size_t>(i) * ps * channels,
+                    source.row(p.y + y) + static_cast<std::size_t>(p.x) * channels,
+                    static_cast<std::size_t>(ps) * channels);
+      }
+    }
+    if (std::find(keep.begin(), keep.end(), f) != keep.end()) {
+      rec.keyframes.emplace_back(f, current.bgr);
+    }
+    rec.frames.push_back(r);
+    std::swap(previous, current);
+    have_previous = true;
+  }
+  rec.times = flow.times();
+  rec.texture_sources = library.sources();
+  return rec;
+}
+
+}  // namespace landsight::eval

@@ -1,0 +1,151 @@
+// The evaluation's building blocks on hand-built records with known answers: the folds partition
+// the frames as the paper's experiments do, and an appearance model trained on frames whose
+// obstacle frames show a texture the clear frames never show ranks them perfectly.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+
+#include "eval/appearance_eval.h"
+#include "landsight/error.h"
+
+namespace landsight::eval {
+namespace {
+
+// A record of `frames` frames of grey 6x6 patches: obstacle frames (every third block of 10
+// frames) hold `obstacle_share` of their patches from a checkerboard, the rest (and every clear
+// frame's patches) are flat grey levels 90-110 with small noise; eps* = 1 on obstacle frames and
+// 0.1 on clear ones, all moving with a valid fit.
+SceneRecord synthetic_record(const std::string& name, int frames, double obstacle_share,
+                             std::uint32_t seed) {
+  SceneRecord r;
+  r.name = name;
+  r.environment = "test";
+  r.patch_size = 6;
+  r.patches_per_frame = 40;
+  r.atlas = Image(40 * 6, frames * 6, 1);
+  std::uint32_t s = seed;
+  const auto rnd = [&s] {
+    s = s * 1664525u + 1013904223u;
+    return static_cast<int>((s >> 16) % 7);
+  };
+  for (int f = 0; f < frames; ++f) {
+    FrameRecord fr;
+    fr.index = f;
+    fr.obstacle = (f / 10) % 3 == 1;
+    fr.moving = true;
+    fr.flow_valid = true;
+    fr.eps_star = fr.obstacle ? 1.0 : 0.1;
+    fr.threshold = 0.5;
+    fr.obstacle_fraction = fr.obstacle ? obstacle_share : 0.0;
+    r.frames.push_back(fr);
+    const int textured = fr.obstacle ? static_cast<int>(std::lround(obstacle_share * 40)) : 0;
+    for (int i = 0; i < 40; ++i) {
+      for (int y = 0; y < 6; ++y) {
+        for (int x = 0; x < 6; ++x) {
+          const int v = i < textured ? (((x + y) & 1) ? 230 : 20) : 90 + 4 * (i % 6) + rnd();
+          r.atlas.at(i * 6 + x, f * 6 + y) = static_cast<std::uint8_t>(v);
+        }
+      }
+    }
+  }
+  return r;
+}
+
+AppearanceOptions grey_options() {
+  AppearanceOptions o;
+  o.dictionary.format = PixelFormat::grey;
+  o.dictionary.textons = 8;
+  o.dictionary.patches_per_image = 40;
+  return o;
+}
+
+TEST(EvalSplits, KFoldBlocksTestEveryFrameExactlyOnce) {
+  std::vector<SceneRecord> records = {synthetic_record("a", 95, 0.5, 1),
+                                      synthetic_record("b", 40, 0.5, 2)};
+  const std::vector<Fold> folds = kfold_blocks(records, {0, 1}, 9);
+  ASSERT_EQ(folds.size(), 9u);
+  std::set<std::pair<int, int>> tested;
+  for (const Fold& fold : folds) {
+    std::set<std::pair<int, int>> train;
+    for (const FrameRef& r : fold.train) train.insert({r.scene, r.frame});
+    for (const FrameRef& r : fold.test) {
+      EXPECT_EQ(train.count({r.scene, r.frame}), 0u) << fold.name;
+      EXPECT_TRUE(tested.insert({r.scene, r.frame}).second) << "tested twice";
+    }
+    EXPECT_EQ(fold.train.size() + fold.test.size(), 135u);
+    // Contiguous blocks: block i of a 95-frame scene is frames [95 i / 9, 95 (i + 1) / 9).
+    int lo = 1000, hi = -1;
+    for (const FrameRef& r : fold.test) {
+      if (r.scene != 0) continue;
+      lo = std::min(lo, r.frame);
+      hi = std::max(hi, r.frame);
+    }
+    const int i = static_cast<int>(&fold - folds.data());
+    EXPECT_EQ(lo, (95 * i + 8) / 9);
+    EXPECT_EQ(hi, (95 * (i + 1) + 8) / 9 - 1);
+  }
+  EXPECT_EQ(tested.size(), 135u);
+}
+
+TEST(EvalSplits, LeaveOneSceneOutAndTimeSplit) {
+  std::vector<SceneRecord> records = {synthetic_record("a", 30, 0.5, 1),
+                                      synthetic_record("b", 20, 0.5, 2),
+                                      synthetic_record("c", 10, 0.5, 3)};
+  const std::vector<Fold> folds = leave_one_scene_out(records, {0, 1, 2});
+  ASSERT_EQ(folds.size(), 3u);
+  for (int held = 0; held < 3; ++held) {
+    const Fold& f = folds[static_cast<std::size_t>(held)];
+    EXPECT_EQ(f.name, records[static_cast<std::size_t>(held)].name);
+    for (const FrameRef& r : f.test) EXPECT_EQ(r.scene, held);
+    for (const FrameRef& r : f.train) EXPECT_NE(r.scene, held);
+    EXPECT_EQ(f.test.size(), records[static_cast<std::size_t>(held)].frames.size());
+    EXPECT_EQ(f.train.size() + f.test.size(), 60u);
+  }
+  const Fold t = time_split(records, {0}, 0.8, "a");
+  ASSERT_EQ(t.train.size(), 24u);
+  ASSERT_EQ(t.test.size(), 6u);
+  EXPECT_EQ(t.train.back().frame, 23);
+  EXPECT_EQ(t.test.front().frame, 24);
+}
+
+TEST(EvalAppearance, SeparableTexturesRankPerfectly) {
+  std::vector<SceneRecord> records = {synthetic_record("a", 90, 0.5, 1),
+                                      synthetic_record("b", 90, 0.5, 7)};
+  const AppearanceModel model =
+      train_appearance(records, all_frames(records, 0), grey_options());
+  EXPECT_EQ(model.samples, 90);
+  EXPECT_DOUBLE_EQ(model.threshold, 0.5);
+  ASSERT_TRUE(model.naive_bayes.has_value());
+  const AppearanceResult r = test_appearance(model, records, all_frames(records, 1));
+  EXPECT_EQ(r.frames, 90);
+  EXPECT_EQ(r.positives, 30);
+  EXPECT_DOUBLE_EQ(r.auc, 1.0);
+  // eps* is an affine function of the checkerboard share, which the histogram measures exactly.
+  EXPECT_LT(r.nrmse, 1e-6);
+  EXPECT_EQ(r.confusion.tp, 30);
+  EXPECT_EQ(r.confusion.fp, 0);
+  EXPECT_DOUBLE_EQ(r.naive_bayes_error, 0.0);
+  EXPECT_GE(r.mean_entropy, 0.0);
+  EXPECT_LE(r.mean_entropy, 1.0);
+}
+
+TEST(EvalAppearance, OneClassTestSetHasNoAuc) {
+  std::vector<SceneRecord> records = {synthetic_record("a", 90, 0.5, 1),
+                                      synthetic_record("b", 9, 0.5, 2)};  // frames 0-8: clear
+  const AppearanceModel model =
+      train_appearance(records, all_frames(records, 0), grey_options());
+  const AppearanceResult r = test_appearance(model, records, all_frames(records, 1));
+  EXPECT_EQ(r.positives, 0);
+  EXPECT_TRUE(std::isnan(r.auc));
+  EXPECT_TRUE(r.roc.empty());
+}
+
+TEST(EvalAppearance, TooFewTrainingSamplesIsAnError) {
+  std::vector<SceneRecord> records = {synthetic_record("a", 40, 0.5, 1)};
+  for (FrameRecord& f : records[0].frames) f.moving = false;  // hovering: no eps* samples
+  EXPECT_THROW(train_appearance(records, all_frames(records, 0), grey_options()), Error);
+}
+
+}  // namespace
+}  // namespace landsight::eval
