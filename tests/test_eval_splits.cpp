@@ -6,8 +6,17 @@
 #include <cmath>
 #include <set>
 
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
 #include "eval/appearance_eval.h"
+#include "eval/experiments.h"
+#include "eval/report.h"
+#include "io/preset_file.h"
 #include "landsight/error.h"
+#include "synth/scene.h"
+#include "test_support.h"
 
 namespace landsight::eval {
 namespace {
@@ -145,6 +154,82 @@ TEST(EvalAppearance, TooFewTrainingSamplesIsAnError) {
   std::vector<SceneRecord> records = {synthetic_record("a", 40, 0.5, 1)};
   for (FrameRecord& f : records[0].frames) f.moving = false;  // hovering: no eps* samples
   EXPECT_THROW(train_appearance(records, all_frames(records, 0), grey_options()), Error);
+}
+
+}  // namespace
+}  // namespace landsight::eval
+
+// The whole evaluation on two short rendered scenes: every output is written, and the JSON holds
+// the numbers of the results.
+namespace landsight::eval {
+namespace {
+
+constexpr const char* kTinyScene = R"(
+name = "%NAME%"
+environment = "%ENV%"
+seed = 3
+[ground]
+texture = "grass"
+texel = 0.03
+[[obstacle]]
+shape = "box"
+x = 0.0
+y = 0.0
+size = [3.0, 3.0]
+height = 3.0
+top = "granite"
+[flight]
+start = [-8.0, 0.0, 10.0]
+[[flight.segment]]
+kind = "pass"
+to = [8.0, 0.0]
+speed = 8.0
+)";
+
+synth::Scene tiny(const std::string& name, const std::string& env) {
+  std::string text = kTinyScene;
+  text.replace(text.find("%NAME%"), 6, name);
+  text.replace(text.find("%ENV%"), 5, env);
+  return synth::parse_scene(text, name);
+}
+
+TEST(EvalReport, WritesMarkdownJsonAndPlots) {
+  EvalOptions o;
+  o.record.preset = io::load_preset("paper");
+  const SslParams ssl = o.record.preset.ssl_params();
+  o.appearance.dictionary = ssl.dictionary;
+  o.record.appearance_patches = 200;
+  o.textures.procedural_only = true;
+  o.kfold = 2;
+  o.threads = 2;
+  const std::vector<SceneInput> scenes = {{tiny("a", "outdoor"), "a"}, {tiny("b", "outdoor"), "b"},
+                                          {tiny("c", "indoor"), "c"}};
+  const EvalResults r = run_evaluation(scenes, o, {});
+  ASSERT_EQ(r.records.size(), 3u);
+  EXPECT_EQ(r.records[0].frames.size(), 61u);  // 2 s at 30 fps, plus t = 0
+  EXPECT_EQ(r.kfold1.size(), 2u);
+  EXPECT_EQ(r.kfold2.size(), 1u);  // only outdoor has two scenes
+  EXPECT_FALSE(r.real.available);
+
+  test::TempDir dir;
+  ReportContext ctx;
+  ctx.command = "landsight eval (test)";
+  ctx.preset = "paper";
+  ctx.appearance_patches = 200;
+  ctx.kfold = 2;
+  write_report(dir.path(), r, o, ctx);
+  const std::string md = test::read_text(dir.path() / "paper-experiments.md");
+  EXPECT_NE(md.find("paper Table II"), std::string::npos);
+  EXPECT_NE(md.find("| a | outdoor |"), std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(test::read_text(dir.path() / "paper-experiments.json"));
+  ASSERT_EQ(j["scenes"].size(), 3u);
+  EXPECT_EQ(j["scenes"][0]["name"], "a");
+  EXPECT_EQ(j["scenes"][0]["detection"]["confusion"]["tp"].get<long>(), r.detection[0].confusion.tp);
+  EXPECT_EQ(j["scenes"][2]["frames"].size(), r.records[2].frames.size());
+  for (const char* f : {"trace_outdoor_a.png", "segment_indoor_c.png", "roc_outdoor_kfold1.png",
+                        "roc_outdoor_kfold2.png"}) {
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir.path() / "paper-experiments" / f)) << f;
+  }
 }
 
 }  // namespace

@@ -50,6 +50,10 @@ int run_demo(const DemoOptions& o) {
   io::Preset preset = resolve_preset(o.preset);
   preset.validate();
   SslParams params = preset.ssl_params();
+  // The rendered camera's thresholds (the scene's [detect]): the preset's floor is a real
+  // camera's flat-ground roughness, ten times the renderer's.
+  params.threshold.dh = scene.detect.dh;
+  params.min_threshold = scene.detect.min_threshold;
   require(params.dictionary.format == PixelFormat::bgr || params.dictionary.format == PixelFormat::grey,
           "demo: the preset's appearance format must be bgr or grey");
 

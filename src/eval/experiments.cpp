@@ -185,7 +185,16 @@ EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOpti
   for (const auto& [env, idx] : by_env) {
     const Fold own = time_split(records, idx, options.train_fraction, env);
     const AppearanceModel model = train_appearance(records, own.train, options.appearance);
+    std::vector<bool> label, truth;
+    for (const FrameRef& ref : own.train) {
+      const FrameRecord& fr = records[static_cast<std::size_t>(ref.scene)].frames[static_cast<std::size_t>(ref.frame)];
+      if (!(fr.flow_valid && fr.moving)) continue;
+      label.push_back(fr.eps_star > fr.threshold);
+      truth.push_back(fr.obstacle);
+    }
+    const double label_error = confusion(label, truth).error();
     TransferRow same;
+    same.training_label_error = label_error;
     same.train_environment = env;
     same.test_environment = env;
     same.same = true;
@@ -199,6 +208,7 @@ EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOpti
         test.insert(test.end(), f.begin(), f.end());
       }
       TransferRow row;
+      row.training_label_error = label_error;
       row.train_environment = env;
       row.test_environment = other;
       row.result = test_appearance(model, records, test);

@@ -72,6 +72,9 @@ struct TransferRow {
   std::string test_environment;
   bool same = false;
   AppearanceResult result;
+  // The self-supervised labels' own error: (FP + FN) / n of eps* > threshold against the ground
+  // truth over the training frames that gave samples (the Naive Bayes learns these labels).
+  double training_label_error = 0.0;
 };
 
 struct EvalResults {

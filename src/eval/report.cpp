@@ -353,12 +353,12 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
      << " % of every scene of one environment (classes from eps*, self-supervised); error "
         "(FP + FN) / n against the ground truth.\n\n"
      << "| trained on | tested on | frames | Naive Bayes error % | mean entropy (bits) | AUC of "
-        "eps-hat |\n|---|---|---|---|---|---|\n";
+        "eps-hat | error of the training labels % |\n|---|---|---|---|---|---|---|\n";
   for (const TransferRow& t : res.transfer) {
     md << "| " << t.train_environment << " | " << t.test_environment
        << (t.same ? " (held-out part)" : "") << " | " << t.result.frames << " | "
        << pct(t.result.naive_bayes_error, 2) << " | " << fmt(t.result.mean_entropy, 3) << " | "
-       << fmt(t.result.auc, 2) << " |\n";
+       << fmt(t.result.auc, 2) << " | " << pct(t.training_label_error, 1) << " |\n";
   }
   md << "\nPaper: 4.67 % on the training environment, 11.37 % on the other.\n";
 
@@ -401,6 +401,76 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
      << " |\n| paper, on the drone (ms/frame) | 14.04 | 4.01 | 2.01 | 20.06 |\n\n"
      << "Rendering took " << fmt(per_frame_ms(res.render_seconds, frames), 1)
      << " ms per frame.\n";
+
+  // --- Where and why we differ
+  double tp_pool = 0, fp_pool = 0;
+  {
+    Confusion c;
+    for (const DetectionRow& d : res.detection) {
+      c.tp += d.confusion.tp;
+      c.fp += d.confusion.fp;
+      c.tn += d.confusion.tn;
+      c.fn += d.confusion.fn;
+    }
+    tp_pool = c.tp_rate();
+    fp_pool = c.fp_rate();
+  }
+  std::vector<double> k2_auc, k2_entropy;
+  for (const Experiment& e : res.kfold2) {
+    for (const FoldResult& f : e.folds) {
+      if (std::isfinite(f.result.auc) && std::isfinite(f.result.mean_entropy)) {
+        k2_auc.push_back(f.result.auc);
+        k2_entropy.push_back(f.result.mean_entropy);
+      }
+    }
+  }
+  double entropy_auc_r = NAN;
+  if (k2_auc.size() >= 3) {
+    try {
+      entropy_auc_r = pearson(k2_auc, k2_entropy);
+    } catch (const Error&) {
+      entropy_auc_r = NAN;
+    }
+  }
+  md << "\n## Where our numbers differ from the paper's, and why\n\n"
+     << "- **The flights are rendered, not flown.** No real camera effects beyond the noise and "
+        "supersampling the scene asks for (no motion blur, exposure changes, rolling shutter or "
+        "lens distortion), obstacles are boxes and cylinders, and the ground truth is exact. The "
+        "paper's four flights and 18 test sequences are not public, so the per-column comparison "
+        "is between different scenes; only the ranges and the trends compare.\n"
+     << "- **Detection from eps*** (pooled over the scenes: TP " << fmt(tp_pool, 2) << ", FP "
+     << fmt(fp_pool, 2) << "; paper TP 0.91-0.99, FP 0.00-0.24). Our label is the renderer's "
+        "mask (an obstacle on at least " << pct(recs.front().scene.detect.min_fraction, 0)
+     << " % of the pixels), so frames where an obstacle only enters the edge of the view count "
+        "as positives; a hand labeller would likely skip some. The paper's setting keeps the 25 "
+        "strongest FAST corners, and an obstacle whose texture has weaker corners than the "
+        "ground's gets none of them: the scenes pair textures by corner strength for that reason "
+        "(scenes/README.md, with the measurement). False positives come from tracking outliers "
+        "on flat ground (eps* sums every point's residual, the paper's definition, so one bad "
+        "track shows), and the floor of the threshold is the 90th percentile of flat-ground eps*, "
+        "so about 10 % of flat frames exceed it by construction.\n"
+     << "- **Appearance** (Tables III and IV). Histograms count " << ctx.appearance_patches
+     << " random patches per frame (`--patches`); the paper flew 25. On such scenes 25 patches "
+        "barely separate obstacle frames from flat ones (METHOD.md: AUC about 0.55), so the "
+        "K-fold AUCs with the flown setting would be far lower; `--patches 25` reproduces it. "
+        "NRMSE normalises by the range of eps* in the test part, so a test part with little "
+        "variation (the hover, or no obstacle) gives a large NRMSE for a small error.\n"
+     << "- **Entropy.** The Naive Bayes classifier is over-confident on texton histograms (30 "
+        "correlated bins treated as independent): its entropy stays low on frames it classifies "
+        "wrongly, also in the other environment. Across the K-fold 2 folds the correlation of "
+        "mean entropy with AUC is " << fmt(entropy_auc_r, 2)
+     << " (the paper reports higher entropy where the AUC is poor, i.e. a negative "
+        "correlation). The variance floor (`--set ssl.variance_floor_fraction=...`) trades "
+        "confidence for calibration.\n"
+     << "- **Two environments.** The classifier learns the self-supervised labels (eps* above "
+        "the threshold), not the truth; their own error on the training frames is";
+  for (const TransferRow& t : res.transfer) {
+    if (t.same) md << " " << pct(t.training_label_error, 1) << " % (" << t.train_environment << ")";
+  }
+  md << ", which bounds how well it can match the ground truth. The paper's numbers are against "
+        "its own labels.\n"
+     << "- **Timing.** Ours ran on a desktop x86 core with the scalar reference, the paper's on "
+        "the drone's ARM Cortex-A8; `results/<board>/` has the benchmarks of every backend.\n";
 
   md << "\n## Plots\n\n";
   for (const std::string& p : plots) md << "![" << p << "](paper-experiments/" << p << ")\n";
@@ -510,7 +580,8 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
   for (const Experiment& e : res.kfold2) k2.push_back(experiment_json(e));
   for (const TransferRow& t : res.transfer) {
     tr.push_back({{"train", t.train_environment}, {"test", t.test_environment},
-                  {"held_out_part", t.same}, {"result", appearance_json(t.result)}});
+                  {"held_out_part", t.same}, {"result", appearance_json(t.result)},
+                  {"training_label_error", number(t.training_label_error)}});
   }
   j["kfold1"] = k1;
   j["kfold2"] = k2;
