@@ -99,6 +99,11 @@ struct SslParams {
   void validate() const;  // throws Error naming the field
 };
 
+// The seed of grid cell `cell`'s patch positions in frame `frame` (draw_patch_positions inside
+// the cell): a stream of its own per (frame, cell), so that the cells' patches are not the
+// frame's patches again. Displays that show the per-cell eps-hat use it to show the loop's values.
+std::uint64_t grid_cell_seed(std::uint64_t seed, std::int64_t frame, int cell);
+
 enum class SslPhase { learning, appearance };
 std::string_view ssl_phase_name(SslPhase phase);
 

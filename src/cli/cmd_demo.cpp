@@ -2,6 +2,7 @@
 // built-in demo flight (a pass over obstacles, then a hover), runs the self-supervised loop on
 // it (learning from flow while moving, appearance only while hovering), and prints the decisions
 // and the per-stage processing times; writes the segmentation map and the landing overlay.
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -59,6 +60,16 @@ int run_demo(const DemoOptions& o) {
 
   synth::TextureLibrary textures(resolve_texture_search(o.textures), scene.seed);
   synth::FlightRenderer flight(scene, textures);
+  // Learn over the whole pass: the first training attempt comes when the samples of all but the
+  // last retrain interval of the moving frames are in (the loop's own rule then decides), so
+  // the appearance phase is the hover, as the demo's story goes.
+  int moving_frames = 0;
+  for (int f = 0; f < flight.frame_count(); ++f) {
+    const synth::FlightState st = synth::flight_state(scene.flight, f / scene.fps);
+    moving_frames += std::hypot(st.velocity[0], st.velocity[1]) >= params.min_speed;
+  }
+  params.min_samples = std::max(params.min_samples, moving_frames - params.dictionary_frames -
+                                                        2 * params.retrain_interval);
   FlowConfig flow;
   flow.fast = preset.fast;
   flow.select = preset.select;

@@ -31,10 +31,11 @@ cv::Mat overlay_image(const cv::Mat& background, const ImageView& appearance, lo
                   chosen ? cv::Scalar(0, 220, 0) : cv::Scalar(200, 200, 200), chosen ? 3 : 1);
     if (d.have_model && model && appearance.width > 0 &&
         c.width >= model->dictionary.patch_size && c.height >= model->dictionary.patch_size) {
-      // Per-cell eps-hat for display: K patches of the cell.
+      // Per-cell eps-hat: the cell's K patches, drawn as the loop draws them (the same values
+      // its landing choice used).
       std::vector<PatchPosition> pos(static_cast<std::size_t>(params.texton_patches));
       draw_patch_positions(c.x, c.y, c.width, c.height, model->dictionary.patch_size,
-                           params.seed + static_cast<std::uint64_t>(number) * 131 + i, pos);
+                           grid_cell_seed(params.seed, number, static_cast<int>(i)), pos);
       const double v = model->regression.predict(texton_histogram(appearance, model->dictionary, pos));
       cv::putText(img, fixed(v, 3), cv::Point(c.x + 4, c.y + c.height / 2), cv::FONT_HERSHEY_SIMPLEX, font,
                   v > d.threshold ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 255), 1, cv::LINE_AA);

@@ -26,15 +26,17 @@ void check(bool ok, const char* field, T value, const char* allowed) {
   throw Error(msg.str());
 }
 
-// Patch seeds of grid cells: a stream of its own per (frame, cell), so that the cells' patches
-// are not the frame's patches again (cell 0 would otherwise repeat the frame's first draws).
-std::uint64_t cell_seed(std::uint64_t seed, std::int64_t frame, int cell) {
+}  // namespace
+
+std::uint64_t grid_cell_seed(std::uint64_t seed, std::int64_t frame, int cell) {
   std::uint64_t z = seed + static_cast<std::uint64_t>(frame) * 0x9E3779B97F4A7C15ull +
                     static_cast<std::uint64_t>(cell + 1) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
 }
+
+namespace {
 
 double median_of(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -270,7 +272,7 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
       for (std::size_t c = 0; c < cells_.size(); ++c) {
         const CellRect& r = cells_[c];
         texton_histogram(frame.appearance, r.x, r.y, r.width, r.height,
-                         cell_seed(params_.seed, frame.number, static_cast<int>(c)));
+                         grid_cell_seed(params_.seed, frame.number, static_cast<int>(c)));
         cell_values_[c] = model_->regression.predict(histogram_);
       }
       d.grid = choose_landing_cell(
