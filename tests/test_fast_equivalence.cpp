@@ -150,6 +150,31 @@ TEST_P(FastEquivalence, BitExactOnSubImageViews) {
             << " corners compared, worst deviation " << tally.mismatches << " mismatches\n";
 }
 
+// Corners in every column, the last ones included: where a row's width is not a multiple of
+// the vector width the last block overlaps the one before it, and its corners must still come
+// out once each, with their scores, and suppress their neighbours as in the scalar answer.
+TEST_P(FastEquivalence, CornersInOverlappingTailBlocksComeOutOnce) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  Tally tally;
+  for (int w = 36; w <= 76; ++w) {
+    // Bright 2-pixel dots of varying intensity on a dark ground, shifted by 2 px from row to
+    // row: every dot pixel is a corner, next to another corner (the suppression has to pick),
+    // and there are dots in all columns 3..w-4.
+    Image img(w, 14);
+    for (int y = 0; y < img.height(); ++y)
+      for (int x = 0; x < w; ++x) {
+        const bool dot = (x + 2 * y) % 8 < 2;
+        img.at(x, y) = static_cast<std::uint8_t>(dot ? 120 + (x * 7 + y * 13) % 120 : 10 + x % 3);
+      }
+    for (bool nonmax : {false, true})
+      compare(b, img.view(), FastParams{20, nonmax}, tally, "dots " + std::to_string(w));
+  }
+  EXPECT_GT(tally.compared, 2000u);
+  std::cout << "[ info ] fast/" << backend_name(b) << ": " << tally.compared
+            << " corners compared, worst deviation " << tally.mismatches << " mismatches\n";
+}
+
 // One object, reconfigured between shapes and parameters, keeps giving the scalar answer.
 TEST_P(FastEquivalence, ReconfigureBetweenShapes) {
   const Backend b = GetParam();

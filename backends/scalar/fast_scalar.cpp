@@ -6,6 +6,9 @@
 // one and a half times). Borders: only rows and columns 3..size-4 are tested, as in cv::FAST,
 // so every circle read stays inside the image; there is no tail.
 //
+// Output: a dense row of scores (0 = no corner) and one span of width 1 per corner; the generic
+// nms_row / collect_row below then look only at those pixels.
+//
 // The driver (see simd/fast_driver.h) lives here because this file is always built and compiled
 // with the generic flags of the target.
 #include <algorithm>
@@ -43,10 +46,13 @@ bool is_corner(const std::uint8_t* p, const std::ptrdiff_t* o, int threshold) {
 
 std::string shape_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
 
+constexpr CpuKernels kScalarKernels{"scalar", 1, &score_row_scalar, &nms_row_scalar,
+                                   &collect_row_scalar};
+
 class CpuFastStage final : public FastStage {
  public:
-  CpuFastStage(const char* backend_name, DetectRowFn detect)
-      : name_(std::string("fast/") + backend_name), detect_(detect) {}
+  explicit CpuFastStage(const CpuKernels& kernels)
+      : name_(std::string("fast/") + kernels.backend_name), kernels_(kernels) {}
 
   std::string name() const override { return name_; }
 
@@ -61,10 +67,13 @@ class CpuFastStage final : public FastStage {
     const auto w = static_cast<std::size_t>(shape.width);
     const auto inner_w = w - 2 * kBorder;
     const auto inner_h = static_cast<std::size_t>(shape.height) - 2 * kBorder;
+    // Rows too short for one span of the vector kernels take the portable ones.
+    active_ = static_cast<int>(inner_w) >= kernels_.span_width ? kernels_ : kScalarKernels;
+    // Score rows are indexed by column; the kernels write columns 3..w-4 only, so the border
+    // columns stay 0, which is what the suppression reads for pixels that are never tested.
     for (auto& r : scores_) r.assign(w, 0);
-    for (auto& r : row_xs_) r.assign(inner_w, 0);
-    row_scores_.assign(inner_w, 0);
-    row_count_.fill(0);
+    for (auto& s : spans_) s.assign(inner_w + 1, 0);
+    nspans_.fill(0);
     // Room for every testable pixel: run() can never need more.
     corners_.assign(inner_w * inner_h, Corner{});
     configured_ = true;
@@ -83,14 +92,17 @@ class CpuFastStage final : public FastStage {
   }
 
  private:
+  std::uint8_t* score_row(int slot) { return scores_[slot].data() + kBorder; }
+
   std::span<const Corner> run_all(const GreyView& image, const std::ptrdiff_t* offsets) {
     const int h = shape_.height, count = shape_.width - 2 * kBorder;
-    std::int32_t* xs = row_xs_[0].data();
     std::size_t n = 0;
     for (int y = kBorder; y < h - kBorder; ++y) {
-      const std::uint8_t* center = image.row(y) + kBorder;
-      const int found = detect_(center, offsets, count, params_.threshold, xs, row_scores_.data());
-      for (int i = 0; i < found; ++i) corners_[n++] = Corner{xs[i] + kBorder, y, row_scores_[i]};
+      const int found = active_.score_row(image.row(y) + kBorder, offsets, count,
+                                          params_.threshold, score_row(0), spans_[0].data());
+      n += static_cast<std::size_t>(active_.collect_row(score_row(0), spans_[0].data(), found,
+                                                        active_.span_width, kBorder, y,
+                                                        corners_.data() + n));
     }
     return {corners_.data(), n};
   }
@@ -99,77 +111,94 @@ class CpuFastStage final : public FastStage {
   // its 8 neighbours' (0 for non-corners and for rows/columns outside 3..size-4).
   std::span<const Corner> run_nonmax(const GreyView& image, const std::ptrdiff_t* offsets) {
     const int h = shape_.height, count = shape_.width - 2 * kBorder;
-    // Slot y % 3 holds row y. Every slot is all zero between runs except at the positions in
-    // row_xs_/row_count_, which are cleared when the slot is reused.
-    for (int s = 0; s < 3; ++s) {
-      for (int i = 0; i < row_count_[s]; ++i) scores_[s][row_xs_[s][i]] = 0;
-      row_count_[s] = 0;
-    }
+    // Slot y % 3 holds row y. Row 2 (above the first tested row) is all zero.
+    std::fill(scores_[(kBorder - 1) % 3].begin(), scores_[(kBorder - 1) % 3].end(), 0);
     std::size_t n = 0;
-    // One extra iteration (y = h - 3, which has no corners) decides row h - 4.
+    // One extra iteration (y = h - 3, which has no corners: an all-zero row) decides row h - 4.
     for (int y = kBorder; y <= h - kBorder; ++y) {
       const int slot = y % 3;
-      std::uint8_t* score_row = scores_[slot].data();
-      std::int32_t* xs = row_xs_[slot].data();
-      for (int i = 0; i < row_count_[slot]; ++i) score_row[xs[i]] = 0;
-      row_count_[slot] = 0;
       if (y < h - kBorder) {
-        const std::uint8_t* center = image.row(y) + kBorder;
-        const int found =
-            detect_(center, offsets, count, params_.threshold, xs, row_scores_.data());
-        for (int i = 0; i < found; ++i) {
-          const int x = xs[i] + kBorder;
-          xs[i] = x;
-          score_row[x] = row_scores_[i];
-        }
-        row_count_[slot] = found;
+        nspans_[slot] = active_.score_row(image.row(y) + kBorder, offsets, count,
+                                          params_.threshold, score_row(slot),
+                                          spans_[slot].data());
+      } else {
+        std::fill(scores_[slot].begin(), scores_[slot].end(), 0);
+        nspans_[slot] = 0;
       }
       const int py = y - 1;
       if (py < kBorder) continue;
-      const std::uint8_t* above = scores_[(py - 1) % 3].data();
-      const std::uint8_t* mid = scores_[py % 3].data();
-      const std::uint8_t* below = score_row;
-      const std::int32_t* pxs = row_xs_[py % 3].data();
-      const int pcount = row_count_[py % 3];
-      for (int i = 0; i < pcount; ++i) {
-        const int x = pxs[i];
-        const std::uint8_t s = mid[x];
-        // Branch-free: survival is data-dependent and mispredicts often, so the candidate is
-        // always written and kept only by advancing n (corners_ has room for every pixel).
-        const bool keep = (s > mid[x - 1]) & (s > mid[x + 1]) & (s > above[x - 1]) &
-                          (s > above[x]) & (s > above[x + 1]) & (s > below[x - 1]) &
-                          (s > below[x]) & (s > below[x + 1]);
-        corners_[n] = Corner{x, py, s};
-        n += keep ? 1 : 0;
-      }
+      const int mid = py % 3;
+      n += static_cast<std::size_t>(
+          active_.nms_row(score_row((py - 1) % 3), score_row(mid), score_row(slot),
+                          spans_[mid].data(), nspans_[mid], active_.span_width, kBorder, py,
+                          corners_.data() + n));
     }
     return {corners_.data(), n};
   }
 
   std::string name_;
-  DetectRowFn detect_;
+  CpuKernels kernels_;
+  CpuKernels active_ = kScalarKernels;  // kernels_, or the scalar set for very narrow images
   Shape shape_{};
   FastParams params_{};
   bool configured_ = false;
-  std::array<std::vector<std::uint8_t>, 3> scores_;  // scores fit a byte: at most 254
-  std::array<std::vector<std::int32_t>, 3> row_xs_;  // corner x per ring slot
-  std::array<int, 3> row_count_{};
-  std::vector<std::uint8_t> row_scores_;  // the kernel's scores of the current row
+  std::array<std::vector<std::uint8_t>, 3> scores_;  // ring of dense score rows (<= 254 each)
+  std::array<std::vector<std::int32_t>, 3> spans_;   // their spans
+  std::array<int, 3> nspans_{};
   std::vector<Corner> corners_;
 };
 
 }  // namespace
 
-int detect_row_scalar(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
-                      int threshold, std::int32_t* xs, std::uint8_t* scores) {
+int score_row_scalar(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
+                     int threshold, std::uint8_t* scores, std::int32_t* spans) {
   int found = 0;
   for (int i = 0; i < count; ++i) {
+    std::uint8_t score = 0;
     if (is_corner(center + i, offsets, threshold)) {
-      scores[found] = static_cast<std::uint8_t>(corner_score(center + i, offsets));
-      xs[found++] = i;
+      score = static_cast<std::uint8_t>(corner_score(center + i, offsets));
+      spans[found++] = i;
     }
+    scores[i] = score;
   }
   return found;
+}
+
+int nms_row_scalar(const std::uint8_t* above, const std::uint8_t* mid, const std::uint8_t* below,
+                   const std::int32_t* spans, int nspans, int span_width, int x0, int y,
+                   Corner* out) {
+  int n = 0;
+  int next = 0;  // pixels before this were seen in an earlier (overlapping) span
+  for (int q = 0; q < nspans; ++q) {
+    const int end = spans[q] + span_width;
+    for (int i = std::max(spans[q], next); i < end; ++i) {
+      const std::uint8_t s = mid[i];
+      if (s == 0) continue;
+      // Branch-free: survival is data-dependent and mispredicts often, so the candidate is
+      // always written and kept only by advancing n (out has room for every corner).
+      const bool keep = (s > mid[i - 1]) & (s > mid[i + 1]) & (s > above[i - 1]) &
+                        (s > above[i]) & (s > above[i + 1]) & (s > below[i - 1]) &
+                        (s > below[i]) & (s > below[i + 1]);
+      out[n] = Corner{i + x0, y, s};
+      n += keep ? 1 : 0;
+    }
+    next = end;
+  }
+  return n;
+}
+
+int collect_row_scalar(const std::uint8_t* row, const std::int32_t* spans, int nspans,
+                       int span_width, int x0, int y, Corner* out) {
+  int n = 0;
+  int next = 0;
+  for (int q = 0; q < nspans; ++q) {
+    const int end = spans[q] + span_width;
+    for (int i = std::max(spans[q], next); i < end; ++i) {
+      if (row[i] != 0) out[n++] = Corner{i + x0, y, row[i]};
+    }
+    next = end;
+  }
+  return n;
 }
 
 int corner_score(const std::uint8_t* center, const std::ptrdiff_t* offsets) {
@@ -189,15 +218,15 @@ int corner_score(const std::uint8_t* center, const std::ptrdiff_t* offsets) {
   return best - 1;
 }
 
-std::unique_ptr<FastStage> make_cpu_fast_stage(const char* backend_name, DetectRowFn detect) {
-  return std::make_unique<CpuFastStage>(backend_name, detect);
+std::unique_ptr<FastStage> make_cpu_fast_stage(const CpuKernels& kernels) {
+  return std::make_unique<CpuFastStage>(kernels);
 }
 
 }  // namespace fast_driver
 
 namespace scalar {
 std::unique_ptr<FastStage> make_fast_stage() {
-  return fast_driver::make_cpu_fast_stage("scalar", &fast_driver::detect_row_scalar);
+  return fast_driver::make_cpu_fast_stage(fast_driver::kScalarKernels);
 }
 }  // namespace scalar
 }  // namespace landsight

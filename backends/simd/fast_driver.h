@@ -1,15 +1,19 @@
 // Shared CPU driver of the `fast` stage: every CPU backend (scalar, sse41, avx2, neon) is this
-// one driver plus a small inner kernel that runs the segment test along one row.
+// one driver plus three small per-row kernels (CpuKernels).
 //
 // Split of work:
-//  - The kernel (DetectRowFn) classifies `count` consecutive pixels of one row and writes the
-//    indices (relative to `center`, ascending) and scores of those that pass the full FAST-9
-//    segment test. Only this part differs per backend (vector width, compass pre-test, tail).
+//  - score_row classifies the `count` pixels of one row and writes a dense row of scores: the
+//    FAST score of each corner, 0 elsewhere (a corner's score is >= threshold >= 1, so 0 is free).
+//    It also lists "spans": starts of windows of span_width pixels that together hold every
+//    corner of the row (ascending; a vector backend's tail window may overlap the one before).
 //    Vector kernels get test and score in one pass: with M = max over 9-arcs of the arc's
 //    smallest saturated difference, a pixel is a corner iff M > t, and its score is M - 1.
-//  - The driver (row loop over rows 3..H-4, 3x3 non-maximum suppression over a ring of 3 score
-//    rows, collection sorted by (y, x), no allocation in run()) is generic code, compiled once,
-//    in backends/scalar/fast_scalar.cpp.
+//  - nms_row / collect_row turn the dense rows into corners, looking only inside the spans:
+//    3x3 non-maximum suppression over three score rows, or every corner of one row.
+//  - The driver (row loop over rows 3..H-4, a ring of 3 dense score rows with zero borders,
+//    collection sorted by (y, x), no allocation in run()) is generic code, compiled once, in
+//    backends/scalar/fast_scalar.cpp, as are the portable kernels that the scalar backend uses and
+//    that every vector backend falls back to for rows shorter than its span width.
 //
 // Why plain function pointers and not a driver template instantiated per backend: the SIMD
 // files are compiled with -msse4.1 / -mavx2. A template instantiated there would also
@@ -51,17 +55,46 @@ inline constexpr std::array<std::array<int, 2>, kCircleSize> kCircle = {{{0, 3},
                                                                          {-2, 2},
                                                                          {-1, 3}}};
 
-// Segment test of pixels center[0 .. count-1] of one row. `offsets[k]` is the byte offset of
-// circle pixel k from its centre (dx + dy * stride). Writes the indices i of the corners, in
-// ascending order, to xs and their scores (corner_score) to scores (room for `count` each) and
-// returns how many. threshold is 1..254; a pixel is a corner when 9 contiguous circle pixels
-// are all > c + threshold or all < c - threshold.
-using DetectRowFn = int (*)(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
-                            int threshold, std::int32_t* xs, std::uint8_t* scores);
+// Scores pixels center[0 .. count-1] of one row. `offsets[k]` is the byte offset of circle pixel
+// k from its centre (dx + dy * stride). threshold is 1..254; a pixel is a corner when 9
+// contiguous circle pixels are all > c + threshold or all < c - threshold. Writes scores[i] =
+// corner_score of pixel i for corners and 0 for the others, for every i in [0, count), and
+// nothing outside that range. Writes to spans the starts i (ascending) of windows [i, i + w) of
+// the backend's span width w that together hold every corner (room for count + 1 entries) and
+// returns how many. A window may overlap the one before it; every window lies in [0, count).
+using ScoreRowFn = int (*)(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
+                           int threshold, std::uint8_t* scores, std::int32_t* spans);
 
-// The portable kernel: the scalar backend's, and the short-row fallback of the vector kernels.
-int detect_row_scalar(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
-                      int threshold, std::int32_t* xs, std::uint8_t* scores);
+// The corners of one scored row, from its spans (nspans windows of span_width pixels, as
+// score_row wrote them), in ascending x, each once even where windows overlap; writes them to out
+// as Corner{x + x0, y, score} and returns how many. `mid` is the row (index i as in score_row).
+// nms_row keeps a corner only when its score is strictly greater than each of its 8 neighbours';
+// for a span starting at i it reads indices i - 1 .. i + span_width of above, mid and below, so
+// the rows need one more score on each side (0: pixels that are never tested are no corners).
+using NmsRowFn = int (*)(const std::uint8_t* above, const std::uint8_t* mid,
+                         const std::uint8_t* below, const std::int32_t* spans, int nspans,
+                         int span_width, int x0, int y, Corner* out);
+using CollectRowFn = int (*)(const std::uint8_t* row, const std::int32_t* spans, int nspans,
+                             int span_width, int x0, int y, Corner* out);
+
+struct CpuKernels {
+  const char* backend_name;  // a string literal (kept, not copied); name() is "fast/<this>"
+  int span_width;            // the pixels of one span; rows shorter than this use the scalar set
+  ScoreRowFn score_row;
+  NmsRowFn nms_row;
+  CollectRowFn collect_row;
+};
+
+// The portable kernels: the scalar backend's (span width 1, one span per corner), and the
+// short-row fallback of the vector backends. nms_row_scalar and collect_row_scalar take spans of
+// any width and are what a vector backend without its own uses.
+int score_row_scalar(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count,
+                     int threshold, std::uint8_t* scores, std::int32_t* spans);
+int nms_row_scalar(const std::uint8_t* above, const std::uint8_t* mid, const std::uint8_t* below,
+                   const std::int32_t* spans, int nspans, int span_width, int x0, int y,
+                   Corner* out);
+int collect_row_scalar(const std::uint8_t* row, const std::int32_t* spans, int nspans,
+                       int span_width, int x0, int y, Corner* out);
 
 // cv::FAST's score of one pixel (KeyPoint::response with nonmaxSuppression): with M the largest,
 // over all 9-arcs and both polarities, of the smallest |I(p) - I(circle)| on the arc, the score
@@ -69,8 +102,7 @@ int detect_row_scalar(const std::uint8_t* center, const std::ptrdiff_t* offsets,
 // threshold t it is >= t; it is at most 254.
 int corner_score(const std::uint8_t* center, const std::ptrdiff_t* offsets);
 
-// The driver with `detect` as its inner kernel; name() returns "fast/<backend_name>".
-// `backend_name` must be a string literal (it is kept, not copied).
-std::unique_ptr<FastStage> make_cpu_fast_stage(const char* backend_name, DetectRowFn detect);
+// The driver with `kernels`; name() returns "fast/<backend_name>".
+std::unique_ptr<FastStage> make_cpu_fast_stage(const CpuKernels& kernels);
 
 }  // namespace landsight::fast_driver

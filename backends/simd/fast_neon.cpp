@@ -1,7 +1,7 @@
 // fast/neon — FAST-9 segment test and score, 16 pixels of one row per NEON q register (one
 // pixel per byte lane), for ARMv7 (Cortex-A8/A9, -mfpu=neon) and AArch64 alike: only intrinsics
 // common to both are used (no vqtbl, vaddv, vmaxv). The shared driver (simd/fast_driver.h) does
-// NMS and collection.
+// NMS and collection, with its portable span kernels.
 //
 // Lanes: lane j of a block holds pixel i + j. Circle pixel k of all 16 centres is one unaligned
 // vld1q_u8 at center + i + offset[k] (any stride: offsets are per call). Per lane and circle
@@ -10,11 +10,12 @@
 // "Corner" is M > t and the score is M - 1: the strict segment test and cv::FAST's score in one
 // pass. A block first checks the compass pixels (0, 4, 8, 12 and 2, 6, 10, 14): every 9-arc holds
 // two adjacent ones of each set, so a block where no lane has such pairs above t is skipped
-// (then, per polarity still possible, the same for 1, 5, 9, 13 and 3, 7, 11, 15). The lane mask
-// becomes a 16-bit integer by weighting lanes with powers of two and pairwise adds (NEON has no
-// movemask). Tails: widths that are not a multiple of 16 finish with one overlapping block
-// ending at the last pixel (lanes already done are masked off); rows shorter than 16 pixels use the
-// scalar kernel. All loads stay inside columns x-3..x+3 of tested pixels, so never leave the image.
+// (then, per polarity still possible, the same for 1, 5, 9, 13 and 3, 7, 11, 15). Every block's
+// scores (0 for non-corners) go to the dense score row; the blocks with a corner are the row's
+// spans. Tails: widths that are not a multiple of 16 finish with one overlapping block ending at
+// the last pixel (it rewrites the lanes already done with the same values; the driver's span
+// kernels skip them); rows shorter than 16 pixels use the scalar kernels (the driver picks them).
+// All loads stay inside columns x-3..x+3 of tested pixels, so never leave the image.
 #include <arm_neon.h>
 
 #include "core/backend_factories.h"
@@ -52,17 +53,6 @@ bool any_lane(uint8x16_t v) {
   return vget_lane_u64(vreinterpret_u64_u8(folded), 0) != 0;
 }
 
-unsigned to_bits(uint8x16_t mask) {
-  static const std::uint8_t kWeights[16] = {1, 2, 4, 8, 16, 32, 64, 128,
-                                            1, 2, 4, 8, 16, 32, 64, 128};
-  const uint8x16_t w = vandq_u8(mask, vld1q_u8(kWeights));
-  uint8x8_t s = vpadd_u8(vget_low_u8(w), vget_high_u8(w));  // 0-3: low half, 4-7: high half
-  s = vpadd_u8(s, s);
-  s = vpadd_u8(s, s);  // lane 0: low byte of the mask, lane 1: high byte
-  return static_cast<unsigned>(vget_lane_u8(s, 0)) |
-         (static_cast<unsigned>(vget_lane_u8(s, 1)) << 8);
-}
-
 // Per lane, max over the adjacent pairs (s, s+4), (s+4, s+8), (s+8, s+12), (s+12, s) of the
 // pair's minimum: every 9-arc holds one such pair of each residue class s mod 4, so the arc's
 // minimum (and M) is at most this, for every s.
@@ -76,9 +66,9 @@ unsigned to_bits(uint8x16_t mask) {
   return any_lane(vcgtq_u8(v, t));
 }
 
-// Bit j set when pixel p + j is a corner; its score goes to score[j].
-[[gnu::always_inline]] inline unsigned block(const std::uint8_t* p, const std::ptrdiff_t* o,
-                                             uint8x16_t t, std::uint8_t* score) {
+// The scores of pixels p .. p + 15: corner_score for corners, 0 for the others.
+[[gnu::always_inline]] inline uint8x16_t block(const std::uint8_t* p, const std::ptrdiff_t* o,
+                                               uint8x16_t t) {
   const uint8x16_t c = vld1q_u8(p);
   // Stage 1: residue classes 0 (the compass pixels 0, 4, 8, 12) and 2 (2, 6, 10, 14), both
   // polarities. A lane can be a corner of a polarity only if both bounds are above t.
@@ -92,7 +82,7 @@ unsigned to_bits(uint8x16_t mask) {
   uint8x16_t pre_d = vminq_u8(pair_bound(d, 0), pair_bound(d, 2));
   const bool need_bright = any_above(pre_b, t);
   const bool need_dark = any_above(pre_d, t);
-  if (!need_bright && !need_dark) return 0;
+  if (!need_bright && !need_dark) return vdupq_n_u8(0);
   // Stage 2, only for the polarities still possible: classes 1 and 3 as well, which rejects
   // many more blocks for 8 more loads; the differences are kept for the full test. A pixel is
   // never a corner of both polarities (9 + 9 > 16), so a polarity no lane can have adds nothing
@@ -108,41 +98,22 @@ unsigned to_bits(uint8x16_t mask) {
     pre_d = vminq_u8(pre_d, vminq_u8(pair_bound(d, 1), pair_bound(d, 3)));
     if (any_above(pre_d, t)) m = vmaxq_u8(m, best_arc_min(d));
   }
-  const uint8x16_t corner = vcgtq_u8(m, t);
-  if (!any_lane(corner)) return 0;
-  vst1q_u8(score, vsubq_u8(m, vdupq_n_u8(1)));
-  return to_bits(corner);
+  return vandq_u8(vcgtq_u8(m, t), vsubq_u8(m, vdupq_n_u8(1)));
 }
 
-int emit(unsigned mask, int base, const std::uint8_t* block_scores, std::int32_t* xs,
-         std::uint8_t* scores, int found) {
-  while (mask != 0) {
-    const int j = __builtin_ctz(mask);
-    xs[found] = base + j;
-    scores[found++] = block_scores[j];
-    mask &= mask - 1;
-  }
-  return found;
-}
-
-int detect_row(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count, int threshold,
-               std::int32_t* xs, std::uint8_t* scores) {
-  if (count < kLanes) {
-    return fast_driver::detect_row_scalar(center, offsets, count, threshold, xs, scores);
-  }
+int score_row(const std::uint8_t* center, const std::ptrdiff_t* offsets, int count, int threshold,
+              std::uint8_t* scores, std::int32_t* spans) {
+  // The driver gives rows of at least kLanes pixels to this kernel.
   const uint8x16_t t = vdupq_n_u8(static_cast<std::uint8_t>(threshold));
-  std::uint8_t block_scores[kLanes];
+  const int tail = count - kLanes;  // start of the last block, overlapping when count % 16 != 0
   int found = 0;
-  int i = 0;
-  for (; i + kLanes <= count; i += kLanes) {
-    const unsigned mask = block(center + i, offsets, t, block_scores);
-    found = emit(mask, i, block_scores, xs, scores, found);
-  }
-  if (i < count) {
-    const int start = count - kLanes;  // overlaps the last full block
-    const unsigned fresh = (~0u << (i - start)) & 0xFFFFu;
-    const unsigned mask = block(center + start, offsets, t, block_scores) & fresh;
-    found = emit(mask, start, block_scores, xs, scores, found);
+  for (int i = 0;; i += kLanes) {
+    if (i > tail) i = tail;
+    const uint8x16_t s = block(center + i, offsets, t);
+    vst1q_u8(scores + i, s);
+    spans[found] = i;
+    found += any_lane(s) ? 1 : 0;
+    if (i == tail) break;
   }
   return found;
 }
@@ -150,7 +121,9 @@ int detect_row(const std::uint8_t* center, const std::ptrdiff_t* offsets, int co
 }  // namespace
 
 std::unique_ptr<FastStage> make_fast_stage() {
-  return fast_driver::make_cpu_fast_stage("neon", &detect_row);
+  return fast_driver::make_cpu_fast_stage({"neon", kLanes, &score_row,
+                                           &fast_driver::nms_row_scalar,
+                                           &fast_driver::collect_row_scalar});
 }
 
 }  // namespace landsight::neon
