@@ -1,10 +1,12 @@
-// lk/scalar/<W>x<H> and the peer opencv/lk/<W>x<H>: 25 points (the selected FAST corners of the
-// first frame, paper settings), window 21, 3 levels above the base, 30 iterations / 0.01 px,
-// pyramid construction included in both. Before timing, lk/scalar and cv::calcOpticalFlowPyrLK
-// must agree (status on every point, positions within kAgreePx) or the case reports an error.
+// lk/<backend>/<W>x<H> for every backend that has lk, and the peer opencv/lk/<W>x<H>: 25 points
+// (the selected FAST corners of the first frame, paper settings), window 21, 3 levels above the
+// base, 30 iterations / 0.01 px, pyramid construction included in all. Before timing, lk/scalar
+// and cv::calcOpticalFlowPyrLK must agree (status on every point, positions within kAgreePx),
+// and every other backend must give lk/scalar's output bit for bit, or the case reports an error.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -12,6 +14,7 @@
 
 #include "bench_frames.h"
 #include "bench_registry.h"
+#include "landsight/error.h"
 #include "landsight/fast.h"
 #include "landsight/lk.h"
 
@@ -70,14 +73,39 @@ std::string compare_with_opencv(const FramePair& pair, const LkCase& c) {
   return {};
 }
 
-void lk_scalar(benchmark::State& state, int w, int h) {
+struct LkOutput {
+  std::vector<Point2f> pos;
+  std::vector<std::uint8_t> status;
+};
+
+LkOutput run_backend(Backend backend, const FramePair& pair, const LkCase& c) {
+  auto lk = make_lk(backend);
+  lk->configure(pair.first.shape(), LkParams{});
+  LkOutput out{std::vector<Point2f>(c.points.size()), std::vector<std::uint8_t>(c.points.size())};
+  lk->run(pair.first.view(), pair.second.view(), c.points, out.pos, out.status);
+  return out;
+}
+
+// Empty when `backend` gives exactly lk/scalar's positions (every bit) and status, else what differs.
+std::string compare_with_scalar(Backend backend, const FramePair& pair, const LkCase& c) {
+  const LkOutput want = run_backend(Backend::scalar, pair, c);
+  const LkOutput got = run_backend(backend, pair, c);
+  if (want.status != got.status) return "status differs from lk/scalar";
+  if (std::memcmp(want.pos.data(), got.pos.data(), want.pos.size() * sizeof(Point2f)) != 0)
+    return "positions differ from lk/scalar (not bit-identical)";
+  return {};
+}
+
+void lk_backend(benchmark::State& state, Backend backend, int w, int h) {
   const FramePair& pair = frame_pair(w, h);
   const LkCase c = make_case(pair.first);
-  if (const std::string why = compare_with_opencv(pair, c); !why.empty()) {
+  const std::string why = backend == Backend::scalar ? compare_with_opencv(pair, c)
+                                                     : compare_with_scalar(backend, pair, c);
+  if (!why.empty()) {
     state.SkipWithError(why.c_str());
     return;
   }
-  auto lk = make_lk(Backend::scalar);
+  auto lk = make_lk(backend);
   lk->configure(pair.first.shape(), LkParams{});
   std::vector<Point2f> out(c.points.size());
   std::vector<std::uint8_t> status(c.points.size());
@@ -115,9 +143,19 @@ void opencv_lk(benchmark::State& state, int w, int h) {
 void register_lk_benchmarks() {
   for (auto [w, h] : kResolutions) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
-    benchmark::RegisterBenchmark(("lk/scalar/" + size).c_str(),
-                                 [w = w, h = h](benchmark::State& s) { lk_scalar(s, w, h); })
-        ->Unit(benchmark::kMicrosecond);
+    for (Backend b : kAllBackends) {
+      if (!backend_status(b).available) continue;
+      try {
+        make_lk(b);  // available, but does it have lk?
+      } catch (const Error&) {
+        continue;
+      }
+      auto* bm = benchmark::RegisterBenchmark(
+          ("lk/" + std::string(backend_name(b)) + "/" + size).c_str(),
+          [b, w = w, h = h](benchmark::State& s) { lk_backend(s, b, w, h); });
+      bm->Unit(benchmark::kMicrosecond);
+      if (b == Backend::opencl) bm->UseRealTime();
+    }
     benchmark::RegisterBenchmark(("opencv/lk/" + size).c_str(),
                                  [w = w, h = h](benchmark::State& s) { opencv_lk(s, w, h); })
         ->Unit(benchmark::kMicrosecond);

@@ -16,6 +16,7 @@ add_executable(landsight_core_tests
   test_fast_equivalence.cpp
   test_select.cpp
   test_lk_synthetic.cpp
+  test_lk_equivalence.cpp
   test_fit.cpp
   test_flow_geometry.cpp
   test_flow_pipeline.cpp
@@ -25,6 +26,7 @@ add_executable(landsight_core_tests
   test_landing.cpp
   test_texton.cpp
   test_segment.cpp
+  test_segment_equivalence.cpp
   test_dictionary_learning.cpp
   test_model_file.cpp
   test_paparazzi_format.cpp
@@ -32,6 +34,8 @@ add_executable(landsight_core_tests
 )
 target_link_libraries(landsight_core_tests PRIVATE landsight_test_support GTest::gtest_main)
 target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)
+# test_lk_equivalence.cpp calls the lk kernels directly (simd/lk_driver.h).
+target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/backends)
 landsight_set_warnings(landsight_core_tests)
 if(LANDSIGHT_HAVE_OPENCL)
   target_sources(landsight_core_tests PRIVATE test_opencl_runtime.cpp)

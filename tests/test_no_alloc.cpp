@@ -1,6 +1,6 @@
 // run() of every stage allocates nothing after configure(): the global operator new is
 // replaced by one that counts, and each stage's run() (the first one included) must leave the
-// count unchanged. Covers every available backend of `fast`, the selector, lk, fit and the
+// count unchanged. Covers every available backend of `fast` and `lk`, the selector, fit and the
 // whole FlowPipeline::process().
 #include <gtest/gtest.h>
 
@@ -81,7 +81,11 @@ TEST(SelectNoAlloc, SelectAllocatesNothing) {
   EXPECT_EQ(kept.size(), 25u);
 }
 
-TEST(LkNoAlloc, RunAllocatesNothing) {
+class LkNoAlloc : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(LkNoAlloc, RunAllocatesNothing) {
+  const Backend backend = GetParam();
+  if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
   const Image img0 = test::textured_image(320, 240, 5);
   Image img1(320, 240);
   for (int y = 0; y < 240; ++y)
@@ -89,15 +93,26 @@ TEST(LkNoAlloc, RunAllocatesNothing) {
   std::vector<Point2f> pts, out(25);
   std::vector<std::uint8_t> status(25);
   for (int i = 0; i < 25; ++i) pts.push_back({40.0f + 10.0f * (i % 5) * 5, 40.0f + 30.0f * (i / 5)});
-  auto lk = make_lk(Backend::scalar);
+  // Points near the borders too: base-level windows copied into reflected patches.
+  pts[0] = {3.5f, 4.25f};
+  pts[1] = {317.f, 236.5f};
+  auto lk = make_lk(backend);
   LkParams params;
   params.max_points = 25;
   lk->configure(img0.shape(), params);
   const long before = allocations();
   lk->run(img0.view(), img1.view(), pts, out, status);
   lk->run(img0.view(), img1.view(), pts, out, status);
-  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_EQ(allocations() - before, 0) << lk->name();
+  int tracked = 0;
+  for (auto s : status) tracked += s;
+  EXPECT_GT(tracked, 20) << lk->name();
 }
+
+// The backends with an lk stage (OpenCL has none yet).
+INSTANTIATE_TEST_SUITE_P(Backends, LkNoAlloc,
+                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+                         test::BackendName());
 
 TEST(FitNoAlloc, RunAllocatesNothing) {
   std::vector<FlowVector> flow;
@@ -171,20 +186,49 @@ TEST(TextonNoAlloc, RunAllocatesNothing) {
   EXPECT_EQ(allocations() - before, 0);
 }
 
-TEST(SegmentNoAlloc, RunAllocatesNothingInBothModes) {
+class SegmentNoAlloc : public ::testing::TestWithParam<Backend> {};
+
+// Both modes, and exact mode on both of its paths: the integer dictionary (fast path, the
+// backend's kernel; with 40 textons the scalar kernel) and a floating-point one (wide path).
+TEST_P(SegmentNoAlloc, RunAllocatesNothingInBothModes) {
+  const Backend backend = GetParam();
+  if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
   const AppearanceFixture f;
-  for (SegmentMode mode : {SegmentMode::exact, SegmentMode::sampled}) {
-    auto segment = make_segment(Backend::scalar);
+  TextonDictionary floats = f.dictionary;
+  for (float& v : floats.values) v += 0.5f;
+  TextonDictionary many = f.dictionary;
+  many.textons = 40;
+  many.values.insert(many.values.end(), f.dictionary.values.begin(),
+                     f.dictionary.values.begin() + 10 * static_cast<std::ptrdiff_t>(f.dictionary.texton_length()));
+  LinearRegression many_reg = f.regression;
+  many_reg.weights.resize(40, 0.25);
+  struct Case {
+    const char* what;
+    SegmentMode mode;
+    const TextonDictionary* dictionary;
+    const LinearRegression* regression;
+  };
+  const Case cases[] = {{"exact", SegmentMode::exact, &f.dictionary, &f.regression},
+                        {"sampled", SegmentMode::sampled, &f.dictionary, &f.regression},
+                        {"exact, float dictionary", SegmentMode::exact, &floats, &f.regression},
+                        {"exact, 40 textons", SegmentMode::exact, &many, &many_reg}};
+  for (const Case& c : cases) {
+    auto segment = make_segment(backend);
     SegmentParams params;
-    params.mode = mode;
-    segment->configure(f.image.shape(), f.dictionary, f.regression, params);
+    params.mode = c.mode;
+    segment->configure(f.image.shape(), *c.dictionary, *c.regression, params);
     std::vector<float> map(static_cast<std::size_t>(segment->grid().rows) * segment->grid().cols);
     const long before = allocations();
     segment->run(f.image.view(), map);
     segment->run(f.image.view(), map);
-    EXPECT_EQ(allocations() - before, 0) << segment_mode_name(mode);
+    EXPECT_EQ(allocations() - before, 0) << segment->name() << " " << c.what;
   }
 }
+
+// The backends with a segment stage (OpenCL has none yet).
+INSTANTIATE_TEST_SUITE_P(Backends, SegmentNoAlloc,
+                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+                         test::BackendName());
 
 }  // namespace
 }  // namespace landsight

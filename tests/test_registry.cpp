@@ -67,10 +67,31 @@ TEST(Registry, StageWithoutThatBackendSaysSo) {
   for (Backend b : test::non_scalar_backends()) {
     if (!backend_status(b).available) continue;
     try {
-      make_lk(b);
-      FAIL() << "make_lk(" << backend_name(b) << ") returned a stage";
+      make_fit(b);
+      FAIL() << "make_fit(" << backend_name(b) << ") returned a stage";
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("stage 'lk' has no"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("stage 'fit' has no"), std::string::npos) << e.what();
+    }
+  }
+}
+
+// lk runs on every CPU backend; OpenCL has no lk yet and says so (never a silent fallback).
+TEST(Registry, LkOnEveryAvailableCpuBackend) {
+  for (Backend b : kAllBackends) {
+    const BackendStatus s = backend_status(b);
+    try {
+      const auto lk = make_lk(b);
+      EXPECT_TRUE(s.available) << backend_name(b);
+      EXPECT_NE(b, Backend::opencl);
+      EXPECT_EQ(lk->name(), "lk/" + std::string(backend_name(b)));
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      if (!s.available) {
+        EXPECT_NE(msg.find("unavailable"), std::string::npos) << msg;
+      } else {
+        EXPECT_EQ(b, Backend::opencl) << msg;
+        EXPECT_NE(msg.find("stage 'lk' has no 'opencl'"), std::string::npos) << msg;
+      }
     }
   }
 }

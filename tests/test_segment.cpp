@@ -15,56 +15,21 @@
 #include "landsight/error.h"
 #include "landsight/segment.h"
 #include "landsight/texton.h"
+#include "segment_cases.h"
 #include "test_support.h"
 
 namespace landsight {
 namespace {
 
+using test::dictionary_from;
+using test::multi_channel_image;
+using test::random_regression;
+using test::StressCase;
+
 // gtest only (no gmock in this build): substring check that prints the whole message.
 ::testing::AssertionResult has_substr(const std::string& text, const std::string& part) {
   if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << "'" << text << "' lacks '" << part << "'";
-}
-
-Image multi_channel_image(int width, int height, int channels, std::uint32_t seed) {
-  Image out(width, height, channels);
-  for (int c = 0; c < channels; ++c) {
-    const Image plane =
-        test::textured_image(width, height, seed + 131u * static_cast<std::uint32_t>(c));
-    for (int y = 0; y < height; ++y)
-      for (int x = 0; x < width; ++x) out.at(x, y, c) = plane.at(x, y);
-  }
-  return out;
-}
-
-// Integer textons cut from the image itself (so the labels spread over many textons), plus a
-// few random ones.
-TextonDictionary dictionary_from(const ImageView& image, PixelFormat format, int textons,
-                                 int patch_size, std::uint64_t seed) {
-  TextonDictionary d;
-  d.format = format;
-  d.textons = textons;
-  d.patch_size = patch_size;
-  const int ch = d.channels();
-  Rng rng(seed);
-  for (int k = 0; k < textons; ++k) {
-    const bool random = k % 5 == 4;
-    const int x = static_cast<int>(rng.below(static_cast<std::uint32_t>(image.width - patch_size + 1)));
-    const int y = static_cast<int>(rng.below(static_cast<std::uint32_t>(image.height - patch_size + 1)));
-    for (int r = 0; r < patch_size; ++r)
-      for (int c = 0; c < patch_size * ch; ++c)
-        d.values.push_back(random ? static_cast<float>(rng.below(256))
-                                  : static_cast<float>(image.row(y + r)[x * ch + c]));
-  }
-  return d;
-}
-
-LinearRegression random_regression(int textons, std::uint64_t seed) {
-  LinearRegression r;
-  Rng rng(seed);
-  for (int k = 0; k < textons; ++k) r.weights.push_back(rng.uniform() * 4.0 - 1.0);
-  r.intercept = 2.0;  // values in [1, 5]: a relative tolerance means something
-  return r;
 }
 
 // Independent nearest texton: double distances, strict < (lowest index on ties).
@@ -388,9 +353,90 @@ TEST(SegmentErrors, ConfigureAndRunNameTheValue) {
   }
 }
 
-TEST(SegmentErrors, NonScalarBackendsFailClearly) {
+// sse41, avx2 and neon exist where they are compiled in and the CPU has them; every other
+// backend (OpenCL: no segment stage yet) is a clear error, never a silent fallback.
+TEST(SegmentErrors, MissingOrUnavailableBackendsFailClearly) {
   for (Backend b : test::non_scalar_backends()) {
-    EXPECT_THROW(make_segment(b), Error) << backend_name(b);
+    const bool cpu_simd = b == Backend::sse41 || b == Backend::avx2 || b == Backend::neon;
+    if (cpu_simd && backend_status(b).available) {
+      EXPECT_EQ(make_segment(b)->name(), "segment/" + std::string(backend_name(b)));
+    } else {
+      const std::string message = error_of([&] { make_segment(b); });
+      EXPECT_TRUE(has_substr(message, std::string(backend_name(b)))) << message;
+      EXPECT_NE(message, "no error");
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Exact mode's label grid under stress: an independent brute force in exact integer arithmetic
+// (the texton contract: textons in fixed point with 0 or 16 fractional bits, int64 sums, ties to
+// the lowest index) against the stage's label grid, on inputs built to defeat pruning: duplicated
+// textons, flat images, many textons at the same distance, imported floating-point dictionaries,
+// every patch size from 1 to 10 and more textons than one SIMD lane group.
+
+std::vector<std::uint16_t> brute_labels(const TextonDictionary& d, const ImageView& image) {
+  bool integer = true;
+  for (float v : d.values) integer = integer && v == std::nearbyint(v);
+  const int f = integer ? 0 : 16;
+  std::vector<std::int64_t> t(d.values.size());
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = std::llround(double(d.values[i]) * std::ldexp(1.0, f));
+  const int p = d.patch_size, ch = d.channels();
+  const int lc = image.width - p + 1, lr = image.height - p + 1;
+  const std::size_t len = d.texton_length();
+  std::vector<std::uint16_t> out(static_cast<std::size_t>(lc) * lr);
+  for (int y = 0; y < lr; ++y) {
+    for (int x = 0; x < lc; ++x) {
+      std::int64_t best_d = std::numeric_limits<std::int64_t>::max();
+      int best = 0;
+      for (int k = 0; k < d.textons; ++k) {
+        std::int64_t dist = 0;
+        std::size_t i = 0;
+        for (int r = 0; r < p; ++r)
+          for (int c = 0; c < p * ch; ++c, ++i) {
+            const std::int64_t diff = (std::int64_t{image.row(y + r)[x * ch + c]} << f) - t[k * len + i];
+            dist += diff * diff;
+          }
+        if (dist < best_d) {
+          best_d = dist;
+          best = k;
+        }
+      }
+      out[static_cast<std::size_t>(y) * lc + x] = static_cast<std::uint16_t>(best);
+    }
+  }
+  return out;
+}
+
+TEST(SegmentExactStress, LabelGridEqualsIntegerBruteForce) {
+  for (const StressCase& c : test::stress_cases()) {
+    SCOPED_TRACE(c.name);
+    const ImageView view = c.image.view();
+    const test::PaddedImage padded = test::embed_in_larger(view, 3, 31u);
+    const LinearRegression reg = random_regression(c.dictionary.textons, 5u);
+    SegmentParams params;
+    params.mode = SegmentMode::exact;
+    params.window = std::min(view.width, view.height) - 3;
+    params.stride = 3;
+    auto stage = make_segment(Backend::scalar);
+    stage->configure(view.shape(), c.dictionary, reg, params);
+    const std::vector<float> map = run_stage(*stage, padded.view);
+    const std::vector<std::uint16_t> truth = brute_labels(c.dictionary, view);
+    const auto grid = stage->labels();
+    ASSERT_EQ(grid.size(), truth.size());
+    std::size_t wrong = 0;
+    for (std::size_t i = 0; i < truth.size(); ++i) wrong += grid[i] != truth[i];
+    EXPECT_EQ(wrong, 0u) << "of " << truth.size() << " positions";
+    // And the map is the box sums of that grid.
+    const std::vector<double> expect = brute_exact(c.dictionary, reg, view, params);
+    if (c.dictionary.values.end() == std::find_if(c.dictionary.values.begin(), c.dictionary.values.end(),
+                                                  [](float v) { return v != std::nearbyint(v); })) {
+      // brute_exact's double nearest texton equals the integer one for integer dictionaries.
+      ASSERT_EQ(map.size(), expect.size());
+      for (std::size_t i = 0; i < map.size(); ++i)
+        EXPECT_LE(std::fabs(double(map[i]) - expect[i]), 1e-5 * std::fabs(expect[i])) << "window " << i;
+    }
+    EXPECT_EQ(map, run_stage(*stage, padded.view));
   }
 }
 

@@ -45,8 +45,13 @@
 //  positions (max deviation 0). The test asserts status >= 99.5%, median <= 1e-4 px,
 //  max < 0.02 px, leaving room for an OpenCV built with another SIMD summation order (NEON).
 //
-// Allocation: configure() sizes every buffer (pyramids, patches, windows) from the shape, window
-// and levels; run() allocates nothing.
+// Structure: this file holds the CPU driver shared by every CPU backend (simd/lk_driver.h: the
+// per-point loop above, patches, pyramids) and the scalar kernels (template, gradient sums,
+// mismatch sums, pyrDown). The SIMD backends (simd/lk_sse41.cpp, lk_avx2.cpp, lk_neon.cpp)
+// replace only the kernels, with bit-identical results.
+//
+// Allocation: configure() sizes every buffer (pyramids, patches, kernel workspace) from the
+// shape, window and levels; run() allocates nothing.
 #include <algorithm>
 #include <cfloat>
 #include <cmath>
@@ -57,8 +62,10 @@
 #include "core/backend_factories.h"
 #include "core/pyramid.h"
 #include "landsight/error.h"
+#include "simd/lk_driver.h"
 
-namespace landsight::scalar {
+namespace landsight {
+namespace lk_driver {
 namespace {
 
 constexpr int kWeightBits = 14;          // bilinear weights in 1/2^14
@@ -80,23 +87,22 @@ Weights bilinear_weights(float a, float b) {
   return w;
 }
 
+// Bilinear weights as int16 (all <= 2^14), so that every product below is an int16 x int16 ->
+// int32 widening multiply, which compilers vectorise well on every SIMD ISA (SSE2 pmullw/pmulhw,
+// NEON vmull); the integer results are exactly those of the int arithmetic.
+Weights16 narrow(Weights w) {
+  return {static_cast<std::int16_t>(w.w00), static_cast<std::int16_t>(w.w01),
+          static_cast<std::int16_t>(w.w10), static_cast<std::int16_t>(w.w11)};
+}
+
 // A square block of a level: rows `stride` bytes apart.
 struct Patch {
   const std::uint8_t* data;
   std::ptrdiff_t stride;
 };
 
-// Bilinear weights as int16 (all <= 2^14), so that every product below is an int16 x int16 ->
-// int32 widening multiply, which compilers vectorise well on every SIMD ISA (SSE2 pmullw/pmulhw,
-// NEON vmull); the integer results are exactly those of the int arithmetic.
-struct Weights16 {
-  std::int16_t w00, w01, w10, w11;
-};
-
-Weights16 narrow(Weights w) {
-  return {static_cast<std::int16_t>(w.w00), static_cast<std::int16_t>(w.w01),
-          static_cast<std::int16_t>(w.w10), static_cast<std::int16_t>(w.w11)};
-}
+// ---------------------------------------------------------------------------------------------
+// The scalar kernels.
 
 // One row of the template: bilinear value (x32) and gradients at the window's sub-pixel offset.
 // Separate function with restrict-qualified pointers, so that the compiler may vectorise it.
@@ -156,56 +162,212 @@ void mismatch_row(const std::int16_t* __restrict d, const std::int16_t* __restri
   }
 }
 
+// The scalar workspace: int16 arrays, one after the other.
+struct ScalarWorkspace {
+  std::int16_t* grad_x;   // (win+1)^2 Scharr derivatives
+  std::int16_t* grad_y;
+  std::int16_t* v_smooth;  // win+3: one row of the separable Scharr filter
+  std::int16_t* v_diff;
+  std::int16_t* i_win;    // win^2 template: value x32, gradients
+  std::int16_t* ix_win;
+  std::int16_t* iy_win;
+  std::int16_t* diff;     // win^2 next minus template, x32
+};
+
+std::size_t scalar_workspace_values(int win) {
+  const std::size_t n1 = static_cast<std::size_t>(win) + 1, n3 = n1 + 2;
+  const std::size_t area = static_cast<std::size_t>(win) * win;
+  return 2 * n1 * n1 + 2 * n3 + 4 * area;
+}
+
+std::size_t scalar_workspace_bytes(int win) {
+  return scalar_workspace_values(win) * sizeof(std::int16_t);
+}
+
+ScalarWorkspace carve(void* ws, int win) {
+  const std::size_t n1 = static_cast<std::size_t>(win) + 1, n3 = n1 + 2;
+  const std::size_t area = static_cast<std::size_t>(win) * win;
+  std::int16_t* p = static_cast<std::int16_t*>(ws);
+  ScalarWorkspace s{};
+  s.grad_x = p, p += n1 * n1;
+  s.grad_y = p, p += n1 * n1;
+  s.v_smooth = p, p += n3;
+  s.v_diff = p, p += n3;
+  s.i_win = p, p += area;
+  s.ix_win = p, p += area;
+  s.iy_win = p, p += area;
+  s.diff = p;
+  return s;
+}
+
+// Scharr derivatives at the (win+1)^2 integer positions of the window, zero outside the level.
+// `p` is the previous image's (win+3)^2 block from one pixel up and left.
+void gradient_block(const Patch& p, int win, GradientBounds valid, const ScalarWorkspace& s) {
+  const int n1 = win + 1, n3 = win + 3;
+  std::fill(s.grad_x, s.grad_x + n1 * n1, std::int16_t{0});
+  std::fill(s.grad_y, s.grad_y + n1 * n1, std::int16_t{0});
+  std::int16_t* vs = s.v_smooth;
+  std::int16_t* vd = s.v_diff;
+  for (int v = valid.v0; v < valid.v1; ++v) {
+    // The Scharr kernel is separable: [3 10 3] across x central difference, and transposed.
+    const std::uint8_t* r0 = p.data + static_cast<std::ptrdiff_t>(v) * p.stride;
+    const std::uint8_t* r1 = r0 + p.stride;
+    const std::uint8_t* r2 = r1 + p.stride;
+    for (int c = 0; c < n3; ++c) {
+      vs[c] = static_cast<std::int16_t>(3 * (r0[c] + r2[c]) + 10 * r1[c]);
+      vd[c] = static_cast<std::int16_t>(r2[c] - r0[c]);
+    }
+    std::int16_t* gx = s.grad_x + static_cast<std::ptrdiff_t>(v) * n1;
+    std::int16_t* gy = s.grad_y + static_cast<std::ptrdiff_t>(v) * n1;
+    for (int u = valid.u0; u < valid.u1; ++u) {
+      gx[u] = static_cast<std::int16_t>(vs[u + 2] - vs[u]);
+      gy[u] = static_cast<std::int16_t>(3 * (vd[u] + vd[u + 2]) + 10 * vd[u + 1]);
+    }
+  }
+}
+
+// Why float sums in this odd order: OpenCV accumulates the gradient matrix and the mismatch
+// vector in float, with its 128-bit SIMD path (x86) over the first 8*floor(win/8) columns of
+// each row and a scalar loop over the rest. The products themselves are exact integers, but
+// float additions round, and in badly conditioned windows the rounding differences grow into
+// visibly different tracks. Summing in the same order makes the two bit-identical wherever the
+// integer inputs agree. The order is fixed here, so the result is the same on every platform.
+//
+// Gradient matrix: lane k of four float accumulators takes the columns x = k (mod 4) of the
+// SIMD part, row after row; the tail columns go to one float per entry, row-major; at the end
+// tail + ((l0 + l2) + (l1 + l3)). Every product (|g| <= 4080, so |g*g| < 2^24) is exact in float.
+void gradient_sums(const ScalarWorkspace& s, int win, float* sums) {
+  const int w8 = win & ~7;
+  float l11[4] = {0, 0, 0, 0}, l12[4] = {0, 0, 0, 0}, l22[4] = {0, 0, 0, 0};
+  float t11 = 0, t12 = 0, t22 = 0;
+  for (int y = 0; y < win; ++y) {
+    const std::int16_t* dx = s.ix_win + static_cast<std::size_t>(y) * win;
+    const std::int16_t* dy = s.iy_win + static_cast<std::size_t>(y) * win;
+    for (int x0 = 0; x0 < w8; x0 += 4)
+      for (int k = 0; k < 4; ++k) {
+        const float fx = dx[x0 + k], fy = dy[x0 + k];
+        l22[k] = l22[k] + fy * fy;
+        l12[k] = l12[k] + fx * fy;
+        l11[k] = l11[k] + fx * fx;
+      }
+    for (int x = w8; x < win; ++x) {
+      t11 += static_cast<float>(dx[x] * dx[x]);
+      t12 += static_cast<float>(dx[x] * dy[x]);
+      t22 += static_cast<float>(dy[x] * dy[x]);
+    }
+  }
+  sums[0] = t11 + ((l11[0] + l11[2]) + (l11[1] + l11[3]));
+  sums[1] = t12 + ((l12[0] + l12[2]) + (l12[1] + l12[3]));
+  sums[2] = t22 + ((l22[0] + l22[2]) + (l22[1] + l22[3]));
+}
+
+// Mismatch vector: per 8 columns of the SIMD part, eight float lanes each take an exact int32
+// sum of two products (column pair k = columns k and k+4, times the x or the y gradient), row
+// after row; tail columns go to one float each, row-major; at the end the x sum is
+// tail + ((pair0 + pair2) + (pair1 + pair3)), the same for y. Pair sums (|diff| <= 8160,
+// |g| <= 4080) fit int32 easily.
+void mismatch_sums(const ScalarWorkspace& s, int win, float* b) {
+  float px[4] = {0, 0, 0, 0}, py[4] = {0, 0, 0, 0};  // column pair k = (c, c+4), c = k
+  float tx = 0, ty = 0;
+  for (int y = 0; y < win; ++y) {
+    const std::int16_t* dx = s.ix_win + static_cast<std::size_t>(y) * win;
+    const std::int16_t* dy = s.iy_win + static_cast<std::size_t>(y) * win;
+    const std::int16_t* d = s.diff + static_cast<std::size_t>(y) * win;
+    mismatch_row(d, dx, dy, win, px, py, tx, ty);
+  }
+  // OpenCV's lanes: qb0 holds pairs 0 and 1, qb1 pairs 2 and 3; it adds qb0 + qb1 first.
+  b[0] = tx + ((px[0] + px[2]) + (px[1] + px[3]));
+  b[1] = ty + ((py[0] + py[2]) + (py[1] + py[3]));
+}
+
+void scalar_prepare(const std::uint8_t* ip, std::ptrdiff_t istride, int win, GradientBounds valid,
+                    Weights16 w, void* ws, float* sums) {
+  const ScalarWorkspace s = carve(ws, win);
+  const std::size_t n1 = static_cast<std::size_t>(win) + 1;
+  gradient_block({ip, istride}, win, valid, s);
+  for (int y = 0; y < win; ++y) {
+    const std::uint8_t* s0 = ip + static_cast<std::ptrdiff_t>(y + 1) * istride + 1;
+    const std::uint8_t* s1 = s0 + istride;
+    const std::int16_t* gx0 = s.grad_x + static_cast<std::size_t>(y) * n1;
+    const std::int16_t* gy0 = s.grad_y + static_cast<std::size_t>(y) * n1;
+    const std::int16_t* gx1 = gx0 + n1;
+    const std::int16_t* gy1 = gy0 + n1;
+    std::int16_t* iv = s.i_win + static_cast<std::size_t>(y) * win;
+    std::int16_t* dx = s.ix_win + static_cast<std::size_t>(y) * win;
+    std::int16_t* dy = s.iy_win + static_cast<std::size_t>(y) * win;
+    template_row(s0, s1, gx0, gx1, gy0, gy1, iv, dx, dy, win, w);
+  }
+  gradient_sums(s, win, sums);
+}
+
+void scalar_mismatch(const std::uint8_t* jp, std::ptrdiff_t jstride, int win, Weights16 w,
+                     void* ws, float* b) {
+  const ScalarWorkspace s = carve(ws, win);
+  for (int y = 0; y < win; ++y) {
+    const std::uint8_t* s0 = jp + static_cast<std::ptrdiff_t>(y) * jstride;
+    const std::uint8_t* s1 = s0 + jstride;
+    diff_row(s0, s1, s.i_win + static_cast<std::size_t>(y) * win,
+             s.diff + static_cast<std::size_t>(y) * win, win, w);
+  }
+  mismatch_sums(s, win, b);
+}
+
+constexpr LkKernels kScalarKernels = {"scalar",          0, &scalar_workspace_bytes,
+                                      &scalar_prepare,   &scalar_mismatch, &pyr_down_scalar};
+
+// ---------------------------------------------------------------------------------------------
+// The driver.
+
 std::string shape_text(Shape s) { return std::to_string(s.width) + "x" + std::to_string(s.height); }
 
-class ScalarLkStage final : public LkStage {
+class CpuLkStage final : public LkStage {
  public:
-  std::string name() const override { return "lk/scalar"; }
+  explicit CpuLkStage(const LkKernels* kernels)
+      : k_(*kernels), tag_(std::string("lk/") + kernels->name) {}
+
+  std::string name() const override { return tag_; }
 
   void configure(Shape shape, const LkParams& params) override {
     configured_ = false;
     params.validate();
     require(shape.width >= 1 && shape.height >= 1,
-            "lk/scalar: image shape " + shape_text(shape) + " is empty");
+            tag_ + ": image shape " + shape_text(shape) + " is empty");
+    require(k_.read_slack >= 0 && k_.read_slack <= kPyramidSlack,
+            tag_ + ": kernel read slack " + std::to_string(k_.read_slack) + " exceeds the pyramid's");
     shape_ = shape;
     params_ = params;
     win_ = params.window;
     // Levels 1.. carry a reflect-101 margin as wide as any patch read can reach (window top-left
     // >= -win, plus one pixel for the Scharr filter), so at coarse levels, where nearly every
     // window touches the edge, patches are read in place.
-    prev_pyr_.configure(shape, params.levels, win_, win_ + 1);
-    next_pyr_.configure(shape, params.levels, win_, win_ + 1);
+    prev_pyr_.configure(shape, params.levels, win_, win_ + 1, k_.pyr_down);
+    next_pyr_.configure(shape, params.levels, win_, win_ + 1, k_.pyr_down);
     levels_ = prev_pyr_.levels();
     const std::size_t n1 = static_cast<std::size_t>(win_) + 1, n3 = static_cast<std::size_t>(win_) + 3;
-    i_patch_.assign(n3 * n3, 0);
-    j_patch_.assign(n1 * n1, 0);
+    const std::size_t slack = static_cast<std::size_t>(k_.read_slack);
+    i_patch_.assign(n3 * n3 + slack, 0);
+    j_patch_.assign(n1 * n1 + slack, 0);
     col_index_.assign(n3, 0);
-    v_smooth_.assign(n3, 0);
-    v_diff_.assign(n3, 0);
-    grad_x_.assign(n1 * n1, 0);
-    grad_y_.assign(n1 * n1, 0);
-    const std::size_t area = static_cast<std::size_t>(win_) * win_;
-    i_win_.assign(area, 0);
-    ix_win_.assign(area, 0);
-    iy_win_.assign(area, 0);
-    diff_.assign(area, 0);
+    ws_storage_.assign(k_.workspace_bytes(win_) + 64, 0);
+    const auto addr = reinterpret_cast<std::uintptr_t>(ws_storage_.data());
+    ws_ = ws_storage_.data() + ((64 - addr % 64) % 64);
     configured_ = true;
   }
 
   void run(const GreyView& prev, const GreyView& next, std::span<const Point2f> points,
            std::span<Point2f> tracked, std::span<std::uint8_t> status) override {
     // Checks throw, but build their messages only on failure: run() allocates nothing.
-    if (!configured_) throw Error("lk/scalar: run() before configure()");
+    if (!configured_) throw Error(tag_ + ": run() before configure()");
     check_image(prev, "prev");
     check_image(next, "next");
     if (points.size() > static_cast<std::size_t>(params_.max_points))
-      throw Error("lk/scalar: " + std::to_string(points.size()) + " points exceed max_points = " +
+      throw Error(tag_ + ": " + std::to_string(points.size()) + " points exceed max_points = " +
                   std::to_string(params_.max_points));
     if (tracked.size() != points.size())
-      throw Error("lk/scalar: tracked has " + std::to_string(tracked.size()) +
+      throw Error(tag_ + ": tracked has " + std::to_string(tracked.size()) +
                   " elements, expected " + std::to_string(points.size()));
     if (status.size() != points.size())
-      throw Error("lk/scalar: status has " + std::to_string(status.size()) +
+      throw Error(tag_ + ": status has " + std::to_string(status.size()) +
                   " elements, expected " + std::to_string(points.size()));
     if (points.empty()) return;
     prev_pyr_.build(prev);
@@ -220,17 +382,21 @@ class ScalarLkStage final : public LkStage {
  private:
   void check_image(const GreyView& img, const char* which) const {
     if (img.empty() || img.channels != 1 || img.stride < img.width)
-      require_grey(img, (std::string("lk/scalar: ") + which).c_str());  // throws the reason
+      require_grey(img, (tag_ + ": " + which).c_str());  // throws the reason
     if (!(img.shape() == shape_))
-      throw Error(std::string("lk/scalar: ") + which + " image " + shape_text(img.shape()) +
+      throw Error(tag_ + ": " + which + " image " + shape_text(img.shape()) +
                   " differs from the configured " + shape_text(shape_));
   }
 
   // A (n x n) block of `img` with top-left (x0, y0): a pointer into the level when it lies
   // inside or the level is padded, else a reflect-101 copy in `scratch` (the border OpenCV pads
-  // its levels with). Only the caller's base image is not padded.
+  // its levels with). Only the caller's base image is not padded; a block of it is read in
+  // place only when the kernels' read slack after its last pixel is still inside the image.
   Patch fetch(const GreyView& img, bool padded, int x0, int y0, int n, std::uint8_t* scratch) {
-    if (padded || (x0 >= 0 && y0 >= 0 && x0 + n <= img.width && y0 + n <= img.height))
+    if (padded) return {img.row(y0) + x0, img.stride};
+    if (x0 >= 0 && y0 >= 0 && x0 + n <= img.width && y0 + n <= img.height &&
+        static_cast<std::ptrdiff_t>(y0 + n - 1) * img.stride + (x0 + n - 1) + k_.read_slack <=
+            static_cast<std::ptrdiff_t>(img.height - 1) * img.stride + (img.width - 1))
       return {img.row(y0) + x0, img.stride};
     for (int i = 0; i < n; ++i) col_index_[static_cast<std::size_t>(i)] = reflect101(x0 + i, img.width);
     for (int r = 0; r < n; ++r) {
@@ -241,101 +407,12 @@ class ScalarLkStage final : public LkStage {
     return {scratch, n};
   }
 
-  // Scharr derivatives at the (win+1)^2 integer positions from (ix, iy), zero outside the level.
-  // `p` is the previous image's (win+3)^2 block from (ix-1, iy-1).
-  void gradient_block(const Patch& p, const GreyView& img, int ix, int iy) {
-    const int n1 = win_ + 1, n3 = win_ + 3;
-    std::fill(grad_x_.begin(), grad_x_.end(), std::int16_t{0});
-    std::fill(grad_y_.begin(), grad_y_.end(), std::int16_t{0});
-    const int u0 = std::max(0, -ix), u1 = std::min(n1, img.width - ix);
-    const int v0 = std::max(0, -iy), v1 = std::min(n1, img.height - iy);
-    std::int16_t* vs = v_smooth_.data();
-    std::int16_t* vd = v_diff_.data();
-    for (int v = v0; v < v1; ++v) {
-      // The Scharr kernel is separable: [3 10 3] across x central difference, and transposed.
-      const std::uint8_t* r0 = p.data + static_cast<std::ptrdiff_t>(v) * p.stride;
-      const std::uint8_t* r1 = r0 + p.stride;
-      const std::uint8_t* r2 = r1 + p.stride;
-      for (int c = 0; c < n3; ++c) {
-        vs[c] = static_cast<std::int16_t>(3 * (r0[c] + r2[c]) + 10 * r1[c]);
-        vd[c] = static_cast<std::int16_t>(r2[c] - r0[c]);
-      }
-      std::int16_t* gx = grad_x_.data() + static_cast<std::ptrdiff_t>(v) * n1;
-      std::int16_t* gy = grad_y_.data() + static_cast<std::ptrdiff_t>(v) * n1;
-      for (int u = u0; u < u1; ++u) {
-        gx[u] = static_cast<std::int16_t>(vs[u + 2] - vs[u]);
-        gy[u] = static_cast<std::int16_t>(3 * (vd[u] + vd[u + 2]) + 10 * vd[u + 1]);
-      }
-    }
-  }
-
-  struct Sums {
-    float s11, s12, s22;
-  };
-  struct Mismatch {
-    float b1, b2;
-  };
-
-  // Why float sums in this odd order: OpenCV accumulates the gradient matrix and the mismatch
-  // vector in float, with its 128-bit SIMD path (x86) over the first 8*floor(win/8) columns of
-  // each row and a scalar loop over the rest. The products themselves are exact integers, but
-  // float additions round, and in badly conditioned windows the rounding differences grow into
-  // visibly different tracks. Summing in the same order makes the two bit-identical wherever the
-  // integer inputs agree. The order is fixed here, so the result is the same on every platform.
-  //
-  // Gradient matrix: lane k of four float accumulators takes the columns x = k (mod 4) of the
-  // SIMD part, row after row; the tail columns go to one float per entry, row-major; at the end
-  // tail + ((l0 + l2) + (l1 + l3)). Every product (|g| <= 4080, so |g*g| < 2^24) is exact in float.
-  Sums gradient_sums() const {
-    const int win = win_, w8 = win & ~7;
-    float l11[4] = {0, 0, 0, 0}, l12[4] = {0, 0, 0, 0}, l22[4] = {0, 0, 0, 0};
-    float t11 = 0, t12 = 0, t22 = 0;
-    for (int y = 0; y < win; ++y) {
-      const std::int16_t* dx = ix_win_.data() + static_cast<std::size_t>(y) * win;
-      const std::int16_t* dy = iy_win_.data() + static_cast<std::size_t>(y) * win;
-      for (int x0 = 0; x0 < w8; x0 += 4)
-        for (int k = 0; k < 4; ++k) {
-          const float fx = dx[x0 + k], fy = dy[x0 + k];
-          l22[k] = l22[k] + fy * fy;
-          l12[k] = l12[k] + fx * fy;
-          l11[k] = l11[k] + fx * fx;
-        }
-      for (int x = w8; x < win; ++x) {
-        t11 += static_cast<float>(dx[x] * dx[x]);
-        t12 += static_cast<float>(dx[x] * dy[x]);
-        t22 += static_cast<float>(dy[x] * dy[x]);
-      }
-    }
-    return {t11 + ((l11[0] + l11[2]) + (l11[1] + l11[3])),
-            t12 + ((l12[0] + l12[2]) + (l12[1] + l12[3])),
-            t22 + ((l22[0] + l22[2]) + (l22[1] + l22[3]))};
-  }
-
-  // Mismatch vector: per 8 columns of the SIMD part, eight float lanes each take an exact int32
-  // sum of two products (column pair k = columns k and k+4, times the x or the y gradient), row
-  // after row; tail columns go to one float each, row-major; at the end the x sum is
-  // tail + ((pair0 + pair2) + (pair1 + pair3)), the same for y. Pair sums (|diff| <= 8160,
-  // |g| <= 4080) fit int32 easily.
-  Mismatch mismatch_sums() const {
-    const int win = win_;
-    float px[4] = {0, 0, 0, 0}, py[4] = {0, 0, 0, 0};  // column pair k = (c, c+4), c = k
-    float tx = 0, ty = 0;
-    for (int y = 0; y < win; ++y) {
-      const std::int16_t* dx = ix_win_.data() + static_cast<std::size_t>(y) * win;
-      const std::int16_t* dy = iy_win_.data() + static_cast<std::size_t>(y) * win;
-      const std::int16_t* d = diff_.data() + static_cast<std::size_t>(y) * win;
-      mismatch_row(d, dx, dy, win, px, py, tx, ty);
-    }
-    // OpenCV's lanes: qb0 holds pairs 0 and 1, qb1 pairs 2 and 3; it adds qb0 + qb1 first.
-    return {tx + ((px[0] + px[2]) + (px[1] + px[3])), ty + ((py[0] + py[2]) + (py[1] + py[3]))};
-  }
-
   Point2f track(Point2f pt, bool& ok) {
     const int win = win_;
     const float half = static_cast<float>(win - 1) * 0.5f;
     const float min_eig = static_cast<float>(params_.min_eigenvalue);
     const double eps2 = params_.epsilon * params_.epsilon;
-    const std::size_t n1 = static_cast<std::size_t>(win) + 1;
+    const int n1 = win + 1;
     Point2f out{};
     if (!std::isfinite(pt.x) || !std::isfinite(pt.y)) {
       ok = false;
@@ -362,23 +439,13 @@ class ScalarLkStage final : public LkStage {
 
       // The template: intensities and gradients of the previous image on the window.
       const Patch ip = fetch(I, level > 0, ix - 1, iy - 1, win + 3, i_patch_.data());
-      gradient_block(ip, I, ix, iy);
-      for (int y = 0; y < win; ++y) {
-        const std::uint8_t* s0 = ip.data + static_cast<std::ptrdiff_t>(y + 1) * ip.stride + 1;
-        const std::uint8_t* s1 = s0 + ip.stride;
-        const std::int16_t* gx0 = grad_x_.data() + static_cast<std::size_t>(y) * n1;
-        const std::int16_t* gy0 = grad_y_.data() + static_cast<std::size_t>(y) * n1;
-        const std::int16_t* gx1 = gx0 + n1;
-        const std::int16_t* gy1 = gy0 + n1;
-        std::int16_t* iv = i_win_.data() + static_cast<std::size_t>(y) * win;
-        std::int16_t* dx = ix_win_.data() + static_cast<std::size_t>(y) * win;
-        std::int16_t* dy = iy_win_.data() + static_cast<std::size_t>(y) * win;
-        template_row(s0, s1, gx0, gx1, gy0, gy1, iv, dx, dy, win, narrow(w));
-      }
-      const Sums a = gradient_sums();
-      const float A11 = a.s11 * kSumScale;
-      const float A12 = a.s12 * kSumScale;
-      const float A22 = a.s22 * kSumScale;
+      const GradientBounds valid{std::max(0, -ix), std::min(n1, I.width - ix), std::max(0, -iy),
+                                 std::min(n1, I.height - iy)};
+      float sums[3];
+      k_.prepare(ip.data, ip.stride, win, valid, narrow(w), ws_, sums);
+      const float A11 = sums[0] * kSumScale;
+      const float A12 = sums[1] * kSumScale;
+      const float A22 = sums[2] * kSumScale;
       float det = A11 * A22 - A12 * A12;
       // Smallest eigenvalue of [A11 A12; A12 A22], per window pixel (OpenCV's normalisation).
       const float eig = (A22 + A11 - std::sqrt((A11 - A22) * (A11 - A22) + 4.0f * A12 * A12)) /
@@ -401,15 +468,10 @@ class ScalarLkStage final : public LkStage {
         const int jx = static_cast<int>(gx), jy = static_cast<int>(gy);
         w = bilinear_weights(pos.x - gx, pos.y - gy);
         const Patch jp = fetch(J, level > 0, jx, jy, win + 1, j_patch_.data());
-        for (int y = 0; y < win; ++y) {
-          const std::uint8_t* s0 = jp.data + static_cast<std::ptrdiff_t>(y) * jp.stride;
-          const std::uint8_t* s1 = s0 + jp.stride;
-          diff_row(s0, s1, i_win_.data() + static_cast<std::size_t>(y) * win,
-                   diff_.data() + static_cast<std::size_t>(y) * win, win, narrow(w));
-        }
-        const Mismatch m = mismatch_sums();
-        const float B1 = m.b1 * kSumScale;
-        const float B2 = m.b2 * kSumScale;
+        float m[2];
+        k_.mismatch(jp.data, jp.stride, win, narrow(w), ws_, m);
+        const float B1 = m[0] * kSumScale;
+        const float B2 = m[1] * kSumScale;
         const Point2f delta{(A12 * B2 - A22 * B1) * det, (A12 * B1 - A11 * B2) * det};
         pos.x += delta.x;
         pos.y += delta.y;
@@ -436,23 +498,35 @@ class ScalarLkStage final : public LkStage {
     return out;
   }
 
+  const LkKernels k_;
+  const std::string tag_;  // "lk/<backend>"
   bool configured_ = false;
   Shape shape_{};
   LkParams params_{};
   int win_ = 0;
   int levels_ = 0;  // levels above the base actually used (may be fewer than params_.levels)
   Pyramid prev_pyr_, next_pyr_;
-  std::vector<std::uint8_t> i_patch_;   // (win+3)^2: previous image around the window, 1 px margin
-  std::vector<std::uint8_t> j_patch_;   // (win+1)^2: next image under the window
+  std::vector<std::uint8_t> i_patch_;   // (win+3)^2 (+ slack): previous image around the window
+  std::vector<std::uint8_t> j_patch_;   // (win+1)^2 (+ slack): next image under the window
   std::vector<int> col_index_;          // reflected column indices for a patch
-  std::vector<std::int16_t> v_smooth_, v_diff_;  // one row of the separable Scharr filter
-  std::vector<std::int16_t> grad_x_, grad_y_;    // (win+1)^2 Scharr derivatives
-  std::vector<std::int16_t> i_win_, ix_win_, iy_win_;  // win^2 template: value x32, gradients
-  std::vector<std::int16_t> diff_;                    // win^2 next minus template, x32
+  std::vector<std::uint8_t> ws_storage_;  // the kernels' workspace (+ alignment)
+  void* ws_ = nullptr;                    // 64-byte aligned inside ws_storage_
 };
 
 }  // namespace
 
-std::unique_ptr<LkStage> make_lk_stage() { return std::make_unique<ScalarLkStage>(); }
+const LkKernels* scalar_kernels() { return &kScalarKernels; }
 
-}  // namespace landsight::scalar
+std::unique_ptr<LkStage> make_cpu_lk_stage(const LkKernels* kernels) {
+  return std::make_unique<CpuLkStage>(kernels);
+}
+
+}  // namespace lk_driver
+
+namespace scalar {
+std::unique_ptr<LkStage> make_lk_stage() {
+  return lk_driver::make_cpu_lk_stage(lk_driver::scalar_kernels());
+}
+}  // namespace scalar
+
+}  // namespace landsight

@@ -1,5 +1,6 @@
-// The exact integer nearest-texton kernel, shared by every CPU stage that labels patches
-// (texton/scalar, segment/scalar; SIMD backends may replace only the inner loops).
+// The exact integer nearest-texton kernel, shared by every CPU stage that labels given patch
+// positions (texton/scalar, segment's sampled mode). Segment's exact mode labels every position
+// with its own pruned search (simd/segment_driver.h), which gives the labels this kernel would.
 //
 // Why integers: labels must be bit-identical on every backend and board, and a float distance
 // summed in a different order can round to a different winner. So the dictionary is converted
@@ -180,19 +181,6 @@ inline void label_positions(NearestTexton& kernel, const ImageView& image,
                             std::span<std::uint16_t> labels) {
   for (std::size_t i = 0; i < positions.size(); ++i) {
     labels[i] = kernel.nearest(image, positions[i].x, positions[i].y);
-  }
-}
-
-// Labels every position of the image where a patch fits, in raster order: out must hold
-// (H - p + 1) * (W - p + 1) labels (the segment stage's exact-mode label grid).
-inline void label_grid(NearestTexton& kernel, const ImageView& image, std::span<std::uint16_t> out) {
-  const int p = kernel.patch_size();
-  const int cols = image.width - p + 1;
-  const int rows = image.height - p + 1;
-  for (int y = 0; y < rows; ++y) {
-    for (int x = 0; x < cols; ++x) {
-      out[static_cast<std::size_t>(y) * cols + x] = kernel.nearest(image, x, y);
-    }
   }
 }
 

@@ -11,9 +11,14 @@
 //    once (the label grid: nearest texton of the patch whose top-left is there); with a linear
 //    regression eps-hat(window) = intercept + sum over its positions of weights[label] / n, one
 //    box sum of an integral image per window.
+//    The label grid is computed exactly (the nearest texton by the integer distances of
+//    landsight/texton.h, ties to the lowest index) without testing every texton everywhere:
+//    block-sum lower bounds rule most textons out (backends/simd/segment_driver.h), never one
+//    that could win or tie.
 // Output contract: map row-major rows x cols, float; exact mode within 1e-5 relative of a brute
-// force per-window histogram; the label grid bit-exact across backends. run() allocates nothing
-// after configure().
+// force per-window histogram; the label grid bit-exact across backends, and the CPU backends'
+// maps (scalar, sse41, avx2, neon) bit-identical to each other. run() allocates nothing after
+// configure().
 #pragma once
 
 #include <cstdint>

@@ -13,6 +13,9 @@
 #include "landsight/texton.h"
 
 namespace landsight {
+namespace lk_driver {
+struct LkKernels;  // simd/lk_driver.h
+}
 namespace scalar {
 std::unique_ptr<FastStage> make_fast_stage();
 std::unique_ptr<LkStage> make_lk_stage();
@@ -23,17 +26,20 @@ std::unique_ptr<SegmentStage> make_segment_stage();
 #if LANDSIGHT_HAVE_SSE41
 namespace sse41 {
 std::unique_ptr<FastStage> make_fast_stage();
-}
+const lk_driver::LkKernels* lk_kernels();
+}  // namespace sse41
 #endif
 #if LANDSIGHT_HAVE_AVX2
 namespace avx2 {
 std::unique_ptr<FastStage> make_fast_stage();
-}
+const lk_driver::LkKernels* lk_kernels();
+}  // namespace avx2
 #endif
 #if LANDSIGHT_HAVE_NEON
 namespace neon {
 std::unique_ptr<FastStage> make_fast_stage();
-}
+const lk_driver::LkKernels* lk_kernels();
+}  // namespace neon
 #endif
 #if LANDSIGHT_HAVE_OPENCL
 namespace opencl {

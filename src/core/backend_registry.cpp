@@ -6,6 +6,8 @@
 #include "core/cpu_features.h"
 #include "landsight/backend.h"
 #include "landsight/error.h"
+#include "simd/lk_driver.h"
+#include "simd/segment_driver.h"
 
 namespace landsight {
 
@@ -90,9 +92,10 @@ void require_available(Backend backend, std::string_view stage) {
 }
 
 namespace {
-[[noreturn]] void not_implemented(Backend backend, std::string_view stage) {
+[[noreturn]] void not_implemented(Backend backend, std::string_view stage,
+                                  std::string_view implemented = "scalar") {
   throw Error("stage '" + std::string(stage) + "' has no '" + std::string(backend_name(backend)) +
-              "' backend yet (available for it: scalar)");
+              "' backend yet (available for it: " + std::string(implemented) + ")");
 }
 }  // namespace
 
@@ -119,8 +122,20 @@ std::unique_ptr<FastStage> make_fast(Backend backend) {
 
 std::unique_ptr<LkStage> make_lk(Backend backend) {
   require_available(backend, "lk");
-  if (backend == Backend::scalar) return scalar::make_lk_stage();
-  not_implemented(backend, "lk");
+  switch (backend) {
+    case Backend::scalar: return scalar::make_lk_stage();
+#if LANDSIGHT_HAVE_SSE41
+    case Backend::sse41: return lk_driver::make_cpu_lk_stage(sse41::lk_kernels());
+#endif
+#if LANDSIGHT_HAVE_AVX2
+    case Backend::avx2: return lk_driver::make_cpu_lk_stage(avx2::lk_kernels());
+#endif
+#if LANDSIGHT_HAVE_NEON
+    case Backend::neon: return lk_driver::make_cpu_lk_stage(neon::lk_kernels());
+#endif
+    default: break;
+  }
+  not_implemented(backend, "lk", "scalar, sse41, avx2, neon");
 }
 
 std::unique_ptr<FitStage> make_fit(Backend backend) {
@@ -137,8 +152,20 @@ std::unique_ptr<TextonStage> make_texton(Backend backend) {
 
 std::unique_ptr<SegmentStage> make_segment(Backend backend) {
   require_available(backend, "segment");
-  if (backend == Backend::scalar) return scalar::make_segment_stage();
-  not_implemented(backend, "segment");
+  switch (backend) {
+    case Backend::scalar: return scalar::make_segment_stage();
+#if LANDSIGHT_HAVE_SSE41
+    case Backend::sse41: return segment_driver::make_cpu_segment_stage(sse41::segment_kernels());
+#endif
+#if LANDSIGHT_HAVE_AVX2
+    case Backend::avx2: return segment_driver::make_cpu_segment_stage(avx2::segment_kernels());
+#endif
+#if LANDSIGHT_HAVE_NEON
+    case Backend::neon: return segment_driver::make_cpu_segment_stage(neon::segment_kernels());
+#endif
+    default: break;
+  }
+  not_implemented(backend, "segment", "scalar, sse41, avx2, neon");
 }
 
 }  // namespace landsight

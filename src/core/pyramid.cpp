@@ -16,15 +16,20 @@ namespace landsight {
 
 void pyr_down(const GreyView& src, std::uint8_t* dst, std::ptrdiff_t dst_stride,
               std::uint16_t* tmp) {
-  const int w = src.width, h = src.height;
-  const Shape out = pyr_down_shape(src.shape());
+  pyr_down_scalar(src.data, src.stride, src.width, src.height, dst, dst_stride, tmp);
+}
+
+void pyr_down_scalar(const std::uint8_t* src, std::ptrdiff_t src_stride, int w, int h,
+                     std::uint8_t* dst, std::ptrdiff_t dst_stride, std::uint16_t* tmp) {
+  const Shape out = pyr_down_shape({w, h});
+  auto row = [&](int y) { return src + static_cast<std::ptrdiff_t>(reflect101(y, h)) * src_stride; };
   std::uint16_t* t = tmp + 2;  // t[-2..w+1] valid
   for (int y = 0; y < out.height; ++y) {
-    const std::uint8_t* r0 = src.row(reflect101(2 * y - 2, h));
-    const std::uint8_t* r1 = src.row(reflect101(2 * y - 1, h));
-    const std::uint8_t* r2 = src.row(reflect101(2 * y, h));
-    const std::uint8_t* r3 = src.row(reflect101(2 * y + 1, h));
-    const std::uint8_t* r4 = src.row(reflect101(2 * y + 2, h));
+    const std::uint8_t* r0 = row(2 * y - 2);
+    const std::uint8_t* r1 = row(2 * y - 1);
+    const std::uint8_t* r2 = row(2 * y);
+    const std::uint8_t* r3 = row(2 * y + 1);
+    const std::uint8_t* r4 = row(2 * y + 2);
     for (int x = 0; x < w; ++x)
       t[x] = static_cast<std::uint16_t>(r0[x] + r4[x] + 4 * (r1[x] + r3[x]) + 6 * r2[x]);
     t[-2] = t[reflect101(-2, w)];
@@ -53,7 +58,7 @@ int Pyramid::usable_levels(Shape base, int max_levels, int window) {
   return levels;
 }
 
-void Pyramid::configure(Shape base, int max_levels, int window, int border) {
+void Pyramid::configure(Shape base, int max_levels, int window, int border, PyrDownFn kernel) {
   require(base.width > 0 && base.height > 0,
           "pyramid: image shape " + std::to_string(base.width) + "x" +
               std::to_string(base.height) + " is empty");
@@ -71,7 +76,7 @@ void Pyramid::configure(Shape base, int max_levels, int window, int border) {
     offsets_[static_cast<std::size_t>(i)] = total;
     total += static_cast<std::size_t>(s.width + 2 * border) * (s.height + 2 * border);
   }
-  storage_.assign(total, 0);
+  storage_.assign(total + kPyramidSlack, 0);
   s = base;
   for (int i = 1; i <= levels_; ++i) {
     s = pyr_down_shape(s);
@@ -80,7 +85,8 @@ void Pyramid::configure(Shape base, int max_levels, int window, int border) {
                            static_cast<std::ptrdiff_t>(border) * stride + border;
     views_[static_cast<std::size_t>(i)] = {origin, s.width, s.height, 1, stride};
   }
-  tmp_.assign(static_cast<std::size_t>(base.width) + 4, 0);
+  tmp_.assign(static_cast<std::size_t>(base.width) + 4 + kPyramidSlack, 0);
+  kernel_ = kernel != nullptr ? kernel : &pyr_down_scalar;
 }
 
 void Pyramid::build(const GreyView& base) {
@@ -95,7 +101,8 @@ void Pyramid::build(const GreyView& base) {
   for (int i = 1; i <= levels_; ++i) {
     const GreyView& v = views_[static_cast<std::size_t>(i)];
     std::uint8_t* origin = storage_.data() + (v.data - storage_.data());
-    pyr_down(views_[static_cast<std::size_t>(i) - 1], origin, v.stride, tmp_.data());
+    const GreyView& src = views_[static_cast<std::size_t>(i) - 1];
+    kernel_(src.data, src.stride, src.width, src.height, origin, v.stride, tmp_.data());
     if (b == 0) continue;
     // Left and right margins of the interior rows, then whole padded rows above and below.
     // When the margin is narrower than the level, reflect-101 is a single mirror: x -> -x on the

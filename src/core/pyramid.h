@@ -15,6 +15,9 @@
 // (w+1)/2 <= window or (h+1)/2 <= window), so the number of levels used by
 // cv::calcOpticalFlowPyrLK can be smaller than the maxLevel asked for. usable_levels() is that
 // rule; checked against OpenCV in tests/test_lk_opencv.cpp.
+//
+// The storage of levels 1.. is followed by kPyramidSlack spare bytes, so a vector loop may read
+// a little past the last pixel of the last level.
 #pragma once
 
 #include <cstddef>
@@ -42,6 +45,18 @@ inline int reflect101(int p, int n) {
 void pyr_down(const GreyView& src, std::uint8_t* dst, std::ptrdiff_t dst_stride,
               std::uint16_t* tmp);
 
+// The same with raw pointers: the shape of the SIMD kernels (simd/lk_driver.h), which may use
+// up to kPyramidSlack more values of `tmp` (src.width + 4 + kPyramidSlack in all).
+using PyrDownFn = void (*)(const std::uint8_t* src, std::ptrdiff_t src_stride, int width,
+                           int height, std::uint8_t* dst, std::ptrdiff_t dst_stride,
+                           std::uint16_t* tmp);
+void pyr_down_scalar(const std::uint8_t* src, std::ptrdiff_t src_stride, int width, int height,
+                     std::uint8_t* dst, std::ptrdiff_t dst_stride, std::uint16_t* tmp);
+
+// Spare bytes after the last level's storage (SIMD readers may read that far past the last
+// pixel they use) and spare values in the pyr_down row buffer.
+inline constexpr int kPyramidSlack = 64;
+
 class Pyramid {
  public:
   // Levels above the base kept for `base` when at most `max_levels` are asked for and every
@@ -49,8 +64,9 @@ class Pyramid {
   static int usable_levels(Shape base, int max_levels, int window);
 
   // Allocates every level for images of shape `base`. Throws Error for an empty shape,
-  // max_levels < 0 or border < 0.
-  void configure(Shape base, int max_levels, int window, int border = 0);
+  // max_levels < 0 or border < 0. `kernel` builds each level (nullptr: pyr_down_scalar).
+  void configure(Shape base, int max_levels, int window, int border = 0,
+                 PyrDownFn kernel = nullptr);
 
   // Builds the levels from `base` (grey, the configured shape, any stride). Throws Error on a
   // shape mismatch or a non-grey view. The level views stay valid until the next build(); level
@@ -70,6 +86,7 @@ class Pyramid {
   std::vector<std::size_t> offsets_;        // start of level i in storage_ (index 0 unused)
   std::vector<GreyView> views_;             // levels_ + 1 views
   std::vector<std::uint16_t> tmp_;          // pyr_down's row of vertical sums
+  PyrDownFn kernel_ = nullptr;
 };
 
 }  // namespace landsight

@@ -1,0 +1,158 @@
+// segment/sse41 — the exact-mode label grid's fast path (simd/segment_driver.h) with SSE4.1; the
+// shared driver does everything else (sampled mode, integral image, box sums, the wide path).
+//
+// Lanes: the (up to 32) textons are the int32 lanes of eight 4-lane vectors. Per position, the
+// bounds g_k = ||T_k||^2 - 2 P.T_k are `pairs` pmaddwd of a broadcast pair of int16 block sums
+// with the texton table's matching pairs (6 x 8 at 3 channels). The first texton is the lane with
+// the smallest key (g & ~31) | lane (any texton would be correct; this one is the nearest ~95% of
+// the time). Its e = ||t||^2 - 2 p.t is pmaddwd over the patch's contiguous int16 values in the
+// ring (14 vectors at 6x6x3; the padding multiplies texton zeros). Lanes with g > n e + c0 are
+// pruned by one compare per vector; the survivors (~0.5 per position) are kept per position and
+// resolved after the row (positions with any found 4 at a time) with the same exact e, ties to
+// the lowest index. Tails: none; textons <= 32
+// (more: the driver runs the scalar kernel). Every load stays inside the driver's buffers.
+#include <smmintrin.h>
+
+#include <cstdint>
+
+#include "simd/segment_driver.h"
+#include "simd/segment_rows.h"
+
+namespace landsight::sse41 {
+namespace {
+
+using segment_driver::FastTables;
+using segment_driver::RowInputs;
+using segment_driver::RowScratch;
+
+using Vec = __m128i;
+
+inline Vec load(const void* p) { return _mm_loadu_si128(static_cast<const Vec*>(p)); }
+
+// sum_i a[i] * b[i] over kVectors x 16 int16 (kVectors = 0: `vectors`, a run-time count).
+template <int kVectors>
+inline std::int32_t dot(const std::int16_t* a, const std::int16_t* b, int vectors) {
+  const int count = kVectors > 0 ? kVectors : vectors;
+  Vec s0 = _mm_setzero_si128(), s1 = _mm_setzero_si128();
+  for (int i = 0; i < count; ++i) {
+    s0 = _mm_add_epi32(s0, _mm_madd_epi16(load(a + 16 * i), load(b + 16 * i)));
+    s1 = _mm_add_epi32(s1, _mm_madd_epi16(load(a + 16 * i + 8), load(b + 16 * i + 8)));
+  }
+  Vec h = _mm_add_epi32(s0, s1);
+  h = _mm_add_epi32(h, _mm_shuffle_epi32(h, 0x4e));
+  h = _mm_add_epi32(h, _mm_shuffle_epi32(h, 0xb1));
+  return _mm_cvtsi128_si32(h);
+}
+
+// One output row. kPairs fixes the channel count (2: 1, 4: 2, 6: 3) and so the byte steps of
+// the pair sources (segment_rows.h: channel pairs step 2 * channels, odd-channel pairs 4).
+template <int kPairs, int kVectors>
+void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, std::uint16_t* out) {
+  constexpr int kChannels = kPairs == 6 ? 3 : (kPairs == 4 ? 2 : 1);
+  constexpr int kChannelPairs = 4 * (kChannels / 2);
+  const std::int32_t* tp = t.pair_weights;  // [pair][32 lanes]
+  const std::int32_t* tn = t.block_norms;
+  const Vec low = _mm_set1_epi32(~31);
+  const std::uint8_t* base[kPairs];
+  for (int i = 0; i < kPairs; ++i) base[i] = in.pair_base[i];
+  const int pv = t.padded_values, vectors = pv / 16;
+  const std::ptrdiff_t patch_step = static_cast<std::ptrdiff_t>(kChannels) * t.patch;
+  const std::int16_t* ring = in.ring;
+  const std::int16_t* textons = in.textons;
+  const std::int32_t* tnorm = t.texton_norms;
+  const std::int32_t* c0 = in.c0;
+  std::int32_t* best_e = s.best;
+  // Per position the lanes (textons) still to check; 4 zeros past the row's end for the scan.
+  std::uint32_t* live_mask = s.list;
+  for (int i = 0; i < 4; ++i) live_mask[in.cols + i] = 0;
+
+  for (int x = 0; x < in.cols; ++x) {
+    Vec b[kPairs];
+    for (int i = 0; i < kPairs; ++i) {
+      const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(x) * (i < kChannelPairs ? 2 * kChannels : 4);
+      b[i] = _mm_set1_epi32(segment_rows::load32(base[i] + offset));
+    }
+    Vec g[8];
+    for (int v = 0; v < 8; ++v) {
+      Vec acc0 = load(tn + 4 * v);
+      Vec acc1 = _mm_madd_epi16(b[0], load(tp + 4 * v));
+      for (int i = 1; i + 1 < kPairs; i += 2) {
+        acc0 = _mm_add_epi32(acc0, _mm_madd_epi16(b[i], load(tp + 32 * i + 4 * v)));
+        acc1 = _mm_add_epi32(acc1, _mm_madd_epi16(b[i + 1], load(tp + 32 * (i + 1) + 4 * v)));
+      }
+      if (kPairs % 2 == 0) acc0 = _mm_add_epi32(acc0, _mm_madd_epi16(b[kPairs - 1], load(tp + 32 * (kPairs - 1) + 4 * v)));
+      g[v] = _mm_add_epi32(acc0, acc1);
+    }
+    Vec m = _mm_min_epi32(_mm_or_si128(_mm_and_si128(g[0], low), _mm_setr_epi32(0, 1, 2, 3)),
+                          _mm_or_si128(_mm_and_si128(g[1], low), _mm_setr_epi32(4, 5, 6, 7)));
+    m = _mm_min_epi32(m, _mm_or_si128(_mm_and_si128(g[2], low), _mm_setr_epi32(8, 9, 10, 11)));
+    m = _mm_min_epi32(m, _mm_or_si128(_mm_and_si128(g[3], low), _mm_setr_epi32(12, 13, 14, 15)));
+    m = _mm_min_epi32(m, _mm_or_si128(_mm_and_si128(g[4], low), _mm_setr_epi32(16, 17, 18, 19)));
+    m = _mm_min_epi32(m, _mm_or_si128(_mm_and_si128(g[5], low), _mm_setr_epi32(20, 21, 22, 23)));
+    m = _mm_min_epi32(m, _mm_or_si128(_mm_and_si128(g[6], low), _mm_setr_epi32(24, 25, 26, 27)));
+    m = _mm_min_epi32(m, _mm_or_si128(_mm_and_si128(g[7], low), _mm_setr_epi32(28, 29, 30, 31)));
+    m = _mm_min_epi32(m, _mm_shuffle_epi32(m, 0x4e));
+    m = _mm_min_epi32(m, _mm_shuffle_epi32(m, 0xb1));
+    const int first = _mm_cvtsi128_si32(m) & 31;
+
+    const std::int16_t* patch = ring + x * patch_step;
+    const std::int32_t e =
+        dot<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(first) * pv, vectors) + tnorm[first];
+    const Vec h = _mm_set1_epi32(e + c0[x]);
+    // Packs keep the lane order: bit k of `live` is lane (texton) k.
+    const Vec lo = _mm_packs_epi16(_mm_packs_epi32(_mm_cmpgt_epi32(g[0], h), _mm_cmpgt_epi32(g[1], h)),
+                                   _mm_packs_epi32(_mm_cmpgt_epi32(g[2], h), _mm_cmpgt_epi32(g[3], h)));
+    const Vec hi = _mm_packs_epi16(_mm_packs_epi32(_mm_cmpgt_epi32(g[4], h), _mm_cmpgt_epi32(g[5], h)),
+                                   _mm_packs_epi32(_mm_cmpgt_epi32(g[6], h), _mm_cmpgt_epi32(g[7], h)));
+    std::uint32_t live = ~(static_cast<std::uint32_t>(_mm_movemask_epi8(lo)) |
+                           (static_cast<std::uint32_t>(_mm_movemask_epi8(hi)) << 16));
+    live &= ~(1u << first);
+    best_e[x] = e;
+    out[x] = static_cast<std::uint16_t>(first);
+    live_mask[x] = live;
+  }
+
+  // The survivors, found 4 positions at a time (most positions have none).
+  for (int x0 = 0; x0 < in.cols; x0 += 4) {
+    const Vec m = load(live_mask + x0);
+    std::uint32_t any = static_cast<std::uint32_t>(
+        _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(m, _mm_setzero_si128()))));
+    any = ~any & 0xfu;
+    while (any != 0) {
+      const int x = x0 + __builtin_ctz(any);
+      any &= any - 1;
+      const std::int16_t* patch = ring + x * patch_step;
+      std::uint32_t live = live_mask[x];
+      std::int32_t be = best_e[x];
+      int best = out[x];
+      do {
+        const int k = __builtin_ctz(live);
+        live &= live - 1;
+        const std::int32_t e = dot<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors) + tnorm[k];
+        if (e < be || (e == be && k < best)) {
+          be = e;
+          best = k;
+        }
+      } while (live != 0);
+      out[x] = static_cast<std::uint16_t>(best);
+    }
+  }
+}
+
+struct Row {
+  template <int kPairs, int kVectors>
+  static void run(const FastTables& t, const RowInputs& in, const RowScratch& scratch,
+                  std::uint16_t* out) {
+    label_row<kPairs, kVectors>(t, in, scratch, out);
+  }
+};
+
+void label_grid(const segment_driver::GridJob& job) { segment_rows::label_grid_by_shape<Row>(job); }
+
+constexpr segment_driver::SegmentKernels kKernels = {"sse41", 32, &label_grid};
+
+}  // namespace
+
+const segment_driver::SegmentKernels* segment_kernels() { return &kKernels; }
+
+}  // namespace landsight::sse41

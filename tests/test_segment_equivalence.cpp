@@ -1,0 +1,178 @@
+// Every CPU SIMD segment backend (sse41, avx2, neon) against segment/scalar: in exact mode the
+// label grid is bit-identical (each label is the exact nearest texton, ties to the lowest
+// index, so every correct backend gives the same grid) and so is the map (integer box sums
+// through the same driver); sampled maps are identical too. On textured images of many shapes
+// and every channel count, sub-image views with stride != width, the stress cases of
+// segment_cases.h (ties, flat images, floating-point dictionaries, more textons than a lane
+// group, patch sizes 1..10), reconfigured stages, and repeated runs on one object.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "landsight/segment.h"
+#include "segment_cases.h"
+#include "test_support.h"
+
+namespace landsight {
+namespace {
+
+struct Tally {
+  std::size_t positions = 0;   // label-grid positions compared
+  std::size_t mismatches = 0;  // positions with another label
+  std::size_t windows = 0;     // map values compared
+  std::size_t map_mismatches = 0;
+};
+
+std::vector<float> run(SegmentStage& stage, const ImageView& image) {
+  std::vector<float> map(static_cast<std::size_t>(stage.grid().rows) * stage.grid().cols, -1.0f);
+  stage.run(image, map);
+  return map;
+}
+
+void compare(Backend backend, const ImageView& view, const TextonDictionary& d,
+             const SegmentParams& params, const std::string& what, Tally& tally) {
+  SCOPED_TRACE(what);
+  const LinearRegression reg = test::random_regression(d.textons, 3u);
+  auto reference = make_segment(Backend::scalar);
+  reference->configure(view.shape(), d, reg, params);
+  const std::vector<float> expect = run(*reference, view);
+  const std::vector<std::uint16_t> expect_labels(reference->labels().begin(), reference->labels().end());
+
+  auto stage = make_segment(backend);
+  stage->configure(view.shape(), d, reg, params);
+  for (int pass = 0; pass < 2; ++pass) {  // leaked state would show in the second run
+    const std::vector<float> map = run(*stage, view);
+    const auto labels = stage->labels();
+    ASSERT_EQ(labels.size(), expect_labels.size());
+    std::size_t bad = 0;
+    for (std::size_t i = 0; i < labels.size(); ++i) bad += labels[i] != expect_labels[i];
+    std::size_t bad_map = 0;
+    for (std::size_t i = 0; i < map.size(); ++i) bad_map += map[i] != expect[i];
+    tally.positions += labels.size();
+    tally.mismatches += bad;
+    tally.windows += map.size();
+    tally.map_mismatches += bad_map;
+    EXPECT_EQ(bad, 0u) << "pass " << pass << ": labels differ at " << bad << " of " << labels.size();
+    EXPECT_EQ(map, expect) << "pass " << pass;
+  }
+}
+
+void report(Backend b, const char* what, const Tally& t) {
+  std::printf("[segment/%s %s] %zu positions, %zu label mismatches; %zu windows, %zu map mismatches\n",
+              std::string(backend_name(b)).c_str(), what, t.positions, t.mismatches, t.windows,
+              t.map_mismatches);
+}
+
+class SegmentEquivalence : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(SegmentEquivalence, NameIsSelfReported) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  EXPECT_EQ(make_segment(b)->name(), "segment/" + std::string(backend_name(b)));
+}
+
+TEST_P(SegmentEquivalence, ExactBitIdenticalOnManyShapes) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  Tally tally;
+  const int shapes[][2] = {{9, 8}, {17, 13}, {33, 20}, {64, 48}, {97, 71}, {161, 45}};
+  std::uint32_t seed = 300;
+  for (PixelFormat f : {PixelFormat::grey, PixelFormat::uyvy, PixelFormat::bgr}) {
+    const int ch = pixel_format_channels(f);
+    for (const auto& wh : shapes) {
+      for (int patch : {3, 6}) {
+        if (wh[0] < patch + 2 || wh[1] < patch + 2) continue;
+        const Image img = test::multi_channel_image(wh[0], wh[1], ch, seed++);
+        const test::PaddedImage padded = test::embed_in_larger(img.view(), 5, seed++);
+        const TextonDictionary d = test::dictionary_from(img.view(), f, 30, patch, seed++);
+        for (int stride : {1, 4}) {
+          SegmentParams params;
+          params.mode = SegmentMode::exact;
+          params.window = std::min({wh[0], wh[1], 21});
+          params.stride = stride;
+          compare(b, padded.view, d, params,
+                  std::string(pixel_format_name(f)) + " " + std::to_string(wh[0]) + "x" +
+                      std::to_string(wh[1]) + " patch " + std::to_string(patch) + " stride " +
+                      std::to_string(stride),
+                  tally);
+        }
+      }
+    }
+  }
+  report(b, "shapes", tally);
+}
+
+TEST_P(SegmentEquivalence, ExactBitIdenticalOnStressCases) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  Tally tally;
+  std::uint32_t seed = 900;
+  for (const test::StressCase& c : test::stress_cases()) {
+    const test::PaddedImage padded = test::embed_in_larger(c.image.view(), 4, seed++);
+    SegmentParams params;
+    params.mode = SegmentMode::exact;
+    params.window = std::min(c.image.width(), c.image.height()) - 2;
+    params.stride = 2;
+    compare(b, padded.view, c.dictionary, params, c.name, tally);
+  }
+  report(b, "stress", tally);
+}
+
+TEST_P(SegmentEquivalence, PaperSettingsOnAFullFrame) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  Tally tally;
+  const Image img = test::multi_channel_image(320, 240, 3, 77u);
+  const TextonDictionary d = test::dictionary_from(img.view(), PixelFormat::bgr, 30, 6, 78u);
+  for (SegmentMode mode : {SegmentMode::exact, SegmentMode::sampled}) {
+    SegmentParams params;  // window 50, stride 4, 50 patches
+    params.mode = mode;
+    compare(b, img.view(), d, params, std::string(segment_mode_name(mode)), tally);
+  }
+  report(b, "320x240", tally);
+}
+
+TEST_P(SegmentEquivalence, ReconfiguredStageMatches) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  // One object through exact (fast path), sampled, exact with a float dictionary (wide path),
+  // exact on another shape: each run equals a fresh scalar stage's.
+  const Image a = test::multi_channel_image(70, 52, 3, 5u);
+  const Image c = test::multi_channel_image(45, 61, 3, 6u);
+  TextonDictionary d = test::dictionary_from(a.view(), PixelFormat::bgr, 30, 6, 7u);
+  TextonDictionary df = d;
+  for (float& v : df.values) v += 0.375f;
+  const LinearRegression reg = test::random_regression(30, 3u);
+  auto stage = make_segment(b);
+  struct Step {
+    const Image* image;
+    const TextonDictionary* dictionary;
+    SegmentMode mode;
+  };
+  const Step steps[] = {{&a, &d, SegmentMode::exact},
+                        {&a, &d, SegmentMode::sampled},
+                        {&a, &df, SegmentMode::exact},
+                        {&c, &d, SegmentMode::exact}};
+  for (const Step& s : steps) {
+    SegmentParams params;
+    params.mode = s.mode;
+    params.window = 30;
+    params.stride = 3;
+    stage->configure(s.image->shape(), *s.dictionary, reg, params);
+    auto reference = make_segment(Backend::scalar);
+    reference->configure(s.image->shape(), *s.dictionary, reg, params);
+    EXPECT_EQ(run(*stage, s.image->view()), run(*reference, s.image->view()));
+    EXPECT_TRUE(std::equal(stage->labels().begin(), stage->labels().end(),
+                           reference->labels().begin(), reference->labels().end()));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, SegmentEquivalence,
+                         ::testing::Values(Backend::sse41, Backend::avx2, Backend::neon),
+                         test::BackendName());
+
+}  // namespace
+}  // namespace landsight
