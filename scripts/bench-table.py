@@ -60,13 +60,15 @@ def main():
         out.append(f"## Optical-flow stages, {size} (paper settings: FAST t=20 + NMS, 25 corners, LK 21x21, 3 levels)\n")
         out.append("| stage | paper (ARM, 320x240) | " + " | ".join(f"fast/{b}" for b in backends) + " |")
         out.append("|---|---|" + "---|" * len(backends))
-        lk = t.get(f"lk/scalar/{size}")
         fit = t.get(f"fit/scalar/{size}/quadratic")
         fast = {b: t.get(f"fast/{b}/{size}") for b in backends}
+        # Each column runs its backend's own lk where it has one, else the scalar reference.
+        lk_of = {b: (b, t[f"lk/{b}/{size}"]) if f"lk/{b}/{size}" in t else ("scalar", t.get(f"lk/scalar/{size}"))
+                 for b in backends}
         out.append("| corner detection | 14.04 | " + " | ".join(fmt(fast[b]) for b in backends) + " |")
-        out.append("| tracking (lk/scalar) | 4.01 | " + " | ".join(fmt(lk) for _ in backends) + " |")
+        out.append("| tracking | 4.01 | " + " | ".join(f"{fmt(lk_of[b][1])} ({lk_of[b][0]})" for b in backends) + " |")
         out.append("| flow fitting (fit/scalar, quadratic) | 2.01 | " + " | ".join(fmt(fit) for _ in backends) + " |")
-        totals = [None if None in (fast[b], lk, fit) else fast[b] + lk + fit for b in backends]
+        totals = [None if None in (fast[b], lk_of[b][1], fit) else fast[b] + lk_of[b][1] + fit for b in backends]
         out.append("| **total** | **20.06** | " + " | ".join(f"**{fmt(x)}**" for x in totals) + " |")
         out.append("")
         out.append("| peer | landsight | OpenCV | OpenCV / landsight |")
@@ -75,12 +77,16 @@ def main():
         cvf = t.get(f"opencv/fast/{size}")
         if best[0] is not None and cvf is not None:
             out.append(f"| FAST (best: {best[1]}) vs cv::FAST | {fmt(best[0])} | {fmt(cvf)} | {cvf / best[0]:.2f}x |")
+        lks = {n.split("/")[1]: v for n, v in t.items()
+               if n.startswith("lk/") and n.endswith(f"/{size}") and v is not None}
+        best_lk = min(((v, b) for b, v in lks.items()), default=(None, None))
         cvl = t.get(f"opencv/lk/{size}")
-        if lk is not None and cvl is not None:
-            out.append(f"| LK (scalar) vs cv::calcOpticalFlowPyrLK | {fmt(lk)} | {fmt(cvl)} | {cvl / lk:.2f}x |")
-        if fit is not None and lk is not None and best[0] is not None:
-            share = fit / (best[0] + lk) * 100
-            out.append(f"| fit share of FAST (best) + LK | {fmt(fit)} | | {share:.2f} % |")
+        for name, value in (("scalar", lks.get("scalar")), (f"best: {best_lk[1]}", best_lk[0])):
+            if value is not None and cvl is not None and (name == "scalar" or best_lk[1] != "scalar"):
+                out.append(f"| LK ({name}) vs cv::calcOpticalFlowPyrLK | {fmt(value)} | {fmt(cvl)} | {cvl / value:.2f}x |")
+        if fit is not None and best_lk[0] is not None and best[0] is not None:
+            share = fit / (best[0] + best_lk[0]) * 100
+            out.append(f"| fit share of FAST (best) + LK (best) | {fmt(fit)} | | {share:.2f} % |")
         out.append("")
     out.append("## Appearance stages, 320x240 (25 patches of 6x6x3, 30 textons)\n")
     out.append("| stage | paper (ARM, 320x240) | landsight (scalar) |")
@@ -92,14 +98,20 @@ def main():
     total = None if None in (tex, reg) else tex + reg
     out.append(f"| **total** | **15.14** | **{fmt(total)}** |")
     out.append("")
-    ex, sa = t.get("segment/scalar/320x240/exact"), t.get("segment/scalar/320x240/sampled")
+    seg_backends = sorted({n.split("/")[1] for n in t if n.startswith("segment/")})
     out.append("## Segmentation, 320x240 (window 50, stride 4; sampled: 50 patches per window)\n")
-    out.append("| mode | landsight (scalar) |")
-    out.append("|---|---|")
-    out.append(f"| exact (every patch position, integral image) | {fmt(ex)} |")
-    out.append(f"| sampled (the paper's) | {fmt(sa)} |")
-    if ex and sa:
-        out.append(f"| sampled / exact | {sa / ex:.2f}x |")
+    out.append("| mode | " + " | ".join(f"segment/{b}" for b in seg_backends) + " |")
+    out.append("|---|" + "---|" * len(seg_backends))
+    ex = {b: t.get(f"segment/{b}/320x240/exact") for b in seg_backends}
+    sa = {b: t.get(f"segment/{b}/320x240/sampled") for b in seg_backends}
+    out.append("| exact (every patch position, integral image) | " + " | ".join(fmt(ex[b]) for b in seg_backends) + " |")
+    out.append("| sampled (the paper's) | " + " | ".join(fmt(sa[b]) for b in seg_backends) + " |")
+    out.append("| sampled / exact | " + " | ".join(
+        f"{sa[b] / ex[b]:.2f}x" if ex[b] and sa[b] else "n/a" for b in seg_backends) + " |")
+    scalar_sampled = sa.get("scalar")
+    if scalar_sampled:
+        out.append("| scalar sampled / exact | " + " | ".join(
+            f"{scalar_sampled / ex[b]:.2f}x" if ex[b] else "n/a" for b in seg_backends) + " |")
     out.append("")
     others = [n for n in sorted(t) if n.startswith(("regression/", "ssl/", "texton/"))]
     if others:

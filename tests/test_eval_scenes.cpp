@@ -11,8 +11,10 @@
 //  - landsight's flow against the ground truth: median endpoint error < 0.05 px in every scene
 //    (measured 0.018-0.074), 95th percentile < 1 px (measured up to 0.8 px: corners whose window
 //    straddles an obstacle's edge);
-//  - the appearance model learned from eps*, K-fold 1 mean AUC: outdoor >= 0.7, indoor >= 0.5
-//    (measured 0.77 and 0.54; the issue's >= 0.8 is not reached: see the report's notes).
+//  - the appearance model learned from eps*, K-fold 1 mean AUC against the ground truth: with
+//    the paper's random folds outdoor >= 0.75, indoor >= 0.6 (measured 0.797 and 0.641; the
+//    issue's >= 0.8 is not reached indoors: see the report's notes); in blocks of time outdoor
+//    >= 0.7, indoor >= 0.5 (measured 0.774 and 0.539).
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -108,7 +110,15 @@ TEST(EvalBuiltinScenes, AppearanceKFold1) {
   REQUIRE_PHOTOS();
   const EvalResults& r = builtin_evaluation().results;
   ASSERT_EQ(r.kfold1.size(), 2u);
+  ASSERT_EQ(r.kfold1_blocks.size(), 2u);
+  // The paper's protocol: random folds.
   for (const Experiment& e : r.kfold1) {
+    std::cout << e.name << ": mean AUC " << e.mean_auc << " (vs eps* " << e.mean_auc_vs_eps
+              << "), pooled " << e.pooled_auc << "\n";
+    EXPECT_GE(e.mean_auc, e.environment == "outdoor" ? 0.75 : 0.6) << e.name;
+  }
+  // Blocks of time: harder (a test frame's neighbours are not in training).
+  for (const Experiment& e : r.kfold1_blocks) {
     std::cout << e.name << ": mean AUC " << e.mean_auc << ", pooled " << e.pooled_auc << "\n";
     EXPECT_GE(e.mean_auc, e.environment == "outdoor" ? 0.7 : 0.5) << e.name;
   }

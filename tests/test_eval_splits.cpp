@@ -97,6 +97,58 @@ TEST(EvalSplits, KFoldBlocksTestEveryFrameExactlyOnce) {
   EXPECT_EQ(tested.size(), 135u);
 }
 
+TEST(EvalSplits, KFoldRandomDealsEveryFrameToOneFoldEvenly) {
+  std::vector<SceneRecord> records = {synthetic_record("a", 95, 0.5, 1),
+                                      synthetic_record("b", 40, 0.5, 2)};
+  const std::vector<Fold> folds = kfold_random(records, {0, 1}, 9, 1);
+  ASSERT_EQ(folds.size(), 9u);
+  std::set<std::pair<int, int>> tested;
+  bool any_gap = false;
+  for (const Fold& fold : folds) {
+    std::set<std::pair<int, int>> train;
+    for (const FrameRef& r : fold.train) train.insert({r.scene, r.frame});
+    int in_a = 0, in_b = 0, last_a = -1;
+    for (const FrameRef& r : fold.test) {
+      EXPECT_EQ(train.count({r.scene, r.frame}), 0u) << fold.name;
+      EXPECT_TRUE(tested.insert({r.scene, r.frame}).second) << "tested twice";
+      if (r.scene == 0) {
+        if (last_a >= 0 && r.frame != last_a + 1) any_gap = true;
+        last_a = r.frame;
+        ++in_a;
+      } else {
+        ++in_b;
+      }
+    }
+    EXPECT_EQ(fold.train.size() + fold.test.size(), 135u);
+    // Each scene's share: 95 / 9 and 40 / 9 frames, rounded either way.
+    EXPECT_GE(in_a, 10);
+    EXPECT_LE(in_a, 11);
+    EXPECT_GE(in_b, 4);
+    EXPECT_LE(in_b, 5);
+  }
+  EXPECT_EQ(tested.size(), 135u);
+  EXPECT_TRUE(any_gap) << "random folds came out as contiguous blocks";
+  // Deterministic for a seed, different for another.
+  const std::vector<Fold> again = kfold_random(records, {0, 1}, 9, 1);
+  const std::vector<Fold> other = kfold_random(records, {0, 1}, 9, 2);
+  bool differs = false;
+  for (std::size_t i = 0; i < folds.size(); ++i) {
+    ASSERT_EQ(again[i].test.size(), folds[i].test.size());
+    for (std::size_t j = 0; j < folds[i].test.size(); ++j) {
+      EXPECT_EQ(again[i].test[j].frame, folds[i].test[j].frame);
+      EXPECT_EQ(again[i].test[j].scene, folds[i].test[j].scene);
+    }
+    if (other[i].test.size() != folds[i].test.size()) {
+      differs = true;
+    } else {
+      for (std::size_t j = 0; j < folds[i].test.size(); ++j) {
+        if (other[i].test[j].frame != folds[i].test[j].frame) differs = true;
+      }
+    }
+  }
+  EXPECT_TRUE(differs);
+}
+
 TEST(EvalSplits, LeaveOneSceneOutAndTimeSplit) {
   std::vector<SceneRecord> records = {synthetic_record("a", 30, 0.5, 1),
                                       synthetic_record("b", 20, 0.5, 2),
@@ -130,6 +182,7 @@ TEST(EvalAppearance, SeparableTexturesRankPerfectly) {
   EXPECT_EQ(r.frames, 90);
   EXPECT_EQ(r.positives, 30);
   EXPECT_DOUBLE_EQ(r.auc, 1.0);
+  EXPECT_DOUBLE_EQ(r.auc_vs_eps, 1.0);  // eps* > threshold is the truth here
   // eps* is an affine function of the checkerboard share, which the histogram measures exactly.
   EXPECT_LT(r.nrmse, 1e-6);
   EXPECT_EQ(r.confusion.tp, 30);
@@ -147,6 +200,7 @@ TEST(EvalAppearance, OneClassTestSetHasNoAuc) {
   const AppearanceResult r = test_appearance(model, records, all_frames(records, 1));
   EXPECT_EQ(r.positives, 0);
   EXPECT_TRUE(std::isnan(r.auc));
+  EXPECT_TRUE(std::isnan(r.auc_vs_eps));
   EXPECT_TRUE(r.roc.empty());
 }
 
@@ -208,6 +262,7 @@ TEST(EvalReport, WritesMarkdownJsonAndPlots) {
   ASSERT_EQ(r.records.size(), 3u);
   EXPECT_EQ(r.records[0].frames.size(), 61u);  // 2 s at 30 fps, plus t = 0
   EXPECT_EQ(r.kfold1.size(), 2u);
+  EXPECT_EQ(r.kfold1_blocks.size(), 2u);
   EXPECT_EQ(r.kfold2.size(), 1u);  // only outdoor has two scenes
   EXPECT_FALSE(r.real.available);
 
@@ -226,8 +281,12 @@ TEST(EvalReport, WritesMarkdownJsonAndPlots) {
   EXPECT_EQ(j["scenes"][0]["name"], "a");
   EXPECT_EQ(j["scenes"][0]["detection"]["confusion"]["tp"].get<long>(), r.detection[0].confusion.tp);
   EXPECT_EQ(j["scenes"][2]["frames"].size(), r.records[2].frames.size());
+  ASSERT_EQ(j["kfold1"].size(), 2u);
+  ASSERT_EQ(j["kfold1_blocks"].size(), 2u);
+  EXPECT_EQ(j["kfold1_blocks"][0]["name"].get<std::string>().rfind("kfold1-blocks/", 0), 0u);
+  EXPECT_NE(md.find("K-fold 1 in blocks of time"), std::string::npos);
   for (const char* f : {"trace_outdoor_a.png", "segment_indoor_c.png", "roc_outdoor_kfold1.png",
-                        "roc_outdoor_kfold2.png"}) {
+                        "roc_outdoor_kfold1-blocks.png", "roc_outdoor_kfold2.png"}) {
     EXPECT_TRUE(std::filesystem::is_regular_file(dir.path() / "paper-experiments" / f)) << f;
   }
 }

@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace landsight {
 
@@ -34,6 +35,12 @@ BackendStatus backend_status(Backend backend);
 // The backend named by the environment variable LANDSIGHT_BACKEND, if set (throws Error if it
 // names no backend). Callers use it as the default when no backend was given explicitly.
 std::optional<Backend> backend_from_environment();
+
+// The backends with a port of `stage` ("fast", "lk", "fit", "texton", "segment") compiled into
+// this library, scalar first; whether each is usable on this machine is backend_status(). Throws
+// Error for an unknown stage name.
+std::vector<Backend> stage_ports(std::string_view stage);
+bool stage_has_port(std::string_view stage, Backend backend);
 
 // Throws Error unless `backend` is compiled in and available. `stage` names the caller in the
 // message, e.g. "fast".

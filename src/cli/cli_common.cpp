@@ -34,6 +34,15 @@ Backend resolve_backend(const std::string& flag) {
   return Backend::scalar;
 }
 
+Backend stage_backend(std::string_view stage, const std::string& stage_flag, const std::string& all_flag) {
+  if (!stage_flag.empty()) return parse_backend(stage_flag);
+  const Backend wanted = resolve_backend(all_flag);
+  if (stage_has_port(stage, wanted)) return wanted;
+  require_available(wanted, stage);
+  std::cerr << stage << ": no " << backend_name(wanted) << " port yet, runs scalar\n";
+  return Backend::scalar;
+}
+
 void add_output_option(CLI::App& cmd, std::string& path) {
   cmd.add_option("-o,--output", path,
                  "Write the CSV to FILE (atomically: a temporary file renamed when complete) "

@@ -46,6 +46,14 @@ io::Preset resolve_preset(const PresetOptions& opts);
 // The backend: `flag` when given, else LANDSIGHT_BACKEND, else scalar.
 Backend resolve_backend(const std::string& flag);
 
+// The backend of one stage of a multi-stage command. `stage_flag` (e.g. --lk-backend) when
+// given: that backend, and a stage without a port for it is an error (make_<stage> says so).
+// Else --backend (`all_flag`) or LANDSIGHT_BACKEND: that backend where the stage has a port for
+// it, the scalar reference where it has none yet, said once on stderr ("fit: no avx2 port yet,
+// runs scalar"); a backend that is not compiled in or not usable here is an error either way.
+// Else scalar.
+Backend stage_backend(std::string_view stage, const std::string& stage_flag, const std::string& all_flag);
+
 // -o FILE: writes `content` atomically, or to stdout when `path` is empty.
 void add_output_option(CLI::App& cmd, std::string& path);
 void emit(const std::string& path, const std::string& content);

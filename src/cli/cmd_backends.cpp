@@ -15,23 +15,30 @@ void add_backends_command(CLI::App& app, Action& action) {
       "backends", "List the backends this build has and which run on this machine");
   cmd->footer(
       "Table columns: backend, compiled (built into this binary: yes/no), available (usable on "
-      "this machine now: yes/no), detail (why not, or the CPU feature / OpenCL device). The "
+      "this machine now: yes/no), stages (those with a port to it in this build), detail (why "
+      "not, or the CPU feature / OpenCL device). The "
       "environment variable LANDSIGHT_BACKEND picks the default backend of every command.");
   cmd->callback([&action] {
     action = [] {
-      std::vector<std::vector<std::string>> rows = {{"backend", "compiled", "available", "detail"}};
+      std::vector<std::vector<std::string>> rows = {
+          {"backend", "compiled", "available", "stages", "detail"}};
       for (Backend b : kAllBackends) {
         const BackendStatus s = backend_status(b);
+        std::string stages;
+        for (const char* stage : {"fast", "lk", "fit", "texton", "segment"}) {
+          if (stage_has_port(stage, b)) stages += (stages.empty() ? "" : ",") + std::string(stage);
+        }
         rows.push_back({std::string(backend_name(b)), s.compiled ? "yes" : "no",
-                        s.available ? "yes" : "no", s.detail});
+                        s.available ? "yes" : "no", stages.empty() ? "-" : stages, s.detail});
       }
-      std::vector<std::size_t> width(3, 0);
+      constexpr std::size_t kPadded = 4;  // columns before the free-text detail
+      std::vector<std::size_t> width(kPadded, 0);
       for (const auto& r : rows)
-        for (std::size_t c = 0; c < 3; ++c) width[c] = std::max(width[c], r[c].size());
+        for (std::size_t c = 0; c < kPadded; ++c) width[c] = std::max(width[c], r[c].size());
       std::ostringstream out;
       for (const auto& r : rows) {
-        for (std::size_t c = 0; c < 3; ++c) out << r[c] << std::string(width[c] - r[c].size() + 2, ' ');
-        out << r[3] << '\n';
+        for (std::size_t c = 0; c < kPadded; ++c) out << r[c] << std::string(width[c] - r[c].size() + 2, ' ');
+        out << r[kPadded] << '\n';
       }
       std::cout << out.str();
       return 0;

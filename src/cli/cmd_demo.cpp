@@ -34,7 +34,7 @@ namespace {
 struct DemoOptions {
   std::string outdir = "demo-output";
   std::string scene = "demo";
-  std::string textures;
+  std::string textures, backend;
   PresetOptions preset;
   bool progress = false;
 };
@@ -76,6 +76,11 @@ int run_demo(const DemoOptions& o) {
   flow.lk = preset.lk;
   flow.fit = preset.fit;
   flow.camera = flight.camera();
+  const Backend backend = resolve_backend(o.backend);
+  flow.fast_backend = stage_backend("fast", "", o.backend);
+  flow.lk_backend = stage_backend("lk", "", o.backend);
+  flow.fit_backend = stage_backend("fit", "", o.backend);
+  const Backend segment_backend = stage_backend("segment", "", o.backend);
   SelfSupervisedLoop loop;
   loop.configure(scene.image, flow, params);
 
@@ -131,7 +136,7 @@ int run_demo(const DemoOptions& o) {
   last_frame = previous;
 
   const StageTimes t = loop.times();
-  std::cout << "\nPer-stage processing time on this machine (ms per frame, scalar; paper: "
+  std::cout << "\nPer-stage processing time on this machine (ms per frame, " << backend_name(backend) << " backend; paper: "
                "AR.Drone 2, ARM Cortex-A8):\n\n"
             << "| stage | landsight | paper |\n|---|---|---|\n"
             << "| corner detection | " << ms(t.corner_detection, t.flow_frames) << " | 14.04 |\n"
@@ -180,7 +185,7 @@ int run_demo(const DemoOptions& o) {
   std::vector<std::string> written;
   if (loop.model()) {
     const Model& model = *loop.model();
-    auto stage = make_segment(Backend::scalar);
+    auto stage = make_segment(segment_backend);
     SegmentParams sp = preset.segment;
     stage->configure(scene.image, model.dictionary, model.regression, sp);
     const SegmentGrid grid = stage->grid();
@@ -223,6 +228,9 @@ void add_demo_command(CLI::App& app, Action& action) {
       "obstacle) and OUTDIR/landing.png (the 3x3 landing grid, chosen cell in green).");
   cmd->add_option("-o,--output", o->outdir, "Output folder (created if missing)")->capture_default_str();
   cmd->add_option("--scene", o->scene, "Scene file or built-in name")->capture_default_str();
+  cmd->add_option("--backend", o->backend,
+                  "Backend of every stage: scalar, sse41, avx2, neon, opencl; a stage without that "
+                  "port yet runs scalar, and says so (default: $LANDSIGHT_BACKEND, else scalar)");
   cmd->add_option("--textures", o->textures, "Folder with fetched textures, or 'procedural'")
       ->type_name("DIR|procedural");
   add_preset_options(*cmd, o->preset);

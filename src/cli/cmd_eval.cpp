@@ -89,6 +89,7 @@ int run_eval(const EvalCliOptions& o) {
   options.appearance.naive_bayes = ssl.naive_bayes;
   options.textures = resolve_texture_search(o.textures);
   options.kfold = o.kfold;
+  options.kfold_seed = static_cast<std::uint64_t>(o.seed);
   options.train_fraction = o.train_fraction;
   options.threads = o.threads > 0 ? o.threads
                                   : std::max(1u, std::thread::hardware_concurrency());
@@ -142,8 +143,8 @@ void add_eval_command(CLI::App& app, Action& action) {
   cmd->add_option("--patches", o->patches, "Appearance patches per frame for the histograms")
       ->capture_default_str();
   cmd->add_option("--frames", o->frames, "Frames per scene (0 = the whole flight)")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed (render noise, patch positions, RANSAC)")->capture_default_str();
-  cmd->add_option("--kfold", o->kfold, "Blocks per scene in K-fold 1")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed (render noise, patch positions, RANSAC, K-fold 1 folds)")->capture_default_str();
+  cmd->add_option("--kfold", o->kfold, "Folds of K-fold 1 (random, and in blocks of time)")->capture_default_str();
   cmd->add_option("--train-fraction", o->train_fraction, "Training part of a scene (Table III)")
       ->capture_default_str();
   cmd->add_option("--textures", o->textures, "Folder with fetched textures, or 'procedural'")

@@ -32,10 +32,6 @@ struct FlowOptions {
   CLI::Option* fps_opt = nullptr;
 };
 
-Backend stage_backend(const std::string& stage_flag, const std::string& all_flag) {
-  return resolve_backend(!stage_flag.empty() ? stage_flag : all_flag);
-}
-
 int run_flow(const FlowOptions& o) {
   io::Preset preset = resolve_preset(o.preset);
   if (o.fps_opt->count() > 0) preset.fps = o.fps;
@@ -43,9 +39,9 @@ int run_flow(const FlowOptions& o) {
   const double fps = preset.fps;
 
   FlowConfig config;
-  config.fast_backend = stage_backend(o.fast_backend, o.backend);
-  config.lk_backend = stage_backend(o.lk_backend, o.backend);
-  config.fit_backend = stage_backend(o.fit_backend, o.backend);
+  config.fast_backend = stage_backend("fast", o.fast_backend, o.backend);
+  config.lk_backend = stage_backend("lk", o.lk_backend, o.backend);
+  config.fit_backend = stage_backend("fit", o.fit_backend, o.backend);
   config.fast = preset.fast;
   config.select = preset.select;
   config.lk = preset.lk;
@@ -134,8 +130,8 @@ void add_flow_command(CLI::App& app, Action& action) {
       ->type_name("CSV");
   o->fps_opt = cmd->add_option("--fps", o->fps, "Frame rate in frames/s (default: preset camera.fps, 60)");
   cmd->add_option("--backend", o->backend,
-                  "Backend of all three stages: scalar, sse41, avx2, neon, opencl (default: "
-                  "$LANDSIGHT_BACKEND, else scalar)");
+                  "Backend of all three stages: scalar, sse41, avx2, neon, opencl; a stage without "
+                  "that port yet runs scalar, and says so (default: $LANDSIGHT_BACKEND, else scalar)");
   cmd->add_option("--fast-backend", o->fast_backend, "Backend of the fast stage (overrides --backend)");
   cmd->add_option("--lk-backend", o->lk_backend, "Backend of the lk stage (overrides --backend)");
   cmd->add_option("--fit-backend", o->fit_backend, "Backend of the fit stage (overrides --backend)");

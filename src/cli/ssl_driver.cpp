@@ -22,8 +22,9 @@ void add_loop_options(CLI::App& cmd, LoopOptions& o) {
       ->type_name("CSV");
   o.fps_opt = cmd.add_option("--fps", o.fps, "Frame rate in frames/s (default: preset camera.fps, 60)");
   cmd.add_option("--backend", o.backend,
-                 "Backend of the flow stages (fast, lk, fit): scalar, sse41, avx2, neon, opencl "
-                 "(default: $LANDSIGHT_BACKEND, else scalar)");
+                 "Backend of the flow stages (fast, lk, fit): scalar, sse41, avx2, neon, opencl; a "
+                 "stage without that port yet runs scalar, and says so (default: "
+                 "$LANDSIGHT_BACKEND, else scalar)");
   cmd.add_flag("--dt-from-fps", o.dt_from_fps, "Use 1/fps as the frame interval even when the log has times");
   cmd.add_flag("--progress", o.progress, "Show the progress line on stderr even when it is not a terminal");
   add_raw_input_options(cmd, o.raw);
@@ -57,8 +58,9 @@ LoopSummary drive_loop(const LoopOptions& o, SelfSupervisedLoop& loop, std::opti
                    "the flow pipeline needs (FAST border and the LK window)");
 
   FlowConfig config;
-  const Backend backend = resolve_backend(o.backend);
-  config.fast_backend = config.lk_backend = config.fit_backend = backend;
+  config.fast_backend = stage_backend("fast", "", o.backend);
+  config.lk_backend = stage_backend("lk", "", o.backend);
+  config.fit_backend = stage_backend("fit", "", o.backend);
   config.fast = preset.fast;
   config.select = preset.select;
   config.lk = preset.lk;

@@ -1,4 +1,5 @@
 // The backend registry: names, what is compiled in and available, and the per-stage factories.
+#include <algorithm>
 #include <cstdlib>
 #include <string>
 
@@ -92,12 +93,44 @@ void require_available(Backend backend, std::string_view stage) {
 }
 
 namespace {
-[[noreturn]] void not_implemented(Backend backend, std::string_view stage,
-                                  std::string_view implemented = "scalar") {
+constexpr bool kSse41 = LANDSIGHT_HAVE_SSE41 != 0;
+constexpr bool kAvx2 = LANDSIGHT_HAVE_AVX2 != 0;
+constexpr bool kNeon = LANDSIGHT_HAVE_NEON != 0;
+constexpr bool kOpenCl = LANDSIGHT_HAVE_OPENCL != 0;
+
+[[noreturn]] void not_implemented(Backend backend, std::string_view stage) {
+  std::string ports;
+  for (Backend b : stage_ports(stage)) ports += (ports.empty() ? "" : ", ") + std::string(backend_name(b));
   throw Error("stage '" + std::string(stage) + "' has no '" + std::string(backend_name(backend)) +
-              "' backend yet (available for it: " + std::string(implemented) + ")");
+              "' backend yet (available for it: " + ports + ")");
 }
 }  // namespace
+
+std::vector<Backend> stage_ports(std::string_view stage) {
+  // Which ports exist; kept beside the make_<stage> switches below, which must agree.
+  std::vector<Backend> out = {Backend::scalar};
+  const auto add = [&out](bool compiled, Backend b) {
+    if (compiled) out.push_back(b);
+  };
+  if (stage == "fast") {
+    add(kSse41, Backend::sse41);
+    add(kAvx2, Backend::avx2);
+    add(kNeon, Backend::neon);
+    add(kOpenCl, Backend::opencl);
+  } else if (stage == "lk" || stage == "segment") {
+    add(kSse41, Backend::sse41);
+    add(kAvx2, Backend::avx2);
+    add(kNeon, Backend::neon);
+  } else if (stage != "fit" && stage != "texton") {
+    throw Error("unknown stage '" + std::string(stage) + "' (fast, lk, fit, texton, segment)");
+  }
+  return out;
+}
+
+bool stage_has_port(std::string_view stage, Backend backend) {
+  const std::vector<Backend> ports = stage_ports(stage);
+  return std::find(ports.begin(), ports.end(), backend) != ports.end();
+}
 
 std::unique_ptr<FastStage> make_fast(Backend backend) {
   require_available(backend, "fast");
@@ -135,7 +168,7 @@ std::unique_ptr<LkStage> make_lk(Backend backend) {
 #endif
     default: break;
   }
-  not_implemented(backend, "lk", "scalar, sse41, avx2, neon");
+  not_implemented(backend, "lk");
 }
 
 std::unique_ptr<FitStage> make_fit(Backend backend) {
@@ -165,7 +198,7 @@ std::unique_ptr<SegmentStage> make_segment(Backend backend) {
 #endif
     default: break;
   }
-  not_implemented(backend, "segment", "scalar, sse41, avx2, neon");
+  not_implemented(backend, "segment");
 }
 
 }  // namespace landsight

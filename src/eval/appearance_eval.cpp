@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <random>
 
 #include "landsight/backend.h"
 #include "eval/statistics.h"
@@ -44,6 +45,34 @@ std::vector<FrameRef> all_frames(const std::vector<SceneRecord>& records, int sc
   const int n = static_cast<int>(records[static_cast<std::size_t>(scene)].frames.size());
   for (int f = 0; f < n; ++f) out.push_back({scene, f});
   return out;
+}
+
+std::vector<Fold> kfold_random(const std::vector<SceneRecord>& records,
+                               const std::vector<int>& scenes, int k, std::uint64_t seed) {
+  require(k >= 2, "eval: K-fold needs k >= 2");
+  std::vector<Fold> folds(static_cast<std::size_t>(k));
+  for (int i = 0; i < k; ++i) folds[static_cast<std::size_t>(i)].name = "fold " + std::to_string(i + 1);
+  for (int s : scenes) {
+    const int n = static_cast<int>(records[static_cast<std::size_t>(s)].frames.size());
+    // fold_of[f]: frame f's rank in a random permutation, modulo k (std::mt19937_64 and an own
+    // Fisher-Yates shuffle: the same folds with every standard library).
+    std::vector<int> order(static_cast<std::size_t>(n));
+    for (int f = 0; f < n; ++f) order[static_cast<std::size_t>(f)] = f;
+    std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + static_cast<std::uint64_t>(s) + 1);
+    for (int i = n - 1; i > 0; --i) {
+      const int j = static_cast<int>(rng() % static_cast<std::uint64_t>(i + 1));
+      std::swap(order[static_cast<std::size_t>(i)], order[static_cast<std::size_t>(j)]);
+    }
+    std::vector<int> fold_of(static_cast<std::size_t>(n));
+    for (int r = 0; r < n; ++r) fold_of[static_cast<std::size_t>(order[static_cast<std::size_t>(r)])] = r % k;
+    for (int f = 0; f < n; ++f) {
+      for (int i = 0; i < k; ++i) {
+        auto& fold = folds[static_cast<std::size_t>(i)];
+        (i == fold_of[static_cast<std::size_t>(f)] ? fold.test : fold.train).push_back({s, f});
+      }
+    }
+  }
+  return folds;
 }
 
 std::vector<Fold> kfold_blocks(const std::vector<SceneRecord>& records,
@@ -150,6 +179,7 @@ AppearanceResult test_appearance(const AppearanceModel& model,
   AtlasHistograms histograms(model.dictionary);
   std::vector<bool> truth, nb_decision;
   std::vector<double> moving_pred, moving_eps;
+  std::vector<bool> moving_label;
   double entropy_sum = 0.0;
   for (const FrameRef& ref : test) {
     const SceneRecord& rec = records[static_cast<std::size_t>(ref.scene)];
@@ -169,6 +199,7 @@ AppearanceResult test_appearance(const AppearanceModel& model,
     if (regression_sample(r)) {
       moving_pred.push_back(eps_hat);
       moving_eps.push_back(r.eps_star);
+      moving_label.push_back(r.eps_star > r.threshold);
     }
   }
   out.frames = static_cast<int>(test.size());
@@ -177,6 +208,10 @@ AppearanceResult test_appearance(const AppearanceModel& model,
   const bool both = out.positives > 0 && out.positives < out.frames;
   out.auc = both ? auc(out.eps_hat, truth) : kNaN;
   if (both) out.roc = roc_curve(out.eps_hat, truth);
+  const long labelled = std::count(moving_label.begin(), moving_label.end(), true);
+  out.auc_vs_eps = labelled > 0 && labelled < static_cast<long>(moving_label.size())
+                       ? auc(moving_pred, moving_label)
+                       : kNaN;
   out.nrmse = moving_eps.size() >= 2 ? nrmse(moving_pred, moving_eps) : kNaN;
   out.confusion = confusion_at(out.eps_hat, truth, model.threshold);
   if (model.naive_bayes && !test.empty()) {

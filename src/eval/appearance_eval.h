@@ -10,9 +10,12 @@
 // Testing: eps-hat and the entropy on every test frame; against the ground truth label
 // (obstacle in view): ROC/AUC of eps-hat, TP/FP of eps-hat > threshold (the median of the
 // training frames' thresholds, as the loop does), the Naive Bayes error (FP + FN) / n; against
-// eps* on the moving test frames: NRMSE (paper eq. 6).
+// eps* on the moving test frames: NRMSE (paper eq. 6) and the AUC of eps-hat against the
+// self-supervised label eps* > threshold (the paper's K-fold tests use eps* as their ground
+// truth).
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -56,6 +59,7 @@ struct AppearanceResult {
   int positives = 0;       // of them, with an obstacle in view (ground truth)
   int moving_frames = 0;   // test frames with a valid eps* while moving (NRMSE)
   double auc = 0.0;        // NaN when the test frames hold one class only
+  double auc_vs_eps = 0.0; // against eps* > threshold on the moving frames (NaN with one class)
   double nrmse = 0.0;      // NaN with fewer than 2 moving frames
   Confusion confusion;     // eps-hat > threshold against the ground truth
   double naive_bayes_error = 0.0;  // NaN without a classifier
@@ -67,8 +71,13 @@ struct AppearanceResult {
 
 // Every frame of records[scene].
 std::vector<FrameRef> all_frames(const std::vector<SceneRecord>& records, int scene);
-// Splits each scene of `scenes` into `k` contiguous blocks of (nearly) equal length; fold i
-// tests on block i of every scene and trains on the rest (the paper's K-fold 1).
+// The paper's K-fold 1: each scene's frames dealt at random (a permutation drawn from `seed`
+// and the scene's index) into `k` folds of (nearly) equal size; fold i tests on its share of
+// every scene and trains on the rest.
+std::vector<Fold> kfold_random(const std::vector<SceneRecord>& records,
+                               const std::vector<int>& scenes, int k, std::uint64_t seed);
+// A stricter K-fold 1: each scene cut into `k` contiguous blocks in time; fold i tests on block
+// i of every scene (its neighbouring frames, nearly identical views, are then not in training).
 std::vector<Fold> kfold_blocks(const std::vector<SceneRecord>& records,
                                const std::vector<int>& scenes, int k);
 // Fold i tests on scene scenes[i] and trains on the others (the paper's K-fold 2).

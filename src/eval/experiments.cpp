@@ -96,11 +96,12 @@ Experiment run_experiment(const std::string& name, const std::string& environmen
   Experiment e;
   e.name = name;
   e.environment = environment;
-  std::vector<double> aucs, nrmses, entropies, pooled_scores;
+  std::vector<double> aucs, aucs_vs_eps, nrmses, entropies, pooled_scores;
   std::vector<bool> pooled_truth;
   for (const Fold& fold : folds) {
     FoldResult r = run_fold(records, fold, options);
     aucs.push_back(r.result.auc);
+    aucs_vs_eps.push_back(r.result.auc_vs_eps);
     nrmses.push_back(r.result.nrmse);
     entropies.push_back(r.result.mean_entropy);
     for (std::size_t i = 0; i < fold.test.size(); ++i) {
@@ -113,6 +114,7 @@ Experiment run_experiment(const std::string& name, const std::string& environmen
     e.folds.push_back(std::move(r));
   }
   e.mean_auc = mean_of_finite(aucs);
+  e.mean_auc_vs_eps = mean_of_finite(aucs_vs_eps);
   e.mean_nrmse = mean_of_finite(nrmses);
   e.mean_entropy = mean_of_finite(entropies);
   const long pos = std::count(pooled_truth.begin(), pooled_truth.end(), true);
@@ -172,8 +174,11 @@ EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOpti
   }
   for (const auto& [env, idx] : by_env) {
     out.kfold1.push_back(run_experiment("kfold1/" + env, env, records,
-                                        kfold_blocks(records, idx, options.kfold),
+                                        kfold_random(records, idx, options.kfold, options.kfold_seed),
                                         options.appearance));
+    out.kfold1_blocks.push_back(run_experiment("kfold1-blocks/" + env, env, records,
+                                               kfold_blocks(records, idx, options.kfold),
+                                               options.appearance));
     tick("K-fold 1");
     if (idx.size() >= 2) {
       out.kfold2.push_back(run_experiment("kfold2/" + env, env, records,

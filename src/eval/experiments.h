@@ -5,14 +5,16 @@
 //    eps* > threshold (eq. 8 with the scene's dh, at least the preset's floor) against the ground
 //    truth label; also the AUC of eps* itself.
 //  - Appearance per scene (Table III): first train_fraction of the frames train, the rest test.
-//  - K-fold 1 (Table IV): per environment, each scene cut into k blocks; fold i tests block i of
-//    every scene. K-fold 2: per environment, leave one scene out.
+//  - K-fold 1 (Table IV): per environment, each scene's frames dealt at random into k folds
+//    (the paper's protocol); also the stricter variant with k contiguous blocks in time. K-fold 2:
+//    per environment, leave one scene out.
 //  - Two environments: trained on one environment (its first train_fraction), tested on the
 //    rest of it and on all of the other.
 //  - Flow accuracy: endpoint error of every tracked corner against the ground-truth flow.
 //  - The real sequence (real_sequence.h).
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <string>
@@ -29,6 +31,7 @@ struct EvalOptions {
   AppearanceOptions appearance;
   synth::TextureSearch textures;
   int kfold = 9;
+  std::uint64_t kfold_seed = 1;  // the random K-fold 1 folds
   double train_fraction = 0.8;
   RealSequenceOptions real;
   int threads = 2;  // scenes rendered and flown in parallel
@@ -63,6 +66,7 @@ struct Experiment {
   std::string environment;
   std::vector<FoldResult> folds;
   double mean_auc = 0.0, mean_nrmse = 0.0, mean_entropy = 0.0;  // over folds with a value
+  double mean_auc_vs_eps = 0.0;      // AUC against eps* > threshold, mean over folds
   std::vector<RocPoint> pooled_roc;  // ROC of every fold's test frames together
   double pooled_auc = 0.0;
 };
@@ -82,7 +86,8 @@ struct EvalResults {
   std::vector<DetectionRow> detection;
   std::vector<FoldResult> per_scene;  // Table III, one per scene (name = scene name)
   std::vector<AppearanceModel> per_scene_models;  // the models of per_scene (segmentation plots)
-  std::vector<Experiment> kfold1, kfold2;
+  std::vector<Experiment> kfold1, kfold2;  // kfold1: random folds (the paper's)
+  std::vector<Experiment> kfold1_blocks;   // K-fold 1 in blocks of time
   std::vector<TransferRow> transfer;
   std::vector<FlowAccuracyRow> flow_accuracy;
   RealSequenceResult real;

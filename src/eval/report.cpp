@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <sstream>
 
@@ -11,6 +12,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "eval/plot.h"
+#include "eval/statistics.h"
 #include "io/atomic_file.h"
 #include "io/segment_map.h"
 #include "landsight/error.h"
@@ -47,7 +49,13 @@ std::string fmt(double v, int decimals) {
 }
 std::string pct(double fraction, int decimals = 1) { return fmt(100.0 * fraction, decimals); }
 
-json number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+// Six significant digits: the report's numbers, without the file size of full doubles.
+json number(double v) {
+  if (!std::isfinite(v)) return json(nullptr);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return json(std::strtod(buf, nullptr));
+}
 
 json confusion_json(const Confusion& c) {
   return {{"tp", c.tp}, {"fp", c.fp}, {"tn", c.tn}, {"fn", c.fn},
@@ -65,6 +73,7 @@ json appearance_json(const AppearanceResult& r) {
           {"positives", r.positives},
           {"moving_frames", r.moving_frames},
           {"auc", number(r.auc)},
+          {"auc_vs_eps", number(r.auc_vs_eps)},
           {"nrmse", number(r.nrmse)},
           {"confusion", confusion_json(r.confusion)},
           {"naive_bayes_error", number(r.naive_bayes_error)},
@@ -81,7 +90,8 @@ json experiment_json(const Experiment& e) {
   json folds = json::array();
   for (const FoldResult& f : e.folds) folds.push_back(fold_json(f));
   return {{"name", e.name},           {"environment", e.environment},
-          {"mean_auc", number(e.mean_auc)}, {"mean_nrmse", number(e.mean_nrmse)},
+          {"mean_auc", number(e.mean_auc)}, {"mean_auc_vs_eps", number(e.mean_auc_vs_eps)},
+          {"mean_nrmse", number(e.mean_nrmse)},
           {"mean_entropy", number(e.mean_entropy)}, {"pooled_auc", number(e.pooled_auc)},
           {"pooled_roc", roc_json(e.pooled_roc)}, {"folds", folds}};
 }
@@ -277,6 +287,40 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
   for (double v : kPaperDetectFp) md << " " << fmt(v, 2);
   md << ".\n";
 
+  // eps* against the obstacle's share of the view: what the flow measures is the edge of an
+  // obstacle (a height step inside the view), so eps* falls again once an obstacle's top fills
+  // most of the view. That shape is what a linear map from histograms cannot follow.
+  md << "\neps* against the obstacle's share of the view (moving frames, every scene of an "
+        "environment):\n\n| environment | obstacle share | frames | median eps* | eps* > "
+        "threshold |\n|---|---|---|---|---|\n";
+  {
+    const double edges[] = {0.0, 1e-9, 0.05, 0.15, 0.30, 0.50, 0.70, 1.0 + 1e-9};
+    std::map<std::string, bool> envs;
+    for (const SceneRecord& r : recs) envs[r.environment] = true;
+    for (const auto& [env, unused] : envs) {
+      (void)unused;
+      for (std::size_t b = 0; b + 1 < std::size(edges); ++b) {
+        std::vector<double> eps;
+        int above = 0;
+        for (const SceneRecord& r : recs) {
+          if (r.environment != env) continue;
+          for (const FrameRecord& f : r.frames) {
+            if (!(f.moving && f.flow_valid)) continue;
+            if (f.obstacle_fraction < edges[b] || f.obstacle_fraction >= edges[b + 1]) continue;
+            eps.push_back(f.eps_star);
+            above += f.eps_star > f.threshold;
+          }
+        }
+        if (eps.empty()) continue;
+        const std::string range = b == 0 ? "none" : pct(edges[b], 0) + "–" +
+                                                        pct(std::min(edges[b + 1], 1.0), 0) + " %";
+        md << "| " << env << " | " << range << " | " << eps.size() << " | "
+           << fmt(median(eps), 3) << " | " << pct(static_cast<double>(above) / eps.size(), 0)
+           << " % |\n";
+      }
+    }
+  }
+
   // --- Table III
   md << "\n## 2. Appearance: trained on the first " << pct(ctx.train_fraction, 0)
      << " % of a scene, tested on the rest (paper Table III)\n\n"
@@ -305,24 +349,31 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
 
   // --- Table IV
   md << "\n## 3. K-fold cross-validation (paper Table IV)\n\n"
-     << "K-fold 1: each scene cut into " << ctx.kfold << " blocks in time; fold i tests block i "
-        "of every scene of the environment. K-fold 2: leave one scene out. AUC of eps-hat "
-        "against the ground truth, NRMSE (%) against eps*, mean Naive Bayes entropy (bits) of the "
-        "test frames.\n\n";
+     << "K-fold 1, as the paper: each scene's frames dealt at random into " << ctx.kfold
+     << " folds; fold i tests its share of every scene of the environment and trains on the rest. "
+        "K-fold 2: leave one scene out. Per fold: AUC of eps-hat against the ground truth (the "
+        "renderer's obstacle mask, every test frame), AUC against eps* > threshold (the moving "
+        "test frames; the paper's K-fold tests use eps* as their ground truth), NRMSE (%) against "
+        "eps*, mean Naive Bayes entropy (bits) of the test frames. The paper does not say which "
+        "AUC its table holds beyond that; both are here. A stricter K-fold 1 follows, in blocks of "
+        "time.\n\n";
   const auto kfold_table = [&](const std::vector<Experiment>& exps, const std::string& kind) {
     for (const Experiment& e : exps) {
       md << "**" << e.name << "**\n\n| | ";
       for (const FoldResult& f : e.folds) md << f.name << " | ";
       md << "mean |\n|---|";
       for (std::size_t i = 0; i <= e.folds.size(); ++i) md << "---|";
-      md << "\n| AUC | ";
+      md << "\n| AUC (truth) | ";
       for (const FoldResult& f : e.folds) md << fmt(f.result.auc, 2) << " | ";
-      md << fmt(e.mean_auc, 2) << " |\n| NRMSE % | ";
+      md << fmt(e.mean_auc, 2) << " |\n| AUC (eps*) | ";
+      for (const FoldResult& f : e.folds) md << fmt(f.result.auc_vs_eps, 2) << " | ";
+      md << fmt(e.mean_auc_vs_eps, 2) << " |\n| NRMSE % | ";
       for (const FoldResult& f : e.folds) md << pct(f.result.nrmse) << " | ";
       md << pct(e.mean_nrmse) << " |\n| entropy | ";
       for (const FoldResult& f : e.folds) md << fmt(f.result.mean_entropy, 2) << " | ";
       md << fmt(e.mean_entropy, 2) << " |\n";
       for (const char* metric : {"auc", "nrmse"}) {
+        if (kind == "kfold1-blocks") break;  // the paper has no such test
         const auto it = kPaperKfold.find(kind + "/" + e.environment + "/" + metric);
         if (it == kPaperKfold.end()) continue;
         md << "| paper " << (std::string(metric) == "auc" ? "AUC" : "NRMSE %") << " | ";
@@ -335,13 +386,17 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
         md << fmt(sum / static_cast<double>(it->second.size()), std::string(metric) == "auc" ? 2 : 1)
            << " |\n";
       }
-      md << "\nPooled over the folds: AUC " << fmt(e.pooled_auc, 2) << ". ROC: "
+      md << "\nPooled over the folds: AUC (truth) " << fmt(e.pooled_auc, 2) << ". ROC: "
          << "![ROC " << e.name << "](paper-experiments/roc_" << e.environment << "_" << kind
          << ".png)\n\n";
     }
   };
   kfold_table(res.kfold1, "kfold1");
   kfold_table(res.kfold2, "kfold2");
+  md << "**K-fold 1 in blocks of time** (stricter than the paper's: each scene cut into "
+     << ctx.kfold << " contiguous blocks, fold i tests block i of every scene, so the frames "
+        "next to a test frame, nearly the same view, are not in its training set):\n\n";
+  kfold_table(res.kfold1_blocks, "kfold1-blocks");
   if (res.kfold2.size() < res.kfold1.size()) {
     md << "K-fold 2 needs at least two scenes of an environment; environments with one are "
           "left out.\n\n";
@@ -453,6 +508,29 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
      << " random patches per frame (`--patches`); the paper flew 25. On such scenes 25 patches "
         "barely separate obstacle frames from flat ones (METHOD.md: AUC about 0.55), so the "
         "K-fold AUCs with the flown setting would be far lower; `--patches 25` reproduces it. "
+        "Our K-fold 1 mean AUC (random folds, as the paper; against the ground truth) is";
+  for (const Experiment& e : res.kfold1) {
+    const auto it = kPaperKfold.find("kfold1/" + e.environment + "/auc");
+    double paper = NAN;
+    if (it != kPaperKfold.end()) {
+      paper = 0;
+      for (double v : it->second) paper += v;
+      paper /= static_cast<double>(it->second.size());
+    }
+    md << " " << fmt(e.mean_auc, 3) << " " << e.environment << " (paper " << fmt(paper, 2) << ")";
+  }
+  md << "; in blocks of time, where a test frame's neighbours are not in training,";
+  for (const Experiment& e : res.kfold1_blocks) md << " " << fmt(e.mean_auc, 2) << " " << e.environment;
+  md << ". The regression is linear in the histogram (eq. 7) and learns eps*, and eps* is not "
+        "monotonic in what the histogram sees: it measures an obstacle's edge, a height step in "
+        "the view, and falls again once an obstacle's top fills most of the view (the table "
+        "after Table II: indoors, where the camera flies 1-4 m above tables and shelves, many "
+        "obstacle frames show more than 30 % obstacle, and their median eps* is well below that "
+        "of frames with a smaller share). A linear map from texton shares cannot follow "
+        "that rise and fall, so indoor AUCs stay lowest, against eps* as much as against the "
+        "truth. eps* is also a noisy target (the self-supervised labels err by the amounts in "
+        "section 4; eps* spikes on tracking outliers), and histograms of raw 6x6 colour patches "
+        "also respond to the ground's own texture changes. "
         "NRMSE normalises by the range of eps* in the test part, so a test part with little "
         "variation (the hover, or no obstacle) gives a large NRMSE for a small error.\n"
      << "- **Entropy.** The Naive Bayes classifier is over-confident on texton histograms (30 "
@@ -512,7 +590,7 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
       plots.push_back(seg);
     }
   }
-  for (const auto* exps : {&res.kfold1, &res.kfold2}) {
+  for (const auto* exps : {&res.kfold1, &res.kfold2, &res.kfold1_blocks}) {
     for (const Experiment& e : *exps) {
       const std::string kind = e.name.substr(0, e.name.find('/'));
       write_png(outdir / "paper-experiments" / ("roc_" + e.environment + "_" + kind + ".png"),
@@ -575,8 +653,9 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
          {"frames", frames}});
   }
   j["scenes"] = scenes;
-  json k1 = json::array(), k2 = json::array(), tr = json::array();
+  json k1 = json::array(), k1b = json::array(), k2 = json::array(), tr = json::array();
   for (const Experiment& e : res.kfold1) k1.push_back(experiment_json(e));
+  for (const Experiment& e : res.kfold1_blocks) k1b.push_back(experiment_json(e));
   for (const Experiment& e : res.kfold2) k2.push_back(experiment_json(e));
   for (const TransferRow& t : res.transfer) {
     tr.push_back({{"train", t.train_environment}, {"test", t.test_environment},
@@ -584,6 +663,8 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
                   {"training_label_error", number(t.training_label_error)}});
   }
   j["kfold1"] = k1;
+  j["kfold1_blocks"] = k1b;
+  j["kfold_seed"] = options.kfold_seed;
   j["kfold2"] = k2;
   j["two_environments"] = tr;
   const RealSequenceResult& r = res.real;
