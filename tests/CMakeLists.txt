@@ -83,7 +83,11 @@ if(LANDSIGHT_HAVE_OPENCV)
   target_link_libraries(landsight_eval_scene_tests PRIVATE landsight_test_support landsight_eval
                         GTest::gtest_main)
   landsight_set_warnings(landsight_eval_scene_tests)
-  gtest_discover_tests(landsight_eval_scene_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS slow)
+  # One ctest entry, one process: its tests share one evaluation of the 18 scenes (minutes),
+  # which discovered per-test entries would each recompute in their own process.
+  add_test(NAME EvalBuiltinScenes COMMAND landsight_eval_scene_tests)
+  set_tests_properties(EvalBuiltinScenes PROPERTIES LABELS slow TIMEOUT 3600
+                       SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
   add_executable(landsight_cli_tests test_cli.cpp test_cli_appearance.cpp test_io.cpp
                  test_raw_frame.cpp test_segment_map.cpp)
