@@ -448,21 +448,22 @@ TEST(Procedural, FastFindsCornersOnEveryFamily) {
   }
 }
 
-// Simple appearance statistics: mean B, G, R; grey contrast; horizontal and vertical detail.
+// Simple appearance statistics: mean B, G, R; grey contrast; horizontal and vertical detail
+// (differences to the next pixel, wrapping around: the textures tile). Any width and height.
 std::array<double, 6> appearance(const Image& bgr) {
   const Image g = grey_of(bgr);
-  const int n = bgr.width();
+  const int w = bgr.width(), h = bgr.height();
   double mean[3] = {0, 0, 0}, gm = 0, gv = 0, dx = 0, dy = 0;
-  for (int y = 0; y < n; ++y) {
-    for (int x = 0; x < n; ++x) {
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
       for (int c = 0; c < 3; ++c) mean[c] += bgr.at(x, y, c);
       gm += g.at(x, y);
       gv += static_cast<double>(g.at(x, y)) * g.at(x, y);
-      dx += std::abs(g.at(x, y) - g.at((x + 1) % n, y));
-      dy += std::abs(g.at(x, y) - g.at(x, (y + 1) % n));
+      dx += std::abs(g.at(x, y) - g.at((x + 1) % w, y));
+      dy += std::abs(g.at(x, y) - g.at(x, (y + 1) % h));
     }
   }
-  const double count = static_cast<double>(n) * n;
+  const double count = static_cast<double>(w) * h;
   gm /= count;
   return {mean[0] / count, mean[1] / count, mean[2] / count, std::sqrt(gv / count - gm * gm),
           dx / count, dy / count};
