@@ -265,6 +265,19 @@ TEST(EvalReport, WritesMarkdownJsonAndPlots) {
   EXPECT_EQ(r.kfold1_blocks.size(), 2u);
   EXPECT_EQ(r.kfold2.size(), 1u);  // only outdoor has two scenes
   EXPECT_FALSE(r.real.available);
+  // The corner-coverage diagnostic of Table II, recomputed from the per-frame records.
+  for (const DetectionRow& d : r.detection) {
+    long on = 0, tracked = 0;
+    for (const FrameRecord& f : r.records[static_cast<std::size_t>(d.scene)].frames) {
+      EXPECT_LE(f.tracked_on_obstacles, f.tracked);
+      if (!(f.moving && f.flow_valid && f.obstacle)) continue;
+      on += f.tracked_on_obstacles;
+      tracked += f.tracked;
+    }
+    if (tracked > 0) {
+      EXPECT_DOUBLE_EQ(d.obstacle_corner_share, static_cast<double>(on) / tracked);
+    }
+  }
 
   test::TempDir dir;
   ReportContext ctx;

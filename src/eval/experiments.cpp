@@ -60,6 +60,8 @@ DetectionRow detection_row(const SceneRecord& rec, int scene) {
   row.scene = scene;
   std::vector<double> eps, clear, obstacle, thresholds;
   std::vector<bool> truth, decided;
+  long on_obstacles = 0, tracked = 0;
+  double view_share = 0.0;
   for (const FrameRecord& r : rec.frames) {
     if (!(r.flow_valid && r.moving)) continue;
     eps.push_back(r.eps_star);
@@ -67,7 +69,14 @@ DetectionRow detection_row(const SceneRecord& rec, int scene) {
     decided.push_back(r.eps_star > r.threshold);
     thresholds.push_back(r.threshold);
     (r.obstacle ? obstacle : clear).push_back(r.eps_star);
+    if (r.obstacle) {
+      on_obstacles += r.tracked_on_obstacles;
+      tracked += r.tracked;
+      view_share += r.obstacle_fraction;
+    }
   }
+  row.obstacle_corner_share = tracked > 0 ? static_cast<double>(on_obstacles) / tracked : kNaN;
+  row.obstacle_view_share = obstacle.empty() ? kNaN : view_share / static_cast<double>(obstacle.size());
   row.frames = static_cast<int>(eps.size());
   row.positives = static_cast<int>(obstacle.size());
   row.confusion = confusion(decided, truth);

@@ -46,6 +46,10 @@ struct DetectionRow {
   double median_threshold = 0.0;
   double median_eps_clear = 0.0;     // px/frame, frames without obstacle
   double median_eps_obstacle = 0.0;  // frames with one
+  // Over the obstacle frames: the share of tracked corners on an obstacle, and the share of the
+  // view the obstacles cover (the flow sees an obstacle only through its corners).
+  double obstacle_corner_share = 0.0;
+  double obstacle_view_share = 0.0;
 };
 
 struct FlowAccuracyRow {

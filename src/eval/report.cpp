@@ -267,9 +267,14 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
 
   // --- Table II
   md << "\n## 1. Obstacle detection from the flow's roughness eps* (paper Table II)\n\n"
-     << "Frames while moving, eps* > threshold against the ground truth.\n\n"
+     << "Frames while moving, eps* > threshold against the ground truth. The last column, over "
+        "the obstacle frames: the share of the tracked corners that lie on an obstacle, and the "
+        "share of the view the obstacles cover. The flow sees an obstacle only through its "
+        "corners: where the first is far below the second, the obstacles' texture has weaker "
+        "corners than the ground's (scenes/README.md) and eps* misses them.\n\n"
      << "| scene | env | frames | obstacle frames | TP rate | FP rate | AUC of eps* | median "
-        "threshold | median eps* clear / obstacle |\n|---|---|---|---|---|---|---|---|---|\n";
+        "threshold | median eps* clear / obstacle | obstacle corners / view |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n";
   Range tp, fp;
   for (const DetectionRow& d : res.detection) {
     const SceneRecord& r = recs[static_cast<std::size_t>(d.scene)];
@@ -278,7 +283,8 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
     md << "| " << r.name << " | " << r.environment << " | " << d.frames << " | " << d.positives
        << " | " << fmt(d.confusion.tp_rate(), 2) << " | " << fmt(d.confusion.fp_rate(), 2) << " | "
        << fmt(d.auc_eps, 2) << " | " << fmt(d.median_threshold, 3) << " | "
-       << fmt(d.median_eps_clear, 3) << " / " << fmt(d.median_eps_obstacle, 3) << " |\n";
+       << fmt(d.median_eps_clear, 3) << " / " << fmt(d.median_eps_obstacle, 3) << " | "
+       << pct(d.obstacle_corner_share, 0) << " % / " << pct(d.obstacle_view_share, 0) << " % |\n";
   }
   md << "\nOurs: TP rate " << tp.text(2) << ", FP rate " << fp.text(2)
      << ". Paper (4 flights): TP rate";
@@ -643,7 +649,9 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
           {{"frames", d.frames}, {"positives", d.positives}, {"confusion", confusion_json(d.confusion)},
            {"auc_eps", number(d.auc_eps)}, {"median_threshold", number(d.median_threshold)},
            {"median_eps_clear", number(d.median_eps_clear)},
-           {"median_eps_obstacle", number(d.median_eps_obstacle)}}},
+           {"median_eps_obstacle", number(d.median_eps_obstacle)},
+           {"obstacle_corner_share", number(d.obstacle_corner_share)},
+           {"obstacle_view_share", number(d.obstacle_view_share)}}},
          {"appearance_80_20", fold_json(res.per_scene[i])},
          {"flow_endpoint_error",
           {{"corners", a.corners}, {"median", number(a.median)}, {"p95", number(a.p95)},

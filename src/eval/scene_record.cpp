@@ -120,6 +120,7 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
       for (const FlowVector& v : out.flow) {
         const int x = static_cast<int>(std::lround(v.x));
         const int y = static_cast<int>(std::lround(v.y));
+        r.tracked_on_obstacles += previous.mask.at(x, y) != 0;
         const std::size_t at = 2 * (static_cast<std::size_t>(y) * shape.width + x);
         FlowVector truth{v.x, v.y, previous.flow[at], previous.flow[at + 1]};
         if (!std::isfinite(truth.u) || !std::isfinite(truth.v)) continue;  // occluded

@@ -44,6 +44,7 @@ struct FrameRecord {
   bool obstacle = false;          // ground truth label: obstacle_fraction >= min_fraction
   int corners = 0;
   int tracked = 0;
+  int tracked_on_obstacles = 0;   // tracked corners whose pixel in the first frame sees an obstacle
 };
 
 struct SceneRecord {
