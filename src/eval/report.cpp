@@ -270,8 +270,11 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
      << "Frames while moving, eps* > threshold against the ground truth. The last column, over "
         "the obstacle frames: the share of the tracked corners that lie on an obstacle, and the "
         "share of the view the obstacles cover. The flow sees an obstacle only through its "
-        "corners: where the first is far below the second, the obstacles' texture has weaker "
-        "corners than the ground's (scenes/README.md) and eps* misses them.\n\n"
+        "corners, and sees the height step only with corners on both sides of it: where the first "
+        "is far below the second, the obstacles' texture has weaker corners than the ground's "
+        "(scenes/README.md); where nearly all corners are on obstacles, the ground's texture is "
+        "the weak one and the fit takes an obstacle's top for the ground plane. Either way eps* "
+        "misses obstacle frames.\n\n"
      << "| scene | env | frames | obstacle frames | TP rate | FP rate | AUC of eps* | median "
         "threshold | median eps* clear / obstacle | obstacle corners / view |\n"
         "|---|---|---|---|---|---|---|---|---|---|\n";
