@@ -10,6 +10,8 @@
 #include "landsight/fast.h"
 #include "landsight/fit.h"
 #include "landsight/lk.h"
+#include "landsight/segment.h"
+#include "landsight/texton.h"
 #include "test_support.h"
 
 namespace landsight {
@@ -94,6 +96,30 @@ TEST(Registry, LkOnEveryAvailableCpuBackend) {
       }
     }
   }
+}
+
+// stage_ports() (what --backend and `landsight backends` go by) agrees with the factories: on
+// every available backend, make_<stage> succeeds exactly where stage_ports lists the backend.
+TEST(Registry, StagePortsAgreeWithTheFactories) {
+  const auto makes = [](const std::string& stage, Backend b) {
+    try {
+      if (stage == "fast") return make_fast(b) != nullptr;
+      if (stage == "lk") return make_lk(b) != nullptr;
+      if (stage == "fit") return make_fit(b) != nullptr;
+      if (stage == "texton") return make_texton(b) != nullptr;
+      return make_segment(b) != nullptr;
+    } catch (const Error&) {
+      return false;
+    }
+  };
+  for (const std::string stage : {"fast", "lk", "fit", "texton", "segment"}) {
+    EXPECT_TRUE(stage_has_port(stage, Backend::scalar)) << stage;
+    for (Backend b : kAllBackends) {
+      if (!backend_status(b).available) continue;
+      EXPECT_EQ(makes(stage, b), stage_has_port(stage, b)) << stage << "/" << backend_name(b);
+    }
+  }
+  EXPECT_THROW(stage_ports("nosuch"), Error);
 }
 
 TEST(Registry, BackendFromEnvironment) {

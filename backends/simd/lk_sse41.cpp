@@ -20,6 +20,7 @@
 #include <cstdint>
 
 #include "simd/lk_driver.h"
+#include "simd/lk_x86_common.h"
 #include "simd/pyr_down_rows.h"
 
 namespace landsight::sse41 {
@@ -27,61 +28,22 @@ namespace {
 
 using lk_driver::GradientBounds;
 using lk_driver::Weights16;
+using lk_x86::combine;
+using lk_x86::mismatch_float;
+using lk_x86::Ws;
 
 constexpr int kReadSlack = 16;
 
 // ---------------------------------------------------------------------------------------------
-// Workspace layout. Groups: rows of `ts` int16 values, 8 permuted values per group. Tail: rows
-// of 8 int32 values in natural column order, zero beyond tw.
-
-struct Ws {
-  int win, ng, tw, ts, gs;
-  std::int16_t* iv;    // win x ts: template intensities x32
-  std::int16_t* tgx;   // win x ts: template gradients
-  std::int16_t* tgy;
-  std::int16_t* diff;  // win x ts: last iteration's differences (for the exact fallback)
-  std::int32_t* tiv;   // win x 8: tail intensities x32
-  std::int32_t* tgx32;  // win x 8: tail gradients in the low 16 bits (high 16 bits zero)
-  std::int32_t* tgy32;
-  std::int32_t* tdiff;  // win x 8: tail differences
-  std::int16_t* bx;    // (win+1) x gs: Scharr derivatives of the block
-  std::int16_t* by;
-};
-
-constexpr std::size_t round16(std::size_t n) { return (n + 15) & ~static_cast<std::size_t>(15); }
+// Workspace layout: lk_x86_common.h, aligned to this backend's vectors.
 
 // Derivative columns 0 .. 8*(ng+1) are read by the template (pairs (x, x+1) of the tail group).
 constexpr int gradient_stride(int ng) { return 8 * (ng + 1) + 8; }
 
-Ws carve(void* base, int win) {
-  Ws s{};
-  s.win = win;
-  s.ng = win / 8;
-  s.tw = win - 8 * s.ng;
-  s.ts = 8 * s.ng;
-  s.gs = gradient_stride(s.ng);
-  const std::size_t t16 = round16(static_cast<std::size_t>(win) * s.ts * 2);
-  const std::size_t t32 = round16(static_cast<std::size_t>(win) * 8 * 4);
-  const std::size_t b16 = round16(static_cast<std::size_t>(win + 1) * s.gs * 2);
-  auto* p = static_cast<std::uint8_t*>(base);
-  s.iv = reinterpret_cast<std::int16_t*>(p), p += t16;
-  s.tgx = reinterpret_cast<std::int16_t*>(p), p += t16;
-  s.tgy = reinterpret_cast<std::int16_t*>(p), p += t16;
-  s.diff = reinterpret_cast<std::int16_t*>(p), p += t16;
-  s.tiv = reinterpret_cast<std::int32_t*>(p), p += t32;
-  s.tgx32 = reinterpret_cast<std::int32_t*>(p), p += t32;
-  s.tgy32 = reinterpret_cast<std::int32_t*>(p), p += t32;
-  s.tdiff = reinterpret_cast<std::int32_t*>(p), p += t32;
-  s.bx = reinterpret_cast<std::int16_t*>(p), p += b16;
-  s.by = reinterpret_cast<std::int16_t*>(p);
-  return s;
-}
+Ws carve(void* base, int win) { return lk_x86::carve<16>(base, win, gradient_stride(win / 8)); }
 
 std::size_t workspace_bytes(int win) {
-  const int ng = win / 8, ts = 8 * ng, gs = gradient_stride(ng);
-  return 4 * round16(static_cast<std::size_t>(win) * ts * 2) +
-         4 * round16(static_cast<std::size_t>(win) * 8 * 4) +
-         2 * round16(static_cast<std::size_t>(win + 1) * gs * 2);
+  return lk_x86::workspace_bytes<16>(win, gradient_stride(win / 8));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -139,12 +101,6 @@ inline H gradient8(H& r1, H& r2) {
 }
 
 // OpenCV's final combination of the four lanes and the tail: tail + ((l0 + l2) + (l1 + l3)).
-inline float combine(__m128 l, float tail) {
-  alignas(16) float f[4];
-  _mm_store_ps(f, l);
-  return tail + ((f[0] + f[2]) + (f[1] + f[3]));
-}
-
 // ---------------------------------------------------------------------------------------------
 // Template.
 
@@ -275,30 +231,6 @@ void prepare(const std::uint8_t* ip, std::ptrdiff_t is, int win, GradientBounds 
 
 // ---------------------------------------------------------------------------------------------
 // Mismatch.
-
-// The float chains of the scalar order, from the stored differences (used when the exactness
-// check fails).
-void mismatch_float(const Ws& s, float* b) {
-  __m128 px = _mm_setzero_ps(), py = _mm_setzero_ps();
-  float tx = 0, ty = 0;
-  for (int y = 0; y < s.win; ++y) {
-    const std::ptrdiff_t o = static_cast<std::ptrdiff_t>(y) * s.ts;
-    for (int g = 0; g < s.ng; ++g) {
-      const H d = load8(s.diff + o + 8 * g);
-      px = _mm_add_ps(px, _mm_cvtepi32_ps(_mm_madd_epi16(d, load8(s.tgx + o + 8 * g))));
-      py = _mm_add_ps(py, _mm_cvtepi32_ps(_mm_madd_epi16(d, load8(s.tgy + o + 8 * g))));
-    }
-    const std::int32_t* d = s.tdiff + 8 * y;
-    const std::int32_t* gx = s.tgx32 + 8 * y;
-    const std::int32_t* gy = s.tgy32 + 8 * y;
-    for (int c = 0; c < s.tw; ++c) {
-      tx += static_cast<float>(d[c] * static_cast<std::int16_t>(gx[c]));
-      ty += static_cast<float>(d[c] * static_cast<std::int16_t>(gy[c]));
-    }
-  }
-  b[0] = combine(px, tx);
-  b[1] = combine(py, ty);
-}
 
 inline std::int64_t lanes_sum(H v) {
   alignas(16) std::int32_t a[4];
