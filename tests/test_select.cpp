@@ -155,6 +155,72 @@ TEST(CornerSelect, BadParamsAndInputsThrow) {
   EXPECT_THROW(sel.select(outside), Error);
 }
 
+std::vector<Corner> select_budget(const std::vector<Corner>& candidates, double min_distance,
+                                  int max_corners, int grid_cols, int grid_rows,
+                                  Shape shape = {100, 100}) {
+  CornerSelector sel;
+  SelectParams p{min_distance, max_corners};
+  p.grid_cols = grid_cols;
+  p.grid_rows = grid_rows;
+  sel.configure(shape, p);
+  const auto out = sel.select(candidates);
+  return {out.begin(), out.end()};
+}
+
+// A strong cluster on the left half and weak corners on the right: strongest-first takes only
+// the cluster; a 2x1 budget gives each half ceil(4 / 2) = 2 places first.
+TEST(CornerSelect, SpatialBudgetGivesEachCellItsStrongest) {
+  const std::vector<Corner> in = {{10, 10, 90}, {20, 20, 80}, {30, 30, 70}, {40, 40, 60},
+                                  {60, 10, 9},  {70, 50, 8},  {80, 80, 7}};
+  EXPECT_EQ(select(in, 0.0, 4),
+            (std::vector<Corner>{{10, 10, 90}, {20, 20, 80}, {30, 30, 70}, {40, 40, 60}}));
+  EXPECT_EQ(select_budget(in, 0.0, 4, 2, 1),
+            (std::vector<Corner>{{10, 10, 90}, {60, 10, 9}, {20, 20, 80}, {70, 50, 8}}));
+  // 1 x 1 is the plain ranking.
+  EXPECT_EQ(select_budget(in, 0.0, 4, 1, 1), select(in, 0.0, 4));
+  // Rows: a 1x2 budget splits at y = 50 (y * rows / height): the top has 5 candidates, the
+  // bottom {70, 50} and {80, 80}, both kept.
+  EXPECT_EQ(select_budget(in, 0.0, 4, 1, 2),
+            (std::vector<Corner>{{10, 10, 90}, {20, 20, 80}, {70, 50, 8}, {80, 80, 7}}));
+}
+
+// A cell with fewer corners than its quota leaves its places to the strongest left anywhere.
+TEST(CornerSelect, SpatialBudgetFillsUnusedPlacesWithTheStrongestLeft) {
+  const std::vector<Corner> in = {{10, 10, 90}, {20, 20, 80}, {30, 30, 70}, {40, 40, 60},
+                                  {60, 10, 9}};
+  // 2x2 budget, quota 1: the top-left's strongest and the top-right's only corner, then the
+  // two strongest left (the bottom cells are empty).
+  EXPECT_EQ(select_budget(in, 0.0, 4, 2, 2),
+            (std::vector<Corner>{{10, 10, 90}, {60, 10, 9}, {20, 20, 80}, {30, 30, 70}}));
+  // Fewer candidates than places: all of them, whatever the grid.
+  EXPECT_EQ(select_budget(in, 0.0, 9, 4, 4).size(), in.size());
+  // No limit: the budget has nothing to share out.
+  EXPECT_EQ(select_budget(in, 0.0, 0, 4, 4), select(in, 0.0, 0));
+}
+
+// The min-distance rule holds across both passes: a fill-pass corner too close to a
+// budget-pass one is dropped.
+TEST(CornerSelect, SpatialBudgetKeepsMinDistanceAcrossPasses) {
+  const std::vector<Corner> in = {{10, 10, 90}, {14, 10, 80}, {30, 10, 70}, {60, 10, 9}};
+  // 2x1, 3 places, quota 2: left {10,10} then {14,10} is too close, {30,10}; right {60,10}.
+  EXPECT_EQ(select_budget(in, 10.0, 3, 2, 1),
+            (std::vector<Corner>{{10, 10, 90}, {30, 10, 70}, {60, 10, 9}}));
+  const auto kept = select_budget(in, 10.0, 4, 2, 1);
+  EXPECT_EQ(kept, (std::vector<Corner>{{10, 10, 90}, {30, 10, 70}, {60, 10, 9}}));
+}
+
+TEST(CornerSelect, SpatialBudgetRejectsBadGrids) {
+  CornerSelector sel;
+  SelectParams p;
+  p.grid_cols = 0;
+  EXPECT_THROW(sel.configure({100, 100}, p), Error);
+  p.grid_cols = 65;
+  EXPECT_THROW(sel.configure({100, 100}, p), Error);
+  p.grid_cols = 2;
+  p.grid_rows = 0;
+  EXPECT_THROW(sel.configure({100, 100}, p), Error);
+}
+
 // Typical use: FAST, then selection with the paper's defaults (25 corners, 10 px apart).
 TEST(CornerSelect, AfterFastWithDefaults) {
   const Image img = test::textured_image(320, 240, 7);

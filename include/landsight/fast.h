@@ -56,10 +56,18 @@ std::unique_ptr<FastStage> make_fast(Backend backend);
 //  - Greedily, a candidate is dropped when a kept corner lies within min_distance (Euclidean,
 //    strictly closer than min_distance) of it; min_distance 0 keeps all.
 //  - At most max_corners are kept (0 = no limit).
+//  - Optional spatial budget (grid_cols x grid_rows > 1 cells, equal parts of the image, and a
+//    max_corners limit): a first pass keeps, strongest first, at most ceil(max_corners / cells)
+//    corners per cell; a second pass fills the remaining places with the strongest corners left,
+//    wherever they are. Without it a strongly textured part of the view can take every place, and
+//    the flow fit then sees only that part (an obstacle's top taken for the ground, or a weakly
+//    textured obstacle missed). 1 x 1, the default, is plain "strongest first".
 //  - The result is sorted by (y, x).
 struct SelectParams {
   double min_distance = 10.0;  // px, >= 0
   int max_corners = 25;        // >= 0, 0 = unlimited
+  int grid_cols = 1;           // 1..64: budget cells across the image
+  int grid_rows = 1;           // 1..64: budget cells down the image
   void validate() const;
 };
 
@@ -74,6 +82,8 @@ class CornerSelector {
   SelectParams params_{};
   std::vector<Corner> ranked_;
   std::vector<Corner> kept_;
+  std::vector<std::uint8_t> taken_;        // per ranked candidate: kept in the budget pass
+  std::vector<int> cell_counts_;           // per budget cell: corners kept in the budget pass
   std::vector<std::int32_t> grid_head_;  // spatial hash of kept corners, cell = min_distance
   std::vector<std::int32_t> grid_next_;
   int grid_cols_ = 0;

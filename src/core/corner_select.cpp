@@ -5,6 +5,10 @@
 // min_distance lies there. Cells below 1 px would only grow the grid: integer positions closer
 // than 1 px are equal, and a 1 px cell still finds them. The grid is reset by clearing only the
 // cells that received a corner, so select() costs O(candidates log candidates), not O(cells).
+//
+// With a spatial budget (grid_cols x grid_rows > 1, see fast.h) the ranked list is walked twice:
+// the budget pass keeps a cell's strongest corners up to its quota, the fill pass the strongest
+// of the rest. Both passes apply the same min-distance rule against everything kept so far.
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -33,6 +37,9 @@ void CornerSelector::configure(Shape shape, const SelectParams& params) {
   grid_head_.assign(static_cast<std::size_t>(grid_cols_) * static_cast<std::size_t>(grid_rows_),
                     -1);
   grid_next_.assign(pixels, -1);
+  taken_.clear();
+  taken_.reserve(pixels);
+  cell_counts_.assign(static_cast<std::size_t>(params.grid_cols) * params.grid_rows, 0);
 }
 
 std::span<const Corner> CornerSelector::select(std::span<const Corner> candidates) {
@@ -67,32 +74,50 @@ std::span<const Corner> CornerSelector::select(std::span<const Corner> candidate
   const double cell = std::max(min_d, 1.0);
   auto cell_of = [&](int v) { return static_cast<int>(std::floor(v / cell)); };
 
-  for (const Corner& c : ranked_) {
-    if (kept_.size() >= limit) break;
+  // Keeps c unless a kept corner lies strictly closer than min_distance.
+  auto try_keep = [&](const Corner& c) {
     if (min_d > 0) {
       const int cx = cell_of(c.x), cy = cell_of(c.y);
-      bool too_close = false;
-      for (int gy = std::max(cy - 1, 0); gy <= std::min(cy + 1, grid_rows_ - 1) && !too_close;
-           ++gy) {
-        for (int gx = std::max(cx - 1, 0); gx <= std::min(cx + 1, grid_cols_ - 1) && !too_close;
-             ++gx) {
+      for (int gy = std::max(cy - 1, 0); gy <= std::min(cy + 1, grid_rows_ - 1); ++gy) {
+        for (int gx = std::max(cx - 1, 0); gx <= std::min(cx + 1, grid_cols_ - 1); ++gx) {
           for (std::int32_t k = grid_head_[static_cast<std::size_t>(gy) * grid_cols_ + gx]; k >= 0;
                k = grid_next_[static_cast<std::size_t>(k)]) {
             const Corner& o = kept_[static_cast<std::size_t>(k)];
             const double dx = o.x - c.x, dy = o.y - c.y;
-            if (dx * dx + dy * dy < min_d2) {
-              too_close = true;
-              break;
-            }
+            if (dx * dx + dy * dy < min_d2) return false;
           }
         }
       }
-      if (too_close) continue;
       const std::size_t head = static_cast<std::size_t>(cy) * grid_cols_ + cx;
       grid_next_[kept_.size()] = grid_head_[head];
       grid_head_[head] = static_cast<std::int32_t>(kept_.size());
     }
     kept_.push_back(c);
+    return true;
+  };
+
+  const int budget_cols = params_.grid_cols, budget_rows = params_.grid_rows;
+  const std::size_t cells = static_cast<std::size_t>(budget_cols) * budget_rows;
+  const bool budget = cells > 1 && params_.max_corners > 0 && limit < ranked_.size();
+  if (budget) {
+    const int quota = static_cast<int>((limit + cells - 1) / cells);
+    std::fill(cell_counts_.begin(), cell_counts_.end(), 0);
+    taken_.assign(ranked_.size(), 0);
+    for (std::size_t i = 0; i < ranked_.size() && kept_.size() < limit; ++i) {
+      const Corner& c = ranked_[i];
+      const std::size_t cell =
+          static_cast<std::size_t>(static_cast<long long>(c.y) * budget_rows / shape_.height) * budget_cols +
+          static_cast<std::size_t>(static_cast<long long>(c.x) * budget_cols / shape_.width);
+      if (cell_counts_[cell] >= quota) continue;
+      if (try_keep(c)) {
+        ++cell_counts_[cell];
+        taken_[i] = 1;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < ranked_.size() && kept_.size() < limit; ++i) {
+    if (budget && taken_[i]) continue;
+    try_keep(ranked_[i]);
   }
 
   if (min_d > 0) {

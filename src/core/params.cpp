@@ -30,6 +30,8 @@ void SelectParams::validate() const {
   check(std::isfinite(min_distance) && min_distance >= 0, "select.min_distance", min_distance,
         "must be a finite distance >= 0 px");
   check(max_corners >= 0, "select.max_corners", max_corners, "must be >= 0 (0 = no limit)");
+  check(grid_cols >= 1 && grid_cols <= 64, "select.grid_cols", grid_cols, "must be in 1..64");
+  check(grid_rows >= 1 && grid_rows <= 64, "select.grid_rows", grid_rows, "must be in 1..64");
 }
 
 void LkParams::validate() const {

@@ -5,7 +5,8 @@
 // TOML layout (every key optional; a missing key keeps the built-in default of its struct):
 //   name, description                                   strings
 //   [fast]      threshold (int), nonmax (bool)
-//   [select]    min_distance (px), max_corners (int, 0 = no limit)
+//   [select]    min_distance (px), max_corners (int, 0 = no limit), grid_cols, grid_rows
+//               (spatial budget cells, 1..64)
 //   [lk]        window (odd int), levels, max_iterations, epsilon (px), min_eigenvalue,
 //               max_points
 //   [fit]       model ("quadratic" | "linear"), hypotheses, inlier_threshold (px), max_points
