@@ -4,17 +4,17 @@
 // textures were paired by the photographs' corner strength (scenes/README.md), so with the
 // procedural fallback the numbers below do not apply, and the tests skip, saying so.
 //
-// Asserted, with what the evaluation measured (results/paper-experiments.md):
-//  - the flow-based detector (eps* > eq. 8 threshold, pooled over the moving frames): outdoor
-//    TP >= 0.9 at FP <= 0.25 (measured TP 0.93, FP 0.18); indoor TP >= 0.75 at FP <= 0.25
-//    (measured 0.79 / 0.15: the TP >= 0.9 is not reached indoors);
-//  - landsight's flow against the ground truth: median endpoint error < 0.05 px in every scene
-//    (measured 0.018-0.074), 95th percentile < 1 px (measured up to 0.8 px: corners whose window
-//    straddles an obstacle's edge);
+// Asserted: the targets, where the evaluation (results/paper-experiments.md, the paper
+// preset, seed 1) meets them, and a margin under what it measured elsewhere:
+//  - the flow-based detector (eps* > eq. 8 threshold, pooled over the moving frames): TP >= 0.9
+//    at FP <= 0.25 in both environments (measured outdoor 0.97 / 0.16, indoor 0.95 / 0.13; with
+//    seed 2 0.97 / 0.17 and 0.95 / 0.12);
+//  - landsight's flow against the ground truth: median endpoint error < 0.05 px in every scene,
+//    95th percentile < 1 px (corners whose window straddles an obstacle's edge make the tail);
 //  - the appearance model learned from eps*, K-fold 1 mean AUC against the ground truth: with
-//    the paper's random folds outdoor >= 0.75, indoor >= 0.6 (measured 0.797 and 0.641; the
-//    issue's >= 0.8 is not reached indoors: see the report's notes); in blocks of time outdoor
-//    >= 0.7, indoor >= 0.5 (measured 0.774 and 0.539).
+//    the paper's random folds >= 0.8 in both environments (measured outdoor 0.85, indoor 0.85;
+//    seed 2: 0.85, 0.86); in blocks of time outdoor >= 0.75, indoor >= 0.6 (measured 0.82 and
+//    0.70; seed 2: 0.83, 0.75).
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -91,7 +91,7 @@ TEST(EvalBuiltinScenes, FlowDetector) {
             << in.tp_rate() << " FP " << in.fp_rate() << "\n";
   EXPECT_GE(out.tp_rate(), 0.9);
   EXPECT_LE(out.fp_rate(), 0.25);
-  EXPECT_GE(in.tp_rate(), 0.75);
+  EXPECT_GE(in.tp_rate(), 0.9);
   EXPECT_LE(in.fp_rate(), 0.25);
 }
 
@@ -115,12 +115,12 @@ TEST(EvalBuiltinScenes, AppearanceKFold1) {
   for (const Experiment& e : r.kfold1) {
     std::cout << e.name << ": mean AUC " << e.mean_auc << " (vs eps* " << e.mean_auc_vs_eps
               << "), pooled " << e.pooled_auc << "\n";
-    EXPECT_GE(e.mean_auc, e.environment == "outdoor" ? 0.75 : 0.6) << e.name;
+    EXPECT_GE(e.mean_auc, 0.8) << e.name;
   }
   // Blocks of time: harder (a test frame's neighbours are not in training).
   for (const Experiment& e : r.kfold1_blocks) {
     std::cout << e.name << ": mean AUC " << e.mean_auc << ", pooled " << e.pooled_auc << "\n";
-    EXPECT_GE(e.mean_auc, e.environment == "outdoor" ? 0.7 : 0.5) << e.name;
+    EXPECT_GE(e.mean_auc, e.environment == "outdoor" ? 0.75 : 0.6) << e.name;
   }
 }
 

@@ -55,9 +55,11 @@ void add_corners_command(CLI::App& app, Action& action) {
       "corners", "FAST-9 corners of one image as CSV x,y,score");
   cmd->footer(
       "FAST-9 corners of one image, then the selection (strongest first, at least min-distance "
-      "apart, at most max-corners). CSV on stdout (or -o FILE): header x,y,score, one corner per "
+      "apart, at most max-corners, shared out over the preset's select.grid_cols x "
+      "select.grid_rows cells). CSV on stdout (or -o FILE): header x,y,score, one corner per "
       "row sorted by y then x; x, y in px, score = OpenCV's FAST response. Defaults come from "
-      "the preset (paper: threshold 20, nonmax on, 25 corners, 10 px). --max-corners 0 "
+      "the preset (paper: threshold 20, nonmax on, 25 corners, 10 px, 5x5 cells; "
+      "--set select.grid_cols=1 --set select.grid_rows=1 for the plain ranking). --max-corners 0 "
       "--min-distance 0 lists every FAST corner.");
   cmd->add_option("IMAGE", o->image, "Image file (read as 8-bit grey)")->required();
   o->threshold_opt = cmd->add_option("--threshold", o->threshold,
