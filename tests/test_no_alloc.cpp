@@ -72,13 +72,18 @@ TEST(SelectNoAlloc, SelectAllocatesNothing) {
   const Image img = test::textured_image(320, 240, 3);
   auto fast = make_fast(Backend::scalar);
   fast->configure(img.shape(), FastParams{});
-  CornerSelector selector;
-  selector.configure(img.shape(), SelectParams{});
   const auto corners = fast->run(img.view());
-  const long before = allocations();
-  const auto kept = selector.select(corners);
-  EXPECT_EQ(allocations() - before, 0);
-  EXPECT_EQ(kept.size(), 25u);
+  // Plain ranking, and the spatial budget's two passes (the paper preset's 5x5 cells).
+  for (int cells : {1, 5}) {
+    CornerSelector selector;
+    SelectParams params;
+    params.grid_cols = params.grid_rows = cells;
+    selector.configure(img.shape(), params);
+    const long before = allocations();
+    const auto kept = selector.select(corners);
+    EXPECT_EQ(allocations() - before, 0) << cells << "x" << cells;
+    EXPECT_EQ(kept.size(), 25u);
+  }
 }
 
 class LkNoAlloc : public ::testing::TestWithParam<Backend> {};
