@@ -82,7 +82,7 @@ class CornerSelector {
   SelectParams params_{};
   std::vector<Corner> ranked_;
   std::vector<Corner> kept_;
-  std::vector<std::uint8_t> taken_;        // per ranked candidate: kept in the budget pass
+  std::vector<std::uint8_t> decided_;      // per ranked candidate: settled by the budget pass
   std::vector<int> cell_counts_;           // per budget cell: corners kept in the budget pass
   std::vector<std::int32_t> grid_head_;  // spatial hash of kept corners, cell = min_distance
   std::vector<std::int32_t> grid_next_;

@@ -37,8 +37,8 @@ void CornerSelector::configure(Shape shape, const SelectParams& params) {
   grid_head_.assign(static_cast<std::size_t>(grid_cols_) * static_cast<std::size_t>(grid_rows_),
                     -1);
   grid_next_.assign(pixels, -1);
-  taken_.clear();
-  taken_.reserve(pixels);
+  decided_.clear();
+  if (params.grid_cols * params.grid_rows > 1) decided_.reserve(pixels);
   cell_counts_.assign(static_cast<std::size_t>(params.grid_cols) * params.grid_rows, 0);
 }
 
@@ -98,25 +98,25 @@ std::span<const Corner> CornerSelector::select(std::span<const Corner> candidate
 
   const int budget_cols = params_.grid_cols, budget_rows = params_.grid_rows;
   const std::size_t cells = static_cast<std::size_t>(budget_cols) * budget_rows;
-  const bool budget = cells > 1 && params_.max_corners > 0 && limit < ranked_.size();
+  // Only with a limit (max_corners 0 keeps every candidate) that leaves someone out.
+  const bool budget = cells > 1 && limit < ranked_.size();
   if (budget) {
     const int quota = static_cast<int>((limit + cells - 1) / cells);
     std::fill(cell_counts_.begin(), cell_counts_.end(), 0);
-    taken_.assign(ranked_.size(), 0);
+    decided_.assign(ranked_.size(), 0);
     for (std::size_t i = 0; i < ranked_.size() && kept_.size() < limit; ++i) {
       const Corner& c = ranked_[i];
       const std::size_t cell =
           static_cast<std::size_t>(static_cast<long long>(c.y) * budget_rows / shape_.height) * budget_cols +
           static_cast<std::size_t>(static_cast<long long>(c.x) * budget_cols / shape_.width);
       if (cell_counts_[cell] >= quota) continue;
-      if (try_keep(c)) {
-        ++cell_counts_[cell];
-        taken_[i] = 1;
-      }
+      // Kept, or too close to a kept corner (and so for good: the kept set only grows).
+      decided_[i] = 1;
+      if (try_keep(c)) ++cell_counts_[cell];
     }
   }
   for (std::size_t i = 0; i < ranked_.size() && kept_.size() < limit; ++i) {
-    if (budget && taken_[i]) continue;
+    if (budget && decided_[i]) continue;
     try_keep(ranked_[i]);
   }
 
