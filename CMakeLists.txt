@@ -5,6 +5,8 @@ project(landsight VERSION 0.1.0 LANGUAGES CXX)
 # Options. AUTO = on when the toolchain/dependency is there; ON = fail if it is not.
 set(LANDSIGHT_WITH_SIMD AUTO CACHE STRING "Build the SIMD backends (sse41/avx2 on x86, neon on ARM): AUTO, ON, OFF")
 set(LANDSIGHT_WITH_OPENCL AUTO CACHE STRING "Build the OpenCL backend: AUTO, ON, OFF")
+set(LANDSIGHT_DEFAULT_BACKEND auto CACHE STRING
+    "Backend of every stage when neither --backend nor LANDSIGHT_BACKEND names one: auto (per stage, the fastest port on the machine), scalar, sse41, avx2, neon or opencl")
 set(LANDSIGHT_WITH_OPENCV AUTO CACHE STRING "Build the CLI, the OpenCV reference tests and peers: AUTO, ON, OFF")
 option(LANDSIGHT_BUILD_TESTS "Build the tests" ON)
 option(LANDSIGHT_BUILD_BENCH "Build the benchmarks" ON)
@@ -23,6 +25,9 @@ endif()
 include(cmake/flags.cmake)
 include(cmake/dependencies.cmake)
 include(cmake/backends.cmake)
+if(NOT LANDSIGHT_DEFAULT_BACKEND MATCHES "^(auto|scalar|sse41|avx2|neon|opencl)$")
+  message(FATAL_ERROR "LANDSIGHT_DEFAULT_BACKEND='${LANDSIGHT_DEFAULT_BACKEND}': use auto, scalar, sse41, avx2, neon or opencl")
+endif()
 
 # ---------------------------------------------------------------------------------------------
 # Generated headers: config.h (what was compiled in) and the embedded OpenCL kernels.

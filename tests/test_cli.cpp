@@ -132,7 +132,7 @@ TEST(Cli, UsageErrorsExitTwoWithOneLine) {
 
 TEST(Cli, BackendsTable) {
   TempDir dir;
-  const CliResult r = run_cli({"backends"}, dir);
+  const CliResult r = run_cli({"backends"}, dir, "env -u LANDSIGHT_BACKEND");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(r.out.rfind("backend", 0), 0u);
   EXPECT_NE(r.out.find("compiled"), std::string::npos);
@@ -140,10 +140,20 @@ TEST(Cli, BackendsTable) {
   std::istringstream in(r.out);
   std::string line;
   int rows = 0;
-  while (std::getline(in, line)) ++rows;
+  while (std::getline(in, line) && !line.empty()) ++rows;
   EXPECT_EQ(rows, 6);  // header + 5 backends
   EXPECT_NE(r.out.find("scalar   yes       yes        fast,lk,fit,texton,segment"), std::string::npos)
       << r.out;
+  // Then the default request and, per stage, what auto picks here.
+  EXPECT_NE(r.out.find("default: auto (built in)"), std::string::npos) << r.out;
+  for (const std::string stage : {"fast", "lk", "fit", "texton", "segment"}) {
+    const std::string pick(backend_name(auto_backend(stage)));
+    EXPECT_NE(r.out.find("  " + stage + std::string(9 - stage.size(), ' ') + pick), std::string::npos)
+        << stage << " -> " << pick << "\n" << r.out;
+  }
+  const CliResult env = run_cli({"backends"}, dir, "LANDSIGHT_BACKEND=scalar");
+  ASSERT_EQ(env.code, 0) << env.err;
+  EXPECT_NE(env.out.find("default: scalar (from LANDSIGHT_BACKEND)"), std::string::npos) << env.out;
 }
 
 // --- corners --------------------------------------------------------------------------------

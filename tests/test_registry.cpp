@@ -124,11 +124,58 @@ TEST(Registry, StagePortsAgreeWithTheFactories) {
 
 TEST(Registry, BackendFromEnvironment) {
   ::setenv("LANDSIGHT_BACKEND", "avx2", 1);
-  EXPECT_EQ(backend_from_environment(), Backend::avx2);
+  EXPECT_EQ(backend_from_environment(), BackendRequest{Backend::avx2});
+  EXPECT_EQ(default_backend_request(), BackendRequest{Backend::avx2});
+  ::setenv("LANDSIGHT_BACKEND", "auto", 1);
+  EXPECT_EQ(backend_from_environment(), kAutoBackend);
   ::setenv("LANDSIGHT_BACKEND", "bogus", 1);
   EXPECT_THROW(backend_from_environment(), Error);
   ::unsetenv("LANDSIGHT_BACKEND");
   EXPECT_EQ(backend_from_environment(), std::nullopt);
+  EXPECT_EQ(default_backend_request(), build_default_backend());
+}
+
+TEST(Registry, BackendRequestNames) {
+  EXPECT_TRUE(parse_backend_request("auto").is_auto());
+  EXPECT_EQ(backend_request_name(kAutoBackend), "auto");
+  for (Backend b : kAllBackends) {
+    EXPECT_EQ(parse_backend_request(backend_name(b)), BackendRequest{b});
+    EXPECT_EQ(backend_request_name(BackendRequest{b}), backend_name(b));
+  }
+  EXPECT_THROW(parse_backend_request("Auto"), Error);
+  EXPECT_THROW(parse_backend_request(""), Error);
+}
+
+// auto picks, per stage, the first backend of its preference order that has a port and is
+// usable here; never a backend that is unavailable, and a named request is passed through.
+TEST(Registry, AutoPicksTheFirstAvailablePortOfThePreferenceOrder) {
+  for (const std::string stage : {"fast", "lk", "fit", "texton", "segment"}) {
+    const std::vector<Backend> order = auto_preference(stage);
+    ASSERT_FALSE(order.empty());
+    EXPECT_EQ(order.back(), Backend::scalar) << stage;
+    Backend expected = Backend::scalar;
+    for (Backend b : order) {
+      if (stage_has_port(stage, b) && backend_status(b).available) {
+        expected = b;
+        break;
+      }
+    }
+    const Backend picked = auto_backend(stage);
+    EXPECT_EQ(picked, expected) << stage;
+    EXPECT_TRUE(backend_status(picked).available) << stage;
+    EXPECT_TRUE(stage_has_port(stage, picked)) << stage;
+    EXPECT_EQ(resolve_backend(kAutoBackend, stage), picked) << stage;
+    EXPECT_EQ(resolve_backend(BackendRequest{Backend::scalar}, stage), Backend::scalar) << stage;
+    // On x86 with AVX2 (every CI machine) auto must not leave a stage with an avx2 port on scalar.
+    if (stage_has_port(stage, Backend::avx2) && backend_status(Backend::avx2).available) {
+      EXPECT_EQ(picked, Backend::avx2) << stage;
+    }
+    // A CPU OpenCL device (PoCL) is never picked by auto.
+    if (picked == Backend::opencl) {
+      EXPECT_EQ(stage, "segment");
+    }
+  }
+  EXPECT_THROW(auto_preference("nosuch"), Error);
 }
 
 // CI lists the backends that must run on its machine; a missing one fails here (and every

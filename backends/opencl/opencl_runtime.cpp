@@ -269,4 +269,14 @@ bool device_available(std::string& detail) {
   return false;
 }
 
+bool device_is_gpu() {
+  std::string detail;
+  if (!device_available(detail)) return false;
+  try {
+    return (Runtime::get().device().getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_GPU) != 0;
+  } catch (const cl::Error&) {
+    return false;
+  }
+}
+
 }  // namespace landsight::opencl

@@ -32,9 +32,47 @@ struct BackendStatus {
 
 BackendStatus backend_status(Backend backend);
 
-// The backend named by the environment variable LANDSIGHT_BACKEND, if set (throws Error if it
-// names no backend). Callers use it as the default when no backend was given explicitly.
-std::optional<Backend> backend_from_environment();
+// What a caller asks for: one backend by name, or `auto`.
+//
+// auto: per stage, the fastest port compiled in and usable on this machine, by a fixed
+// preference order (auto_preference below, measured on the boards in results/):
+//   - x86-64: avx2, then sse41, then scalar;
+//   - ARM: neon, then scalar;
+//   - opencl only when its device is a GPU, and then only for `segment`, the one stage whose
+//     work per call (a label at every patch position of the frame) outweighs an upload and a
+//     queue round trip; the flow stages move a few dozen points per frame, which a CPU port
+//     tracks in less time than one OpenCL round trip takes. On a CPU device (PoCL) OpenCL is
+//     used only when named.
+struct BackendRequest {
+  std::optional<Backend> backend;  // nullopt: auto
+  bool is_auto() const { return !backend.has_value(); }
+  friend bool operator==(const BackendRequest&, const BackendRequest&) = default;
+};
+
+inline constexpr BackendRequest kAutoBackend{};
+
+// "auto" or a backend's name.
+std::string backend_request_name(BackendRequest request);
+// Parses "auto" or a backend name; throws Error listing the valid names.
+BackendRequest parse_backend_request(std::string_view name);
+
+// The request built in as the default (CMake -DLANDSIGHT_DEFAULT_BACKEND, "auto" unless set).
+BackendRequest build_default_backend();
+// The request named by the environment variable LANDSIGHT_BACKEND, if set (throws Error if it
+// names no backend and is not "auto").
+std::optional<BackendRequest> backend_from_environment();
+// LANDSIGHT_BACKEND when set, else the build default: what callers use when no backend was given.
+BackendRequest default_backend_request();
+
+// auto's preference order for `stage` on this machine, best first, scalar last (not filtered by
+// what is compiled in or available). Throws Error for an unknown stage.
+std::vector<Backend> auto_preference(std::string_view stage);
+// The backend auto picks for `stage`: the first of auto_preference() with a port compiled in and
+// usable here (scalar at worst).
+Backend auto_backend(std::string_view stage);
+// `request` for one stage: auto -> auto_backend(stage); a named backend -> that backend, as is
+// (make_<stage> then fails clearly when it is unavailable or has no port of the stage).
+Backend resolve_backend(BackendRequest request, std::string_view stage);
 
 // The backends with a port of `stage` ("fast", "lk", "fit", "texton", "segment") compiled into
 // this library, scalar first; whether each is usable on this machine is backend_status(). Throws

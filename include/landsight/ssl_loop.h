@@ -27,7 +27,7 @@
 // Details (implementation decisions):
 //  - Patches: the frame's K positions come from draw_patch_positions over the whole image with
 //    seed + frame.number; a grid cell's K positions from their own stream per (frame, cell).
-//    Texton matching uses the scalar backend (the reference; bit-exact with the others).
+//    Texton matching runs on params.texton_backend (bit-exact on every backend).
 //  - Threshold per frame: eq. 8 (roughness_threshold with f = flow.camera.fx, fps = 1 / dt) when
 //    height and speed are known and height > threshold.dh; else fixed_threshold; never below
 //    min_threshold. A frame with a
@@ -96,6 +96,8 @@ struct SslParams {
   RegressionParams regression;
   NaiveBayesParams naive_bayes;
   std::uint64_t seed = 1;
+  // Backend of the texton stage (every backend gives the same labels, bit-exact).
+  Backend texton_backend = Backend::scalar;
   void validate() const;  // throws Error naming the field
 };
 

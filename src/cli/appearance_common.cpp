@@ -25,10 +25,10 @@ io::RawInput resolve_raw_input(const RawInputOptions& opts) {
 }
 
 std::vector<float> texton_histogram(const ImageView& image, const TextonDictionary& dictionary,
-                                    std::span<const PatchPosition> positions) {
+                                    std::span<const PatchPosition> positions, Backend backend) {
   std::vector<float> histogram(static_cast<std::size_t>(dictionary.textons), 0.0f);
   if (positions.empty()) return histogram;
-  auto stage = make_texton(Backend::scalar);
+  auto stage = make_texton(backend);
   stage->configure({image.width, image.height}, dictionary, static_cast<int>(positions.size()));
   std::vector<std::uint16_t> labels(positions.size());
   stage->run(image, positions, labels, histogram);

@@ -24,9 +24,9 @@ void add_raw_input_options(CLI::App& cmd, RawInputOptions& opts);
 // The options as io::RawInput (appearance left unset). Throws Error for bad values.
 io::RawInput resolve_raw_input(const RawInputOptions& opts);
 
-// The normalised texton histogram of `positions` in `image` (scalar backend: the reference).
+// The normalised texton histogram of `positions` in `image`, on `backend` (bit-exact on all).
 std::vector<float> texton_histogram(const ImageView& image, const TextonDictionary& dictionary,
-                                    std::span<const PatchPosition> positions);
+                                    std::span<const PatchPosition> positions, Backend backend);
 
 // Every position at which a patch fits inside the rectangle (x0, y0, w, h), stride 1, raster
 // order. Empty when the patch does not fit.

@@ -28,19 +28,27 @@ io::Preset resolve_preset(const PresetOptions& opts) {
   return preset;
 }
 
-Backend resolve_backend(const std::string& flag) {
-  if (!flag.empty()) return parse_backend(flag);
-  if (auto env = backend_from_environment()) return *env;
-  return Backend::scalar;
+Backend command_backend(std::string_view stage, const std::string& flag) {
+  const BackendRequest request = flag.empty() ? default_backend_request() : parse_backend_request(flag);
+  return resolve_backend(request, stage);
 }
 
 Backend stage_backend(std::string_view stage, const std::string& stage_flag, const std::string& all_flag) {
-  if (!stage_flag.empty()) return parse_backend(stage_flag);
-  const Backend wanted = resolve_backend(all_flag);
+  if (!stage_flag.empty()) return resolve_backend(parse_backend_request(stage_flag), stage);
+  const BackendRequest request =
+      all_flag.empty() ? default_backend_request() : parse_backend_request(all_flag);
+  if (request.is_auto()) return auto_backend(stage);
+  const Backend wanted = *request.backend;
   if (stage_has_port(stage, wanted)) return wanted;
   require_available(wanted, stage);
   std::cerr << stage << ": no " << backend_name(wanted) << " port yet, runs scalar\n";
   return Backend::scalar;
+}
+
+std::string backend_option_help(const std::string& stages) {
+  return "Backend of " + stages + ": auto (per stage the fastest port here; `landsight backends` "
+         "shows the picks), scalar, sse41, avx2, neon, opencl (default: $LANDSIGHT_BACKEND, else " +
+         backend_request_name(build_default_backend()) + ")";
 }
 
 void add_output_option(CLI::App& cmd, std::string& path) {

@@ -43,16 +43,22 @@ void add_preset_options(CLI::App& cmd, PresetOptions& opts);
 // first, then call validate()).
 io::Preset resolve_preset(const PresetOptions& opts);
 
-// The backend: `flag` when given, else LANDSIGHT_BACKEND, else scalar.
-Backend resolve_backend(const std::string& flag);
+// The backend of a single-stage command: `flag` ("auto" or a backend name) when given, else
+// LANDSIGHT_BACKEND, else the build default (auto unless configured otherwise); auto resolves
+// to the fastest port of `stage` here.
+Backend command_backend(std::string_view stage, const std::string& flag);
 
 // The backend of one stage of a multi-stage command. `stage_flag` (e.g. --lk-backend) when
-// given: that backend, and a stage without a port for it is an error (make_<stage> says so).
-// Else --backend (`all_flag`) or LANDSIGHT_BACKEND: that backend where the stage has a port for
-// it, the scalar reference where it has none yet, said once on stderr ("fit: no avx2 port yet,
-// runs scalar"); a backend that is not compiled in or not usable here is an error either way.
-// Else scalar.
+// given: that backend (auto: the stage's fastest port), and a stage without a port for a named
+// one is an error (make_<stage> says so). Else --backend (`all_flag`), LANDSIGHT_BACKEND or the
+// build default: auto gives each stage its fastest port; a named backend is used where the stage
+// has a port for it, the scalar reference where it has none yet, said once on stderr ("fit: no
+// avx2 port yet, runs scalar"); a backend that is not compiled in or not usable here is an
+// error either way.
 Backend stage_backend(std::string_view stage, const std::string& stage_flag, const std::string& all_flag);
+
+// The help text of a --backend option for the stages named in `stages` ("the flow stages").
+std::string backend_option_help(const std::string& stages);
 
 // -o FILE: writes `content` atomically, or to stdout when `path` is empty.
 void add_output_option(CLI::App& cmd, std::string& path);

@@ -33,7 +33,7 @@ int run_corners(const CornersOptions& o) {
   if (o.max_corners_opt->count() > 0) preset.select.max_corners = o.max_corners;
   if (o.min_distance_opt->count() > 0) preset.select.min_distance = o.min_distance;
   preset.validate();
-  const Backend backend = resolve_backend(o.backend);
+  const Backend backend = command_backend("fast", o.backend);
 
   const cv::Mat grey = io::read_grey_image(o.image);
   const GreyView view = io::grey_view(grey);
@@ -72,7 +72,7 @@ void add_corners_command(CLI::App& app, Action& action) {
                                         "Minimum distance between kept corners in px, 0 = none (default: preset "
                                         "select.min_distance, 10)");
   cmd->add_option("--backend", o->backend,
-                  "fast backend: scalar, sse41, avx2, neon, opencl (default: $LANDSIGHT_BACKEND, else scalar)");
+                  backend_option_help("the fast stage"));
   add_preset_options(*cmd, o->preset);
   add_output_option(*cmd, o->output);
   cmd->callback([o, &action] { action = [o] { return run_corners(*o); }; });

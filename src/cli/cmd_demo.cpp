@@ -76,11 +76,11 @@ int run_demo(const DemoOptions& o) {
   flow.lk = preset.lk;
   flow.fit = preset.fit;
   flow.camera = flight.camera();
-  const Backend backend = resolve_backend(o.backend);
   flow.fast_backend = stage_backend("fast", "", o.backend);
   flow.lk_backend = stage_backend("lk", "", o.backend);
   flow.fit_backend = stage_backend("fit", "", o.backend);
   const Backend segment_backend = stage_backend("segment", "", o.backend);
+  params.texton_backend = stage_backend("texton", "", o.backend);
   SelfSupervisedLoop loop;
   loop.configure(scene.image, flow, params);
 
@@ -136,18 +136,22 @@ int run_demo(const DemoOptions& o) {
   last_frame = previous;
 
   const StageTimes t = loop.times();
-  std::cout << "\nPer-stage processing time on this machine (ms per frame, " << backend_name(backend) << " backend; paper: "
-               "AR.Drone 2, ARM Cortex-A8):\n\n"
-            << "| stage | landsight | paper |\n|---|---|---|\n"
-            << "| corner detection | " << ms(t.corner_detection, t.flow_frames) << " | 14.04 |\n"
-            << "| corner tracking | " << ms(t.tracking, t.flow_frames) << " | 4.01 |\n"
-            << "| flow fitting | " << ms(t.flow_fitting, t.flow_frames, 3) << " | 2.01 |\n"
-            << "| optical flow total | "
+  std::cout << "\nPer-stage processing time on this machine (ms per frame; paper: AR.Drone 2, ARM "
+               "Cortex-A8):\n\n"
+            << "| stage | backend | landsight | paper |\n|---|---|---|---|\n"
+            << "| corner detection | " << backend_name(flow.fast_backend) << " | "
+            << ms(t.corner_detection, t.flow_frames) << " | 14.04 |\n"
+            << "| corner tracking | " << backend_name(flow.lk_backend) << " | "
+            << ms(t.tracking, t.flow_frames) << " | 4.01 |\n"
+            << "| flow fitting | " << backend_name(flow.fit_backend) << " | "
+            << ms(t.flow_fitting, t.flow_frames, 3) << " | 2.01 |\n"
+            << "| optical flow total | | "
             << ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames) << " | 20.06 |\n"
             << "| texton distribution (" << params.texton_patches << " patches) | "
+            << backend_name(params.texton_backend) << " | "
             << ms(t.texton_distribution, t.appearance_frames, 3) << " | 15.13 |\n"
-            << "| regression | " << ms(t.regression, t.appearance_frames, 4) << " | 0.01 |\n"
-            << "| appearance total | " << ms(t.texton_distribution + t.regression, t.appearance_frames, 3)
+            << "| regression | host | " << ms(t.regression, t.appearance_frames, 4) << " | 0.01 |\n"
+            << "| appearance total | | " << ms(t.texton_distribution + t.regression, t.appearance_frames, 3)
             << " | 15.14 |\n\n"
             << "Rendering: " << ms(render_s, flight.frame_count(), 1) << " ms per frame (not part of "
             << "the pipeline).\n\n";
@@ -229,8 +233,7 @@ void add_demo_command(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", o->outdir, "Output folder (created if missing)")->capture_default_str();
   cmd->add_option("--scene", o->scene, "Scene file or built-in name")->capture_default_str();
   cmd->add_option("--backend", o->backend,
-                  "Backend of every stage: scalar, sse41, avx2, neon, opencl; a stage without that "
-                  "port yet runs scalar, and says so (default: $LANDSIGHT_BACKEND, else scalar)");
+                  backend_option_help("every stage (a stage without a port to a named backend runs scalar, and says so)"));
   cmd->add_option("--textures", o->textures, "Folder with fetched textures, or 'procedural'")
       ->type_name("DIR|procedural");
   add_preset_options(*cmd, o->preset);

@@ -130,8 +130,7 @@ void add_flow_command(CLI::App& app, Action& action) {
       ->type_name("CSV");
   o->fps_opt = cmd->add_option("--fps", o->fps, "Frame rate in frames/s (default: preset camera.fps, 60)");
   cmd->add_option("--backend", o->backend,
-                  "Backend of all three stages: scalar, sse41, avx2, neon, opencl; a stage without "
-                  "that port yet runs scalar, and says so (default: $LANDSIGHT_BACKEND, else scalar)");
+                  backend_option_help("all three stages (a stage without a port to a named backend runs scalar, and says so)"));
   cmd->add_option("--fast-backend", o->fast_backend, "Backend of the fast stage (overrides --backend)");
   cmd->add_option("--lk-backend", o->lk_backend, "Backend of the lk stage (overrides --backend)");
   cmd->add_option("--fit-backend", o->fit_backend, "Backend of the fit stage (overrides --backend)");

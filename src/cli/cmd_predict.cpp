@@ -23,7 +23,7 @@ namespace landsight::cli {
 namespace {
 
 struct PredictOptions {
-  std::string image, model, patches, grid;
+  std::string image, model, patches, grid, backend;
   bool json = false;
   std::uint64_t seed = 1;
   double threshold = 0, height = 0;
@@ -39,9 +39,10 @@ struct Judgement {
   std::size_t patches = 0;
 };
 
-Judgement judge(const Model& model, const ImageView& image, std::span<const PatchPosition> positions) {
+Judgement judge(const Model& model, const ImageView& image, std::span<const PatchPosition> positions,
+                Backend backend) {
   Judgement j;
-  j.histogram = texton_histogram(image, model.dictionary, positions);
+  j.histogram = texton_histogram(image, model.dictionary, positions, backend);
   j.eps_hat = model.regression.predict(j.histogram);
   if (model.naive_bayes) j.entropy = entropy(model.naive_bayes->posterior(j.histogram));
   j.patches = positions.size();
@@ -85,6 +86,7 @@ std::vector<PatchPosition> draw_or_all(int x0, int y0, int w, int h, int p, std:
 int run_predict(const PredictOptions& o) {
   io::Preset preset = resolve_preset(o.preset);
   preset.validate();
+  const Backend backend = command_backend("texton", o.backend);
   io::RawInput raw = resolve_raw_input(o.raw);
   const Model model = load_model(o.model);
   const io::Still still = io::read_still(o.image, model.params.format, raw);
@@ -105,7 +107,7 @@ int run_predict(const PredictOptions& o) {
     throw Error("--height " + number_text(o.height) + " is invalid: must be > 0 m");
   }
 
-  const Judgement whole = judge(model, image, draw_or_all(0, 0, shape.width, shape.height, p, k, o.seed));
+  const Judgement whole = judge(model, image, draw_or_all(0, 0, shape.width, shape.height, p, k, o.seed), backend);
   auto obstacle_of = [&](double eps) -> std::optional<bool> {
     if (!threshold) return std::nullopt;
     return eps > *threshold;
@@ -131,7 +133,7 @@ int run_predict(const PredictOptions& o) {
       }
       // Cell i draws from seed + 1 + i: independent of the whole image's draw (seed).
       cells.push_back({static_cast<int>(i) / cols, static_cast<int>(i) % cols,
-                       judge(model, image, draw_or_all(r.x, r.y, r.width, r.height, p, k, o.seed + 1 + i))});
+                       judge(model, image, draw_or_all(r.x, r.y, r.width, r.height, p, k, o.seed + 1 + i), backend)});
       values.push_back(cells.back().j.eps_hat);
     }
     GridLandingParams lp;
@@ -234,6 +236,7 @@ void add_predict_command(CLI::App& app, Action& action) {
                   "stride 1: deterministic); default the model's K");
   cmd->add_option("--grid", o->grid, "Also judge an ROWSxCOLS grid of cells and choose the landing cell, e.g. 3x3");
   cmd->add_option("--seed", o->seed, "Seed of the random patch positions")->capture_default_str();
+  cmd->add_option("--backend", o->backend, backend_option_help("the texton stage (every backend gives the same histogram)"));
   o->threshold_opt = cmd->add_option("--threshold", o->threshold,
                                      "Obstacle threshold on eps_hat (the model's units, px per frame "
                                      "for landsight models); default the model's");

@@ -1,5 +1,5 @@
 // `landsight segment IMAGE --model MODEL`: the sliding-window roughness map of one image
-// (stage `segment`, any backend; scalar by default), as a PNG (optionally blended over the input) and CSV.
+// (stage `segment`, any backend; auto by default), as a PNG (optionally blended over the input) and CSV.
 #include <algorithm>
 #include <cmath>
 #include <iostream>
@@ -55,7 +55,7 @@ int run_segment(const SegmentOptions& o) {
   }
   require_min_size(shape, params.window, "image '" + o.image + "'", "segment window");
 
-  auto stage = make_segment(resolve_backend(o.backend));
+  auto stage = make_segment(command_backend("segment", o.backend));
   stage->configure(shape, model.dictionary, model.regression, params);
   const SegmentGrid grid = stage->grid();
   std::vector<float> map(static_cast<std::size_t>(grid.rows) * static_cast<std::size_t>(grid.cols));
@@ -111,8 +111,7 @@ void add_segment_command(CLI::App& app, Action& action) {
   cmd->add_option("--model", o->model, "Model file (.lsm)")->required();
   cmd->add_option("--mode", o->mode, "sampled | exact (default: preset segment.mode)");
   cmd->add_option("--backend", o->backend,
-                  "Backend of the segment stage: scalar, sse41, avx2, neon (the CPU backends give "
-                  "identical maps; default: $LANDSIGHT_BACKEND, else scalar)");
+                  backend_option_help("the segment stage (every backend gives the same label grid)"));
   o->window_opt = cmd->add_option("--window", o->window, "Window side in px (default: preset segment.window)");
   o->stride_opt = cmd->add_option("--stride", o->stride, "Window step in px (default: preset segment.stride)");
   o->patches_opt = cmd->add_option("--patches", o->patches, "Patches per window, sampled mode (default: preset segment.patches)");

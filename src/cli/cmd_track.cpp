@@ -107,7 +107,8 @@ int run_track(const TrackOptions& o) {
   if (o.window_opt->count() > 0) preset.lk.window = o.window;
   if (o.levels_opt->count() > 0) preset.lk.levels = o.levels;
   preset.validate();
-  const Backend backend = resolve_backend(o.backend);
+  const Backend fast_backend = stage_backend("fast", "", o.backend);
+  const Backend lk_backend = stage_backend("lk", "", o.backend);
 
   const cv::Mat grey0 = io::read_grey_image(o.image0);
   const cv::Mat grey1 = io::read_grey_image(o.image1);
@@ -124,7 +125,7 @@ int run_track(const TrackOptions& o) {
   if (!o.points.empty()) {
     points = read_points(o.points);
   } else {
-    for (const auto& c : detect_corners(view0, preset, backend))
+    for (const auto& c : detect_corners(view0, preset, fast_backend))
       points.push_back({static_cast<float>(c.x), static_cast<float>(c.y)});
   }
   std::vector<Point2f> tracked(points.size());
@@ -132,7 +133,7 @@ int run_track(const TrackOptions& o) {
   if (!points.empty()) {
     LkParams lk = preset.lk;
     lk.max_points = std::max(lk.max_points, static_cast<int>(points.size()));
-    auto stage = make_lk(backend);
+    auto stage = make_lk(lk_backend);
     stage->configure(view0.shape(), lk);
     stage->run(view0, view1, points, tracked, status);
   }
@@ -165,8 +166,7 @@ void add_track_command(CLI::App& app, Action& action) {
   o->levels_opt = cmd->add_option("--levels", o->levels,
                                   "Pyramid levels above the base, 0..8 (default: preset lk.levels, 3)");
   cmd->add_option("--backend", o->backend,
-                  "Backend of the fast and lk stages: scalar, sse41, avx2, neon, opencl (default: "
-                  "$LANDSIGHT_BACKEND, else scalar)");
+                  backend_option_help("the fast and lk stages"));
   add_preset_options(*cmd, o->preset);
   add_output_option(*cmd, o->output);
   cmd->callback([o, &action] { action = [o] { return run_track(*o); }; });

@@ -36,7 +36,7 @@ cv::Mat overlay_image(const cv::Mat& background, const ImageView& appearance, lo
       std::vector<PatchPosition> pos(static_cast<std::size_t>(params.texton_patches));
       draw_patch_positions(c.x, c.y, c.width, c.height, model->dictionary.patch_size,
                            grid_cell_seed(params.seed, number, static_cast<int>(i)), pos);
-      const double v = model->regression.predict(texton_histogram(appearance, model->dictionary, pos));
+      const double v = model->regression.predict(texton_histogram(appearance, model->dictionary, pos, params.texton_backend));
       cv::putText(img, fixed(v, 3), cv::Point(c.x + 4, c.y + c.height / 2), cv::FONT_HERSHEY_SIMPLEX, font,
                   v > d.threshold ? cv::Scalar(0, 0, 255) : cv::Scalar(0, 255, 255), 1, cv::LINE_AA);
     }

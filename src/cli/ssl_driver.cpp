@@ -22,9 +22,7 @@ void add_loop_options(CLI::App& cmd, LoopOptions& o) {
       ->type_name("CSV");
   o.fps_opt = cmd.add_option("--fps", o.fps, "Frame rate in frames/s (default: preset camera.fps, 60)");
   cmd.add_option("--backend", o.backend,
-                 "Backend of the flow stages (fast, lk, fit): scalar, sse41, avx2, neon, opencl; a "
-                 "stage without that port yet runs scalar, and says so (default: "
-                 "$LANDSIGHT_BACKEND, else scalar)");
+                 backend_option_help("the stages (fast, lk, fit, texton; a stage without a port to a named backend runs scalar, and says so)"));
   cmd.add_flag("--dt-from-fps", o.dt_from_fps, "Use 1/fps as the frame interval even when the log has times");
   cmd.add_flag("--progress", o.progress, "Show the progress line on stderr even when it is not a terminal");
   add_raw_input_options(cmd, o.raw);
@@ -41,6 +39,7 @@ LoopSummary drive_loop(const LoopOptions& o, SelfSupervisedLoop& loop, std::opti
   SslParams params = preset.ssl_params();
   if (initial) params.dictionary.format = initial->params.format;
   if (adjust) adjust(params);
+  params.texton_backend = stage_backend("texton", "", o.backend);
   params.validate();
 
   std::optional<io::FlightLog> log;

@@ -46,6 +46,8 @@ namespace opencl {
 std::unique_ptr<FastStage> make_fast_stage();
 // Whether an OpenCL device can be used here; `detail` names the device or says why not.
 bool device_available(std::string& detail);
+// Whether that device is a GPU (CL_DEVICE_TYPE_GPU); false when there is no device.
+bool device_is_gpu();
 }  // namespace opencl
 #endif
 }  // namespace landsight

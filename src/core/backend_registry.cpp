@@ -4,6 +4,7 @@
 #include <string>
 
 #include "core/backend_factories.h"
+#include "landsight/config.h"
 #include "core/cpu_features.h"
 #include "landsight/backend.h"
 #include "landsight/error.h"
@@ -74,14 +75,37 @@ BackendStatus backend_status(Backend backend) {
   return s;
 }
 
-std::optional<Backend> backend_from_environment() {
+std::string backend_request_name(BackendRequest request) {
+  return request.is_auto() ? std::string("auto") : std::string(backend_name(*request.backend));
+}
+
+BackendRequest parse_backend_request(std::string_view name) {
+  if (name == "auto") return kAutoBackend;
+  for (Backend b : kAllBackends) {
+    if (backend_name(b) == name) return BackendRequest{b};
+  }
+  throw Error("unknown backend '" + std::string(name) +
+              "' (valid: auto, scalar, sse41, avx2, neon, opencl)");
+}
+
+BackendRequest build_default_backend() {
+  // CMake validates the name at configure time; parsing it again keeps one definition of names.
+  return parse_backend_request(LANDSIGHT_DEFAULT_BACKEND);
+}
+
+std::optional<BackendRequest> backend_from_environment() {
   const char* value = std::getenv("LANDSIGHT_BACKEND");
   if (value == nullptr || *value == '\0') return std::nullopt;
   try {
-    return parse_backend(value);
+    return parse_backend_request(value);
   } catch (const Error& e) {
     throw Error(std::string("LANDSIGHT_BACKEND: ") + e.what());
   }
+}
+
+BackendRequest default_backend_request() {
+  if (auto env = backend_from_environment()) return *env;
+  return build_default_backend();
 }
 
 void require_available(Backend backend, std::string_view stage) {
@@ -125,6 +149,30 @@ std::vector<Backend> stage_ports(std::string_view stage) {
     throw Error("unknown stage '" + std::string(stage) + "' (fast, lk, fit, texton, segment)");
   }
   return out;
+}
+
+std::vector<Backend> auto_preference(std::string_view stage) {
+  (void)stage_ports(stage);  // rejects an unknown stage name
+  std::vector<Backend> order;
+#if LANDSIGHT_HAVE_OPENCL
+  // Only a GPU, and only for the stage with a frame's worth of work per call (backend.h).
+  if (stage == "segment" && opencl::device_is_gpu()) order.push_back(Backend::opencl);
+#endif
+  // Measured order of the CPU ports (results/<board>/table.md): AVX2's wider lanes beat
+  // SSE4.1 in every stage that has both; either beats the scalar reference.
+  order.insert(order.end(), {Backend::avx2, Backend::sse41, Backend::neon, Backend::scalar});
+  return order;
+}
+
+Backend auto_backend(std::string_view stage) {
+  for (Backend b : auto_preference(stage)) {
+    if (stage_has_port(stage, b) && backend_status(b).available) return b;
+  }
+  return Backend::scalar;
+}
+
+Backend resolve_backend(BackendRequest request, std::string_view stage) {
+  return request.is_auto() ? auto_backend(stage) : *request.backend;
 }
 
 bool stage_has_port(std::string_view stage, Backend backend) {

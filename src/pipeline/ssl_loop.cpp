@@ -161,7 +161,7 @@ void SelfSupervisedLoop::configure(Shape shape, const FlowConfig& flow, const Ss
 
 void SelfSupervisedLoop::freeze_dictionary(const TextonDictionary& dictionary) {
   dictionary_ = dictionary;
-  texton_ = make_texton(Backend::scalar);
+  texton_ = make_texton(params_.texton_backend);
   texton_->configure(shape_, *dictionary_, params_.texton_patches);
   histogram_.assign(static_cast<std::size_t>(dictionary_->textons), 0.0f);
   learner_.reset();
