@@ -44,6 +44,46 @@ def fmt(ms):
     return f"{ms:.2f}" if ms >= 10 else f"{ms:.3g}"
 
 
+STAGE_CASES = [  # (row label, benchmark name with {b} for the backend)
+    ("fast, 320x240", "fast/{b}/320x240"),
+    ("fast, 640x480", "fast/{b}/640x480"),
+    ("lk (25 corners), 320x240", "lk/{b}/320x240"),
+    ("lk (25 corners), 640x480", "lk/{b}/640x480"),
+    ("fit (quadratic, 30 hypotheses)", "fit/{b}/320x240/quadratic"),
+    ("texton (25 patches)", "texton/{b}/320x240/25patches"),
+    ("texton (1000 patches)", "texton/{b}/320x240/1000patches"),
+    ("segment exact, 320x240", "segment/{b}/320x240/exact"),
+    ("segment sampled, 320x240", "segment/{b}/320x240/sampled"),
+]
+ALL_BACKENDS = ["scalar", "sse41", "avx2", "neon", "opencl"]
+
+
+def matrix(t):
+    """Every stage on every backend that ran, with the speed-up over scalar."""
+    backends = [b for b in ALL_BACKENDS if any(c.format(b=b) in t for _, c in STAGE_CASES)]
+    rows = [(label, case) for label, case in STAGE_CASES if any(case.format(b=b) in t for b in backends)]
+    if not rows:
+        return []
+    out = ["## Every stage on every backend (ms; in brackets: scalar / this backend)\n",
+           "| stage | " + " | ".join(backends) + " |", "|---|" + "---|" * len(backends)]
+    for label, case in rows:
+        ref = t.get(case.format(b="scalar"))
+        cells = []
+        for b in backends:
+            name = case.format(b=b)
+            if name not in t:
+                cells.append("-")
+            elif t[name] is None:
+                cells.append("error")
+            elif b != "scalar" and ref:
+                cells.append(f"{fmt(t[name])} ({ref / t[name]:.1f}x)")
+            else:
+                cells.append(fmt(t[name]))
+        out.append(f"| {label} | " + " | ".join(cells) + " |")
+    out.append("")
+    return out
+
+
 def main():
     ctx, t = load(sys.argv[1])
     backends = sorted({n.split("/")[1] for n in t if n.startswith("fast/")})
@@ -56,19 +96,25 @@ def main():
     for key in sorted(k for k in ctx if k.startswith("backend.")):
         out.append(f"- {key[8:]}: {ctx[key]}")
     out.append("")
+    out += matrix(t)
     for size in ("320x240", "640x480"):
         out.append(f"## Optical-flow stages, {size} (paper settings: FAST t=20 + NMS, 25 corners, LK 21x21, 3 levels)\n")
         out.append("| stage | paper (ARM, 320x240) | " + " | ".join(f"fast/{b}" for b in backends) + " |")
         out.append("|---|---|" + "---|" * len(backends))
-        fit = t.get(f"fit/scalar/{size}/quadratic")
+        # The fit benchmark runs on one flow field (its size does not matter); each column uses
+        # its backend's own fit where it has one.
+        fit_of = {b: (b, t[f"fit/{b}/320x240/quadratic"]) if f"fit/{b}/320x240/quadratic" in t
+                  else ("scalar", t.get("fit/scalar/320x240/quadratic")) for b in backends}
+        fit = t.get("fit/scalar/320x240/quadratic")
         fast = {b: t.get(f"fast/{b}/{size}") for b in backends}
         # Each column runs its backend's own lk where it has one, else the scalar reference.
         lk_of = {b: (b, t[f"lk/{b}/{size}"]) if f"lk/{b}/{size}" in t else ("scalar", t.get(f"lk/scalar/{size}"))
                  for b in backends}
         out.append("| corner detection | 14.04 | " + " | ".join(fmt(fast[b]) for b in backends) + " |")
         out.append("| tracking | 4.01 | " + " | ".join(f"{fmt(lk_of[b][1])} ({lk_of[b][0]})" for b in backends) + " |")
-        out.append("| flow fitting (fit/scalar, quadratic) | 2.01 | " + " | ".join(fmt(fit) for _ in backends) + " |")
-        totals = [None if None in (fast[b], lk_of[b][1], fit) else fast[b] + lk_of[b][1] + fit for b in backends]
+        out.append("| flow fitting (quadratic) | 2.01 | " + " | ".join(f"{fmt(fit_of[b][1])} ({fit_of[b][0]})" for b in backends) + " |")
+        totals = [None if None in (fast[b], lk_of[b][1], fit_of[b][1]) else fast[b] + lk_of[b][1] + fit_of[b][1]
+                  for b in backends]
         out.append("| **total** | **20.06** | " + " | ".join(f"**{fmt(x)}**" for x in totals) + " |")
         out.append("")
         out.append("| peer | landsight | OpenCV | OpenCV / landsight |")
@@ -89,14 +135,15 @@ def main():
             out.append(f"| fit share of FAST (best) + LK (best) | {fmt(fit)} | | {share:.2f} % |")
         out.append("")
     out.append("## Appearance stages, 320x240 (25 patches of 6x6x3, 30 textons)\n")
-    out.append("| stage | paper (ARM, 320x240) | landsight (scalar) |")
-    out.append("|---|---|---|")
-    tex = t.get("texton/scalar/320x240/25patches")
+    tex_backends = [b for b in ALL_BACKENDS if f"texton/{b}/320x240/25patches" in t]
+    out.append("| stage | paper (ARM, 320x240) | " + " | ".join(f"texton/{b}" for b in tex_backends) + " |")
+    out.append("|---|---|" + "---|" * len(tex_backends))
+    tex = {b: t.get(f"texton/{b}/320x240/25patches") for b in tex_backends}
     reg = t.get("regression/predict")
-    out.append(f"| texton distribution | 15.13 | {fmt(tex)} |")
-    out.append(f"| regression | 0.01 | {fmt(reg)} |")
-    total = None if None in (tex, reg) else tex + reg
-    out.append(f"| **total** | **15.14** | **{fmt(total)}** |")
+    out.append("| texton distribution | 15.13 | " + " | ".join(fmt(tex[b]) for b in tex_backends) + " |")
+    out.append("| regression | 0.01 | " + " | ".join(fmt(reg) for _ in tex_backends) + " |")
+    totals = [None if None in (tex[b], reg) else tex[b] + reg for b in tex_backends]
+    out.append("| **total** | **15.14** | " + " | ".join(f"**{fmt(x)}**" for x in totals) + " |")
     out.append("")
     seg_backends = sorted({n.split("/")[1] for n in t if n.startswith("segment/")})
     out.append("## Segmentation, 320x240 (window 50, stride 4; sampled: 50 patches per window)\n")
