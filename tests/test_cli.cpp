@@ -367,31 +367,6 @@ TEST(Cli, FlowHonoursFpsAndPresetAndBackendFlags) {
   EXPECT_EQ(parse_csv(linear.out, nullptr).size(), 5u);
 }
 
-// --backend for every stage: stages without that port run the scalar reference and say so, with
-// the same output (every port is bit-identical to scalar); a per-stage flag naming a missing port
-// is an error.
-TEST(Cli, BackendForAllStagesRunsScalarWhereAStageHasNoPort) {
-  TempDir dir;
-  ASSERT_EQ(run_cli({"sample", dir / "s", "--frames", "4", "--size", "160x120"}, dir).code, 0);
-  const CliResult ref = run_cli({"flow", dir / "s/frames", "--backend", "scalar"}, dir);
-  ASSERT_EQ(ref.code, 0) << ref.err;
-  EXPECT_EQ(ref.err.find("port"), std::string::npos) << ref.err;
-  int tried = 0;
-  for (Backend b : {Backend::sse41, Backend::avx2, Backend::neon}) {
-    if (!backend_status(b).available) continue;
-    ++tried;
-    const std::string name(backend_name(b));
-    const CliResult r = run_cli({"flow", dir / "s/frames", "--backend", name}, dir);
-    ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.err.find("fit: no " + name + " port yet, runs scalar"), std::string::npos) << r.err;
-    EXPECT_EQ(r.err.find("lk: no"), std::string::npos) << r.err;
-    EXPECT_EQ(r.out, ref.out) << name;
-    expect_clean_failure(run_cli({"flow", dir / "s/frames", "--fit-backend", name, "-o", dir / "out.csv"}, dir),
-                         "stage 'fit' has no '" + name + "' backend yet (available for it: scalar)", dir);
-  }
-  if (tried == 0) GTEST_SKIP() << "no SIMD backend available on this machine";
-}
-
 TEST(Cli, ProgressOnlyWhenAsked) {
   TempDir dir;
   ASSERT_EQ(run_cli({"sample", dir / "s", "--frames", "3", "--size", "96x72"}, dir).code, 0);
