@@ -270,13 +270,21 @@ bool device_available(std::string& detail) {
 }
 
 bool device_is_gpu() {
-  std::string detail;
-  if (!device_available(detail)) return false;
-  try {
-    return (Runtime::get().device().getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_GPU) != 0;
-  } catch (const cl::Error&) {
-    return false;
-  }
+  // auto asks this before every segment stage. Merely loading an OpenCL driver costs start-up
+  // time (PoCL: 0.2 s, measured, a hundred times a 320x240 exact segmentation on AVX2), so the
+  // driver is consulted only when LANDSIGHT_OPENCL_DEVICE names a device; then the answer comes
+  // from the device list alone, once, without creating the context and queue.
+  static const bool gpu = [] {
+    const char* named = std::getenv("LANDSIGHT_OPENCL_DEVICE");
+    if (named == nullptr || *named == '\0') return false;
+    try {
+      const Candidate c = select_device();
+      return (c.device.getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_GPU) != 0;
+    } catch (const std::exception&) {
+      return false;  // no usable device: auto does not pick OpenCL
+    }
+  }();
+  return gpu;
 }
 
 }  // namespace landsight::opencl

@@ -38,11 +38,13 @@ BackendStatus backend_status(Backend backend);
 // preference order (auto_preference below, measured on the boards in results/):
 //   - x86-64: avx2, then sse41, then scalar;
 //   - ARM: neon, then scalar;
-//   - opencl only when its device is a GPU, and then only for `segment`, the one stage whose
-//     work per call (a label at every patch position of the frame) outweighs an upload and a
-//     queue round trip; the flow stages move a few dozen points per frame, which a CPU port
-//     tracks in less time than one OpenCL round trip takes. On a CPU device (PoCL) OpenCL is
-//     used only when named.
+//   - opencl only when LANDSIGHT_OPENCL_DEVICE names a device and that device is a GPU, and
+//     then only for `segment`, the one stage whose work per call (a label at every patch
+//     position of the frame) outweighs an upload and a queue round trip; the flow stages move
+//     a few dozen points per frame, which a CPU port tracks in less time than one OpenCL round
+//     trip takes. Without LANDSIGHT_OPENCL_DEVICE auto does not load the OpenCL driver at all
+//     (loading PoCL alone costs 0.2 s of start-up). On a CPU device (PoCL) OpenCL runs only
+//     when named.
 struct BackendRequest {
   std::optional<Backend> backend;  // nullopt: auto
   bool is_auto() const { return !backend.has_value(); }
