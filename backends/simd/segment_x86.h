@@ -1,0 +1,179 @@
+// The x86 segment kernel: the exact-mode label grid's fast path (simd/segment_driver.h), written
+// once over the vector width (x86_vec_flow.h; the file of each target defines
+// LANDSIGHT_X86_TARGET and instantiates it, see there for why). The shared driver does
+// everything else (sampled mode, integral image, box sums, the wide path).
+//
+// Lanes: the (up to 32) textons are the int32 lanes of 32 / kI32 vectors (eight at SSE4.1, four
+// at AVX2). Per position, the bounds g_k = ||T_k||^2 - 2 P.T_k are `pairs` pmaddwd of a broadcast
+// pair of int16 block sums with the texton table's matching pairs. The first texton is the lane
+// with the smallest key (g & ~31) | lane (the smallest g to within 31: any texton would be
+// correct, this one is the nearest ~95% of the time). Its e = ||t||^2 - 2 p.t is pmaddwd over the
+// patch's contiguous int16 values in the ring (the padding multiplies texton zeros). Lanes with
+// g > n e + c0 are pruned by one compare per vector; the others (the packed sign mask, ~0.5 per
+// position) are kept per position and resolved after the row (positions with any found kI32 at
+// a time) with the same exact e, ties to the lowest index. Tails: none; rows of any width,
+// textons <= 32 (more: the driver runs the scalar kernel). Every load stays inside the driver's
+// buffers (the ring carries kValuePad spare values; the survivor list 8 spare entries).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "simd/segment_driver.h"
+#include "simd/segment_rows.h"
+#include "simd/x86_vec_flow.h"
+
+namespace landsight::LANDSIGHT_X86_TARGET {
+namespace {
+namespace segment_x86 {
+
+using segment_driver::FastTables;
+using segment_driver::RowInputs;
+using segment_driver::RowScratch;
+
+// sum_i a[i] * b[i] over kVectors x 16 int16 (kVectors = 0: `vectors`, a run-time count), with
+// two accumulators (integer sums: any order gives the same total).
+template <class W, int kVectors>
+[[gnu::always_inline]] inline std::int32_t dot(const std::int16_t* a, const std::int16_t* b,
+                                               int vectors) {
+  using V = typename W::V;
+  const int n = (kVectors > 0 ? kVectors : vectors) * (16 / W::kI16);
+  V s0 = W::madd16(W::load(a), W::load(b));
+  V s1 = W::zero();
+  int i = 1;
+  for (; i + 2 <= n; i += 2) {
+    s1 = W::add32(s1, W::madd16(W::load(a + W::kI16 * i), W::load(b + W::kI16 * i)));
+    s0 = W::add32(s0, W::madd16(W::load(a + W::kI16 * (i + 1)), W::load(b + W::kI16 * (i + 1))));
+  }
+  if (i < n) s1 = W::add32(s1, W::madd16(W::load(a + W::kI16 * i), W::load(b + W::kI16 * i)));
+  return W::hsum32(W::add32(s0, s1));
+}
+
+// The texton of bit b of a pruning mask, and the bit of texton k (the packs' order, see
+// pack_masks32).
+template <class W>
+inline int lane_of_bit(int b) {
+  if constexpr (W::kPackPermutes) {
+    return W::kPackedLane[b];
+  } else {
+    return b;
+  }
+}
+template <class W>
+inline int bit_of_lane(int k) {
+  if constexpr (W::kPackPermutes) {
+    return W::kPackedByte[k];
+  } else {
+    return k;
+  }
+}
+
+// One output row. kPairs fixes the channel count (2: 1, 4: 2, 6: 3) and so the byte steps of
+// the pair sources (segment_rows.h: channel pairs step 2 * channels, odd-channel pairs 4).
+template <class W, int kPairs, int kVectors>
+void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, std::uint16_t* out) {
+  using V = typename W::V;
+  constexpr int kLanes = W::kI32;
+  constexpr int kGroups = 32 / kLanes;  // vectors of textons
+  constexpr int kChannels = kPairs == 6 ? 3 : (kPairs == 4 ? 2 : 1);
+  constexpr int kChannelPairs = 4 * (kChannels / 2);
+  const std::int32_t* tp = t.pair_weights;  // [pair][32 lanes]
+  const std::int32_t* tn = t.block_norms;
+  const V low = W::set1_32(~31);
+  V id[kGroups];
+  for (int v = 0; v < kGroups; ++v) id[v] = W::add32(W::iota32(), W::set1_32(kLanes * v));
+  const std::uint8_t* base[kPairs];
+  for (int i = 0; i < kPairs; ++i) base[i] = in.pair_base[i];
+  const int pv = t.padded_values, vectors = pv / 16;
+  const std::ptrdiff_t patch_step = static_cast<std::ptrdiff_t>(kChannels) * t.patch;
+  const std::int16_t* ring = in.ring;
+  const std::int16_t* textons = in.textons;
+  const std::int32_t* tnorm = t.texton_norms;
+  const std::int32_t* c0 = in.c0;
+  std::int32_t* best_e = s.best;
+  // Per position the lanes still to check (bit b: texton lane_of_bit(b)); kLanes zeros past the
+  // row's end for the scan below.
+  std::uint32_t* live_mask = s.list;
+  for (int i = 0; i < kLanes; ++i) live_mask[in.cols + i] = 0;
+
+  for (int x = 0; x < in.cols; ++x) {
+    V b[kPairs];
+    for (int i = 0; i < kPairs; ++i) {
+      const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(x) * (i < kChannelPairs ? 2 * kChannels : 4);
+      b[i] = W::set1_32(segment_rows::load32(base[i] + offset));
+    }
+    V g[kGroups];
+    for (int v = 0; v < kGroups; ++v) {
+      V acc0 = W::load(tn + kLanes * v);
+      V acc1 = W::madd16(b[0], W::load(tp + kLanes * v));
+      for (int i = 1; i + 1 < kPairs; i += 2) {
+        acc0 = W::add32(acc0, W::madd16(b[i], W::load(tp + 32 * i + kLanes * v)));
+        acc1 = W::add32(acc1, W::madd16(b[i + 1], W::load(tp + 32 * (i + 1) + kLanes * v)));
+      }
+      if (kPairs % 2 == 0) acc0 = W::add32(acc0, W::madd16(b[kPairs - 1], W::load(tp + 32 * (kPairs - 1) + kLanes * v)));
+      g[v] = W::add32(acc0, acc1);
+    }
+    V key[kGroups];
+    for (int v = 0; v < kGroups; ++v) key[v] = W::or_(W::and_(g[v], low), id[v]);
+    for (int step = 1; step < kGroups; step *= 2) {
+      for (int v = 0; v + step < kGroups; v += 2 * step) key[v] = W::min32(key[v], key[v + step]);
+    }
+    const int first = W::hmin32(key[0]) & 31;
+
+    const std::int16_t* patch = ring + x * patch_step;
+    const std::int32_t e =
+        dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(first) * pv, vectors) + tnorm[first];
+    const V h = W::set1_32(e + c0[x]);
+    std::uint32_t pruned = 0;
+    for (int q = 0; q < kGroups / 4; ++q) {
+      const V packed = W::pack_masks32(W::cmpgt32(g[4 * q], h), W::cmpgt32(g[4 * q + 1], h),
+                                       W::cmpgt32(g[4 * q + 2], h), W::cmpgt32(g[4 * q + 3], h));
+      pruned |= static_cast<std::uint32_t>(W::movemask8(packed)) << (W::kBytes * q);
+    }
+    best_e[x] = e;
+    out[x] = static_cast<std::uint16_t>(first);
+    live_mask[x] = ~pruned & ~(1u << bit_of_lane<W>(first));
+  }
+
+  // The survivors, found kLanes positions at a time (most positions have none).
+  for (int x0 = 0; x0 < in.cols; x0 += kLanes) {
+    const V m = W::load(live_mask + x0);
+    std::uint32_t any = ~W::movemask32(W::cmpeq32(m, W::zero())) & ((1u << kLanes) - 1);
+    while (any != 0) {
+      const int x = x0 + __builtin_ctz(any);
+      any &= any - 1;
+      const std::int16_t* patch = ring + x * patch_step;
+      std::uint32_t live = live_mask[x];
+      std::int32_t be = best_e[x];
+      int best = out[x];
+      do {
+        const int k = lane_of_bit<W>(__builtin_ctz(live));
+        live &= live - 1;
+        const std::int32_t e = dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors) + tnorm[k];
+        if (e < be || (e == be && k < best)) {
+          be = e;
+          best = k;
+        }
+      } while (live != 0);
+      out[x] = static_cast<std::uint16_t>(best);
+    }
+  }
+}
+
+template <class W>
+struct Row {
+  template <int kPairs, int kVectors>
+  static void run(const FastTables& t, const RowInputs& in, const RowScratch& scratch,
+                  std::uint16_t* out) {
+    label_row<W, kPairs, kVectors>(t, in, scratch, out);
+  }
+};
+
+template <class W>
+void label_grid(const segment_driver::GridJob& job) {
+  segment_rows::label_grid_by_shape<Row<W>>(job);
+}
+
+}  // namespace segment_x86
+}  // namespace
+}  // namespace landsight::LANDSIGHT_X86_TARGET
