@@ -77,8 +77,7 @@ template <class W, bool kFlags>
 // Pass 1 of one block: nonzero in the lanes with a 9-arc of circle pixels outside [lo, hi].
 template <class W>
 [[gnu::always_inline]] inline typename W::V differ_flags(const std::uint8_t* p,
-                                                         const std::ptrdiff_t* o,
-                                                         typename W::V t) {
+                                                         const std::ptrdiff_t* o, typename W::V t) {
   using V = typename W::V;
   const V c = W::load(p);
   const V hi = W::adds_u8(c, t), lo = W::subs_u8(c, t);
@@ -91,8 +90,8 @@ template <class W>
 // Pass 2 of one flagged block: the scores (0 for non-corners). `flagged`: pass 1's lane bits.
 template <class W>
 [[gnu::always_inline]] inline typename W::V block_scores(const std::uint8_t* p,
-                                                         const std::ptrdiff_t* o,
-                                                         typename W::V t, unsigned flagged) {
+                                                         const std::ptrdiff_t* o, typename W::V t,
+                                                         unsigned flagged) {
   using V = typename W::V;
   const V c = W::load(p);
   const V hi = W::adds_u8(c, t), lo = W::subs_u8(c, t);
@@ -155,8 +154,7 @@ int emit(unsigned mask, typename W::V s, int x, int y, Corner* out, int n) {
 
 template <class W>
 int nms_row(const std::uint8_t* above, const std::uint8_t* mid, const std::uint8_t* below,
-            const std::int32_t* spans, int nspans, int /*span_width*/, int x0, int y,
-            Corner* out) {
+            const std::int32_t* spans, int nspans, int /*span_width*/, int x0, int y, Corner* out) {
   using V = typename W::V;
   int n = 0;
   int next = 0;
@@ -178,8 +176,8 @@ int nms_row(const std::uint8_t* above, const std::uint8_t* mid, const std::uint8
 }
 
 template <class W>
-int collect_row(const std::uint8_t* row, const std::int32_t* spans, int nspans,
-                int /*span_width*/, int x0, int y, Corner* out) {
+int collect_row(const std::uint8_t* row, const std::int32_t* spans, int nspans, int /*span_width*/,
+                int x0, int y, Corner* out) {
   int n = 0;
   int next = 0;
   for (int q = 0; q < nspans; ++q) {

@@ -1,15 +1,11 @@
 // lk/sse41 — the x86 lk kernels (simd/lk_x86.h) with 128-bit SSE4.1 registers (one 8-column group
-// per register). Compiled with -msse4.1.
+// per register). Compiled with -msse4.1. This file only instantiates them, in landsight::sse41.
 #define LANDSIGHT_X86_TARGET sse41
 #include "simd/lk_x86.h"
 
-namespace landsight::sse41 {
-namespace {
+#include "core/backend_factories.h"
 
-constexpr lk_driver::LkKernels kKernels = lk_x86::kernels<Sse41>("sse41");
-
-}  // namespace
-
-const lk_driver::LkKernels* lk_kernels() { return &kKernels; }
-
-}  // namespace landsight::sse41
+const landsight::lk_driver::LkKernels* landsight::sse41::lk_kernels() {
+  static constexpr lk_driver::LkKernels kKernels = lk_x86::kernels<Sse41>("sse41");
+  return &kKernels;
+}

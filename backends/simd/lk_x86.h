@@ -60,15 +60,15 @@ using lk_driver::Weights16;
 // in natural column order, zero beyond tw.
 struct Ws {
   int win, ng, tw, ts, gs;
-  std::int16_t* iv;    // win x ts: template intensities x32
-  std::int16_t* tgx;   // win x ts: template gradients
+  std::int16_t* iv;   // win x ts: template intensities x32
+  std::int16_t* tgx;  // win x ts: template gradients
   std::int16_t* tgy;
-  std::int16_t* diff;  // win x ts: last iteration's differences (for the exact fallback)
-  std::int32_t* tiv;   // win x 8: tail intensities x32
+  std::int16_t* diff;   // win x ts: last iteration's differences (for the exact fallback)
+  std::int32_t* tiv;    // win x 8: tail intensities x32
   std::int32_t* tgx32;  // win x 8: tail gradients in the low 16 bits (high 16 bits zero)
   std::int32_t* tgy32;
   std::int32_t* tdiff;  // win x 8: tail differences
-  std::int16_t* bx;    // (win+1) x gs: Scharr derivatives of the block
+  std::int16_t* bx;     // (win+1) x gs: Scharr derivatives of the block
   std::int16_t* by;
 };
 
@@ -180,23 +180,22 @@ inline void bilinear(const Pairs<W>& t, const Pairs<W>& b, typename W::V w01, ty
 template <class W>
 inline typename W::V value16(typename W::V r1, typename W::V r2) {
   const typename W::V d = W::set1_32(1 << 8);
-  return W::blend16_odd(W::template srai32<9>(W::add32(r1, d)),
-                        W::template slli32<7>(W::add32(r2, d)));
+  return W::blend16_odd(W::srai32(W::add32(r1, d), 9), W::slli32(W::add32(r2, d), 7));
 }
 template <class W>
 inline typename W::V value32(typename W::V r) {
-  return W::template srai32<9>(W::add32(r, W::set1_32(1 << 8)));
+  return W::srai32(W::add32(r, W::set1_32(1 << 8)), 9);
 }
 // Gradient: (sum + 2^13) >> 14 (kept as int32 in r1/r2), interleaved to the permuted order.
 template <class W>
 inline typename W::V gradient32(typename W::V r) {
-  return W::template srai32<14>(W::add32(r, W::set1_32(1 << 13)));
+  return W::srai32(W::add32(r, W::set1_32(1 << 13)), 14);
 }
 template <class W>
 inline typename W::V gradient16(typename W::V& r1, typename W::V& r2) {
   r1 = gradient32<W>(r1);
   r2 = gradient32<W>(r2);
-  return W::blend16_odd(r1, W::template slli32<16>(r2));
+  return W::blend16_odd(r1, W::slli32(r2, 16));
 }
 
 // OpenCV's final combination of the four lanes and the tail: tail + ((l0 + l2) + (l1 + l3)).
@@ -223,12 +222,14 @@ void gradient_block(const std::uint8_t* ip, std::ptrdiff_t is, GradientBounds va
     V keep = W::set1_16(-1);
     if (!all_columns) {
       const V idx = W::add16(W::set1_16(u), W::iota16());
-      keep = W::and_(W::cmpgt16(idx, W::set1_16(valid.u0 - 1)), W::cmpgt16(W::set1_16(valid.u1), idx));
+      keep =
+          W::and_(W::cmpgt16(idx, W::set1_16(valid.u0 - 1)), W::cmpgt16(W::set1_16(valid.u1), idx));
     }
     V d0 = zero, d1 = zero, s0 = zero, s1 = zero;
     for (int r = 0; r < n1 + 2; ++r) {
       const std::uint8_t* row = ip + static_cast<std::ptrdiff_t>(r) * is + u;
-      const V c0 = W::load_u8_to16(row), c1 = W::load_u8_to16(row + 1), c2 = W::load_u8_to16(row + 2);
+      const V c0 = W::load_u8_to16(row), c1 = W::load_u8_to16(row + 1),
+              c2 = W::load_u8_to16(row + 2);
       const V d2 = W::sub16(c2, c0);
       const V s2 = W::add16(W::mullo16(W::add16(c0, c2), three), W::mullo16(c1, ten));
       if (r >= 2) {
@@ -309,7 +310,7 @@ void prepare(const std::uint8_t* ip, std::ptrdiff_t is, int win, GradientBounds 
     low16.v[i] = W::and_(tmask.v[i], W::set1_32(0xFFFF));
   }
   const int blocks = s.ng / kPerReg;
-  const bool odd = blocks * kPerReg < s.ng;  // one group left (AVX2 only)
+  const bool odd = blocks * kPerReg < s.ng;            // one group left (AVX2 only)
   const int xo = 8 * kPerReg * blocks, xt = 8 * s.ng;  // columns of the odd group and of the tail
   // Rows carried from one template row to the next (the bottom row becomes the top row).
   Pairs<W> ti[kMaxGroups / kPerReg + 1], tx[kMaxGroups / kPerReg + 1], ty[kMaxGroups / kPerReg + 1];
@@ -419,9 +420,10 @@ struct GroupSums {
   typename U::V x, y, bits;
 };
 template <class U>
-[[gnu::always_inline]] inline GroupSums<U> mismatch_groups(const std::uint8_t* jp, std::ptrdiff_t js,
-                                                           const Ws& s, int x, typename U::V w01,
-                                                           typename U::V w23, int l) {
+[[gnu::always_inline]] inline GroupSums<U> mismatch_groups(const std::uint8_t* jp,
+                                                           std::ptrdiff_t js, const Ws& s, int x,
+                                                           typename U::V w01, typename U::V w23,
+                                                           int l) {
   using V = typename U::V;
   const V bias = U::set1_32(1 << l);
   V ax = bias, ay = bias, ox = U::zero(), oy = ox;
@@ -443,7 +445,8 @@ template <class U>
 }
 
 template <class W>
-void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, void* wsp, float* b) {
+void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, void* wsp,
+              float* b) {
   using V = typename W::V;
   using H = typename W::Half;
   constexpr int kPerReg = W::kI32 / 4;
@@ -464,8 +467,9 @@ void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, v
   // Fold the halves (AVX2): lane k = sum over the groups of A_g,k; then the odd group.
   __m128i sx = W::fold_add32(sum_x), sy = W::fold_add32(sum_y), group_bits = W::fold_or(bits);
   if (g < s.ng) {
-    const GroupSums<H> r = mismatch_groups<H>(jp, js, s, 8 * g, H::set1_32(pair_weight(w.w00, w.w01)),
-                                              H::set1_32(pair_weight(w.w10, w.w11)), l);
+    const GroupSums<H> r =
+        mismatch_groups<H>(jp, js, s, 8 * g, H::set1_32(pair_weight(w.w00, w.w01)),
+                           H::set1_32(pair_weight(w.w10, w.w11)), l);
     sx = H::add32(sx, r.x);
     sy = H::add32(sy, r.y);
     group_bits = H::or_(group_bits, r.bits);
@@ -480,7 +484,8 @@ void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, v
       const Tail<W> bot = tail_u8<W>(jp + static_cast<std::ptrdiff_t>(y + 1) * js + x);
       for (int i = 0; i < kRegs; ++i) {
         const int o = 8 * y + W::kI32 * i;
-        const V d = W::sub32(value32<W>(bilinear<W>(top.v[i], bot.v[i], w01, w23)), W::load_aligned(s.tiv + o));
+        const V d = W::sub32(value32<W>(bilinear<W>(top.v[i], bot.v[i], w01, w23)),
+                             W::load_aligned(s.tiv + o));
         W::store_aligned(s.tdiff + o, d);
         // d fits int16, so as int16 pairs it is (d, sign); the gradients are (g, 0): one product.
         vx.v[i] = W::add32(vx.v[i], W::madd16(d, W::load_aligned(s.tgx32 + o)));
@@ -496,7 +501,8 @@ void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, v
   // running sums grow by < 2^26 per row, so a huge value was seen first: max stays huge). The
   // registers are added only once every M_c is known to be <= 2^23 (no int32 overflow).
   const V half = W::set1_32(1 << 23);
-  V tail_big = W::zero(), sum_nx = W::zero(), sum_ny = W::zero(), sum_vx = W::zero(), sum_vy = W::zero();
+  V tail_big = W::zero(), sum_nx = W::zero(), sum_ny = W::zero(), sum_vx = W::zero(),
+    sum_vy = W::zero();
   for (int i = 0; i < kRegs; ++i) {
     tail_big = W::or_(tail_big, W::or_(W::cmpgt32(nx.v[i], half), W::cmpgt32(ny.v[i], half)));
     sum_nx = W::add32(sum_nx, nx.v[i]);
@@ -521,10 +527,11 @@ void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, v
 template <class W>
 inline void vertical(const std::uint8_t* const* r, int x, std::uint16_t* t) {
   using V = typename W::V;
-  const V a = W::load_u8_to16(r[0] + x), b = W::load_u8_to16(r[1] + x), c = W::load_u8_to16(r[2] + x);
+  const V a = W::load_u8_to16(r[0] + x), b = W::load_u8_to16(r[1] + x),
+          c = W::load_u8_to16(r[2] + x);
   const V d = W::load_u8_to16(r[3] + x), e = W::load_u8_to16(r[4] + x);
-  const V s = W::add16(W::add16(a, e), W::add16(W::template slli16<2>(W::add16(b, d)),
-                                                W::mullo16(c, W::set1_16(6))));
+  const V s = W::add16(W::add16(a, e),
+                       W::add16(W::slli16(W::add16(b, d), 2), W::mullo16(c, W::set1_16(6))));
   W::store(t + x, s);
 }
 

@@ -50,21 +50,26 @@ template <class W, int kVectors>
 }
 
 // The texton of bit b of a pruning mask, and the bit of texton k (the packs' order, see
-// pack_masks32).
+// pack_masks32 in x86_vec_flow.h: the identity at SSE4.1).
 template <class W>
 inline int lane_of_bit(int b) {
-  if constexpr (W::kPackPermutes) {
-    return W::kPackedLane[b];
-  } else {
-    return b;
-  }
+  if constexpr (W::kPackPermutes) return W::kPackedLane[b];
+  return b;
 }
 template <class W>
 inline int bit_of_lane(int k) {
-  if constexpr (W::kPackPermutes) {
-    return W::kPackedByte[k];
+  if constexpr (W::kPackPermutes) return W::kPackedByte[k];
+  return k;
+}
+
+// The lane-wise minimum of n vectors, as a balanced tree (written out at compile time: a loop
+// here stays a loop, through memory).
+template <class W, int kCount>
+[[gnu::always_inline]] inline typename W::V min_tree(const typename W::V* v) {
+  if constexpr (kCount == 1) {
+    return v[0];
   } else {
-    return k;
+    return W::min32(min_tree<W, kCount / 2>(v), min_tree<W, kCount / 2>(v + kCount / 2));
   }
 }
 
@@ -99,7 +104,8 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   for (int x = 0; x < in.cols; ++x) {
     V b[kPairs];
     for (int i = 0; i < kPairs; ++i) {
-      const std::ptrdiff_t offset = static_cast<std::ptrdiff_t>(x) * (i < kChannelPairs ? 2 * kChannels : 4);
+      const std::ptrdiff_t offset =
+          static_cast<std::ptrdiff_t>(x) * (i < kChannelPairs ? 2 * kChannels : 4);
       b[i] = W::set1_32(segment_rows::load32(base[i] + offset));
     }
     V g[kGroups];
@@ -110,19 +116,19 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
         acc0 = W::add32(acc0, W::madd16(b[i], W::load(tp + 32 * i + kLanes * v)));
         acc1 = W::add32(acc1, W::madd16(b[i + 1], W::load(tp + 32 * (i + 1) + kLanes * v)));
       }
-      if (kPairs % 2 == 0) acc0 = W::add32(acc0, W::madd16(b[kPairs - 1], W::load(tp + 32 * (kPairs - 1) + kLanes * v)));
+      if (kPairs % 2 == 0)
+        acc0 =
+            W::add32(acc0, W::madd16(b[kPairs - 1], W::load(tp + 32 * (kPairs - 1) + kLanes * v)));
       g[v] = W::add32(acc0, acc1);
     }
     V key[kGroups];
     for (int v = 0; v < kGroups; ++v) key[v] = W::or_(W::and_(g[v], low), id[v]);
-    for (int step = 1; step < kGroups; step *= 2) {
-      for (int v = 0; v + step < kGroups; v += 2 * step) key[v] = W::min32(key[v], key[v + step]);
-    }
-    const int first = W::hmin32(key[0]) & 31;
+    const int first = W::hmin32(min_tree<W, kGroups>(key)) & 31;
 
     const std::int16_t* patch = ring + x * patch_step;
     const std::int32_t e =
-        dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(first) * pv, vectors) + tnorm[first];
+        dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(first) * pv, vectors) +
+        tnorm[first];
     const V h = W::set1_32(e + c0[x]);
     std::uint32_t pruned = 0;
     for (int q = 0; q < kGroups / 4; ++q) {
@@ -149,7 +155,9 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
       do {
         const int k = lane_of_bit<W>(__builtin_ctz(live));
         live &= live - 1;
-        const std::int32_t e = dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors) + tnorm[k];
+        const std::int32_t e =
+            dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors) +
+            tnorm[k];
         if (e < be || (e == be && k < best)) {
           be = e;
           best = k;

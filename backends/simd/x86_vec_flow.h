@@ -8,9 +8,11 @@
 //    one register; where a kernel needs lanes across the halves the struct says how (fold, the
 //    packed orders), so the kernels stay free of width tests except for layout choices.
 //
-// Each struct has V (the integer register), F (the float register), the widths in lanes, and
-// static inline operations named by lane type: 8 (bytes), 16 and 32 (int16/int32 lanes), u8 for
-// unsigned byte arithmetic. Half is the 128-bit struct, for the kernels' odd 8-column groups.
+// Each struct has V (the integer register), F (the float register), the widths in lanes
+// (Width), the operations that are one intrinsic at either width (written once, as a table of
+// both intrinsics: LANDSIGHT_FLOW_OPS), and, written per struct, those that differ in form
+// (widening loads, reductions across the halves, pack orders). Half is the 128-bit struct, for
+// the kernels' odd 8-column groups.
 //
 // Why a macro-named namespace: this header and the kernel templates are compiled in each
 // target's file with that target's -m flags. Their inline functions and template instantiations
@@ -33,80 +35,110 @@
 namespace landsight::LANDSIGHT_X86_TARGET {
 namespace {
 
-struct Sse41 {
+// The operations that are one intrinsic at either width, one row each: (shape, name, SSE4.1
+// intrinsic, AVX2 intrinsic). Each struct expands the table with its column; the shapes are the
+// signatures below. Names: 8/16/32 the lane width, u8 unsigned bytes, _ps float lanes.
+#define LANDSIGHT_FLOW_OPS(X)                                           \
+  X(LOAD, load, _mm_loadu_si128, _mm256_loadu_si256)                    \
+  X(LOAD, load_aligned, _mm_load_si128, _mm256_load_si256)              \
+  X(STORE, store, _mm_storeu_si128, _mm256_storeu_si256)                \
+  X(STORE, store_aligned, _mm_store_si128, _mm256_store_si256)          \
+  X(NULLARY, zero, _mm_setzero_si128, _mm256_setzero_si256)             \
+  X(SET1, set1_8, _mm_set1_epi8, _mm256_set1_epi8)                      \
+  X(SET1, set1_16, _mm_set1_epi16, _mm256_set1_epi16)                   \
+  X(SET1, set1_32, _mm_set1_epi32, _mm256_set1_epi32)                   \
+  X(BINARY, or_, _mm_or_si128, _mm256_or_si256)                         \
+  X(BINARY, and_, _mm_and_si128, _mm256_and_si256)                      \
+  X(BINARY, andnot, _mm_andnot_si128, _mm256_andnot_si256) /* ~a & b */ \
+  X(TESTZ, all_zero, _mm_testz_si128, _mm256_testz_si256)               \
+  X(BINARY, add8, _mm_add_epi8, _mm256_add_epi8)                        \
+  X(BINARY, sub8, _mm_sub_epi8, _mm256_sub_epi8)                        \
+  X(BINARY, cmpeq8, _mm_cmpeq_epi8, _mm256_cmpeq_epi8)                  \
+  X(MASK, movemask8, _mm_movemask_epi8, _mm256_movemask_epi8)           \
+  X(BINARY, min_u8, _mm_min_epu8, _mm256_min_epu8)                      \
+  X(BINARY, max_u8, _mm_max_epu8, _mm256_max_epu8)                      \
+  X(BINARY, adds_u8, _mm_adds_epu8, _mm256_adds_epu8)                   \
+  X(BINARY, subs_u8, _mm_subs_epu8, _mm256_subs_epu8)                   \
+  X(BINARY, add16, _mm_add_epi16, _mm256_add_epi16)                     \
+  X(BINARY, sub16, _mm_sub_epi16, _mm256_sub_epi16)                     \
+  X(BINARY, mullo16, _mm_mullo_epi16, _mm256_mullo_epi16)               \
+  X(SHIFT, slli16, _mm_slli_epi16, _mm256_slli_epi16)                   \
+  X(BINARY, cmpgt16, _mm_cmpgt_epi16, _mm256_cmpgt_epi16)               \
+  X(BINARY, madd16, _mm_madd_epi16, _mm256_madd_epi16)                  \
+  X(BINARY, unpacklo16, _mm_unpacklo_epi16, _mm256_unpacklo_epi16)      \
+  X(BINARY, unpackhi16, _mm_unpackhi_epi16, _mm256_unpackhi_epi16)      \
+  X(BINARY, add32, _mm_add_epi32, _mm256_add_epi32)                     \
+  X(BINARY, sub32, _mm_sub_epi32, _mm256_sub_epi32)                     \
+  X(SHIFT, srai32, _mm_srai_epi32, _mm256_srai_epi32)                   \
+  X(SHIFT, slli32, _mm_slli_epi32, _mm256_slli_epi32)                   \
+  X(SHIFT, srli32, _mm_srli_epi32, _mm256_srli_epi32)                   \
+  X(BINARY, cmpgt32, _mm_cmpgt_epi32, _mm256_cmpgt_epi32)               \
+  X(BINARY, cmpeq32, _mm_cmpeq_epi32, _mm256_cmpeq_epi32)               \
+  X(BINARY, min32, _mm_min_epi32, _mm256_min_epi32)                     \
+  X(BINARY, max32, _mm_max_epi32, _mm256_max_epi32)                     \
+  X(UNARY, abs32, _mm_abs_epi32, _mm256_abs_epi32)                      \
+  X(CVT, cvt_ps, _mm_cvtepi32_ps, _mm256_cvtepi32_ps)                   \
+  X(FBINARY, mul_ps, _mm_mul_ps, _mm256_mul_ps)                         \
+  X(FSTORE, store_ps_aligned, _mm_store_ps, _mm256_store_ps)
+
+#define LANDSIGHT_FLOW_LOAD(name, f) \
+  static V name(const void* p) { return f(static_cast<const V*>(p)); }
+#define LANDSIGHT_FLOW_STORE(name, f) \
+  static void name(void* p, V v) { f(static_cast<V*>(p), v); }
+#define LANDSIGHT_FLOW_NULLARY(name, f) \
+  static V name() { return f(); }
+#define LANDSIGHT_FLOW_SET1(name, f) \
+  static V name(int x) { return f(x); }  // the low bits of x in every lane
+#define LANDSIGHT_FLOW_UNARY(name, f) \
+  static V name(V v) { return f(v); }
+#define LANDSIGHT_FLOW_BINARY(name, f) \
+  static V name(V a, V b) { return f(a, b); }
+#define LANDSIGHT_FLOW_SHIFT(name, f) \
+  static V name(V v, int bits) { return f(v, bits); }
+#define LANDSIGHT_FLOW_TESTZ(name, f) \
+  static bool name(V v) { return f(v, v) != 0; }
+#define LANDSIGHT_FLOW_MASK(name, f) \
+  static unsigned name(V v) { return static_cast<unsigned>(f(v)); }
+#define LANDSIGHT_FLOW_CVT(name, f) \
+  static F name(V v) { return f(v); }
+#define LANDSIGHT_FLOW_FBINARY(name, f) \
+  static F name(F a, F b) { return f(a, b); }
+#define LANDSIGHT_FLOW_FSTORE(name, f) \
+  static void name(float* p, F v) { f(p, v); }
+#define LANDSIGHT_FLOW_SSE41(shape, name, sse41, avx2) LANDSIGHT_FLOW_##shape(name, sse41)
+#define LANDSIGHT_FLOW_AVX2(shape, name, sse41, avx2) LANDSIGHT_FLOW_##shape(name, avx2)
+
+// What the widths share: the lane counts.
+template <int kWidth>
+struct Width {
+  static constexpr int kBytes = kWidth;
+  static constexpr int kI16 = kWidth / 2;  // int16 lanes
+  static constexpr int kI32 = kWidth / 4;  // int32 (and float) lanes
+  // The bits movemask8 can set.
+  static constexpr unsigned kByteMask = kWidth == 32 ? 0xFFFFFFFFu : (1u << kWidth) - 1;
+};
+
+struct Sse41 : Width<16> {
   using V = __m128i;
   using F = __m128;
-  static constexpr int kBytes = 16;
-  static constexpr int kI16 = 8;  // int16 lanes
-  static constexpr int kI32 = 4;  // int32 (and float) lanes
-  static constexpr unsigned kByteMask = 0xFFFFu;  // movemask8's bits
+  LANDSIGHT_FLOW_OPS(LANDSIGHT_FLOW_SSE41)
 
-  static V load(const void* p) { return _mm_loadu_si128(static_cast<const V*>(p)); }
-  static V load_aligned(const void* p) { return _mm_load_si128(static_cast<const V*>(p)); }
-  static void store(void* p, V v) { _mm_storeu_si128(static_cast<V*>(p), v); }
-  static void store_aligned(void* p, V v) { _mm_store_si128(static_cast<V*>(p), v); }
   // kI16 bytes from p, zero-extended to int16 lanes.
   static V load_u8_to16(const std::uint8_t* p) {
     return _mm_cvtepu8_epi16(_mm_loadl_epi64(static_cast<const V*>(static_cast<const void*>(p))));
   }
-
-  static V zero() { return _mm_setzero_si128(); }
-  static V set1_8(int x) { return _mm_set1_epi8(static_cast<char>(x)); }
-  static V set1_16(int x) { return _mm_set1_epi16(static_cast<short>(x)); }
-  static V set1_32(int x) { return _mm_set1_epi32(x); }
   static V iota16() { return _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7); }
   static V iota32() { return _mm_setr_epi32(0, 1, 2, 3); }
-
-  static V or_(V a, V b) { return _mm_or_si128(a, b); }
-  static V and_(V a, V b) { return _mm_and_si128(a, b); }
-  static V andnot(V a, V b) { return _mm_andnot_si128(a, b); }  // ~a & b
-  static bool all_zero(V v) { return _mm_testz_si128(v, v) != 0; }
-
-  static V add8(V a, V b) { return _mm_add_epi8(a, b); }
-  static V sub8(V a, V b) { return _mm_sub_epi8(a, b); }
-  static V cmpeq8(V a, V b) { return _mm_cmpeq_epi8(a, b); }
-  static unsigned movemask8(V v) { return static_cast<unsigned>(_mm_movemask_epi8(v)); }
-  static V min_u8(V a, V b) { return _mm_min_epu8(a, b); }
-  static V max_u8(V a, V b) { return _mm_max_epu8(a, b); }
-  static V adds_u8(V a, V b) { return _mm_adds_epu8(a, b); }
-  static V subs_u8(V a, V b) { return _mm_subs_epu8(a, b); }
-
-  static V add16(V a, V b) { return _mm_add_epi16(a, b); }
-  static V sub16(V a, V b) { return _mm_sub_epi16(a, b); }
-  static V mullo16(V a, V b) { return _mm_mullo_epi16(a, b); }
-  template <int kShift>
-  static V slli16(V v) { return _mm_slli_epi16(v, kShift); }
-  static V cmpgt16(V a, V b) { return _mm_cmpgt_epi16(a, b); }
-  static V madd16(V a, V b) { return _mm_madd_epi16(a, b); }
-  static V unpacklo16(V a, V b) { return _mm_unpacklo_epi16(a, b); }
-  static V unpackhi16(V a, V b) { return _mm_unpackhi_epi16(a, b); }
   // The even int16 lanes of a, the odd ones of b.
   static V blend16_odd(V a, V b) { return _mm_blend_epi16(a, b, 0xAA); }
-
-  static V add32(V a, V b) { return _mm_add_epi32(a, b); }
-  static V sub32(V a, V b) { return _mm_sub_epi32(a, b); }
-  template <int kShift>
-  static V srai32(V v) { return _mm_srai_epi32(v, kShift); }
-  template <int kShift>
-  static V slli32(V v) { return _mm_slli_epi32(v, kShift); }
-  static V srli32(V v, int shift) { return _mm_srli_epi32(v, shift); }
-  static V cmpgt32(V a, V b) { return _mm_cmpgt_epi32(a, b); }
-  static V cmpeq32(V a, V b) { return _mm_cmpeq_epi32(a, b); }
-  static V min32(V a, V b) { return _mm_min_epi32(a, b); }
-  static V max32(V a, V b) { return _mm_max_epi32(a, b); }
-  static V abs32(V v) { return _mm_abs_epi32(v); }
   // Bit j set when int32 lane j has its sign bit set.
   static unsigned movemask32(V v) {
     return static_cast<unsigned>(_mm_movemask_ps(_mm_castsi128_ps(v)));
   }
-
-  static F cvt_ps(V v) { return _mm_cvtepi32_ps(v); }
-  static F mul_ps(F a, F b) { return _mm_mul_ps(a, b); }
-  static void store_ps_aligned(float* p, F v) { _mm_store_ps(p, v); }
   // The 4-lane float group h (0 .. kI32/4 - 1).
   static __m128 ps_group(F v, int /*h*/) { return v; }
 
-  // The 128-bit halves added (int32); the register itself here.
+  // The 128-bit halves combined (int32 add, or); the register itself here.
   static __m128i fold_add32(V v) { return v; }
   static __m128i fold_or(V v) { return v; }
   // The lanes, reduced to lane 0 (and read from there).
@@ -131,7 +163,6 @@ struct Sse41 {
   static V pack_masks32(V c0, V c1, V c2, V c3) {
     return _mm_packs_epi16(_mm_packs_epi32(c0, c1), _mm_packs_epi32(c2, c3));
   }
-  // Bit b of movemask8(pack_masks32(...)) pieces: lane kPackedLane[b] (identity here).
   static constexpr bool kPackPermutes = false;
 
   // Two int32 vectors of values 0..255 stored as 2 kI32 bytes in lane order.
@@ -141,7 +172,7 @@ struct Sse41 {
   }
 
   // The 8 columns of an lk tail group from p as (pixel, right neighbour) int16 pairs, natural
-  // column order, as kI32-lane registers (two here).
+  // column order, in 8 / kI32 registers (two here).
   static void tail_pairs_u8(const std::uint8_t* p, V* out) {
     const V a = load_u8_to16(p), b = load_u8_to16(p + 1);
     out[0] = _mm_unpacklo_epi16(a, b);
@@ -157,73 +188,23 @@ struct Sse41 {
 };
 
 #if defined(__AVX2__)
-struct Avx2 {
+struct Avx2 : Width<32> {
   using V = __m256i;
   using F = __m256;
-  static constexpr int kBytes = 32;
-  static constexpr int kI16 = 16;
-  static constexpr int kI32 = 8;
-  static constexpr unsigned kByteMask = 0xFFFFFFFFu;
+  LANDSIGHT_FLOW_OPS(LANDSIGHT_FLOW_AVX2)
 
-  static V load(const void* p) { return _mm256_loadu_si256(static_cast<const V*>(p)); }
-  static V load_aligned(const void* p) { return _mm256_load_si256(static_cast<const V*>(p)); }
-  static void store(void* p, V v) { _mm256_storeu_si256(static_cast<V*>(p), v); }
-  static void store_aligned(void* p, V v) { _mm256_store_si256(static_cast<V*>(p), v); }
   static V load_u8_to16(const std::uint8_t* p) {
-    return _mm256_cvtepu8_epi16(_mm_loadu_si128(static_cast<const __m128i*>(static_cast<const void*>(p))));
+    return _mm256_cvtepu8_epi16(
+        _mm_loadu_si128(static_cast<const __m128i*>(static_cast<const void*>(p))));
   }
-
-  static V zero() { return _mm256_setzero_si256(); }
-  static V set1_8(int x) { return _mm256_set1_epi8(static_cast<char>(x)); }
-  static V set1_16(int x) { return _mm256_set1_epi16(static_cast<short>(x)); }
-  static V set1_32(int x) { return _mm256_set1_epi32(x); }
-  static V iota16() { return _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15); }
+  static V iota16() {
+    return _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  }
   static V iota32() { return _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7); }
-
-  static V or_(V a, V b) { return _mm256_or_si256(a, b); }
-  static V and_(V a, V b) { return _mm256_and_si256(a, b); }
-  static V andnot(V a, V b) { return _mm256_andnot_si256(a, b); }
-  static bool all_zero(V v) { return _mm256_testz_si256(v, v) != 0; }
-
-  static V add8(V a, V b) { return _mm256_add_epi8(a, b); }
-  static V sub8(V a, V b) { return _mm256_sub_epi8(a, b); }
-  static V cmpeq8(V a, V b) { return _mm256_cmpeq_epi8(a, b); }
-  static unsigned movemask8(V v) { return static_cast<unsigned>(_mm256_movemask_epi8(v)); }
-  static V min_u8(V a, V b) { return _mm256_min_epu8(a, b); }
-  static V max_u8(V a, V b) { return _mm256_max_epu8(a, b); }
-  static V adds_u8(V a, V b) { return _mm256_adds_epu8(a, b); }
-  static V subs_u8(V a, V b) { return _mm256_subs_epu8(a, b); }
-
-  static V add16(V a, V b) { return _mm256_add_epi16(a, b); }
-  static V sub16(V a, V b) { return _mm256_sub_epi16(a, b); }
-  static V mullo16(V a, V b) { return _mm256_mullo_epi16(a, b); }
-  template <int kShift>
-  static V slli16(V v) { return _mm256_slli_epi16(v, kShift); }
-  static V cmpgt16(V a, V b) { return _mm256_cmpgt_epi16(a, b); }
-  static V madd16(V a, V b) { return _mm256_madd_epi16(a, b); }
-  static V unpacklo16(V a, V b) { return _mm256_unpacklo_epi16(a, b); }
-  static V unpackhi16(V a, V b) { return _mm256_unpackhi_epi16(a, b); }
-  static V blend16_odd(V a, V b) { return _mm256_blend_epi16(a, b, 0xAA); }
-
-  static V add32(V a, V b) { return _mm256_add_epi32(a, b); }
-  static V sub32(V a, V b) { return _mm256_sub_epi32(a, b); }
-  template <int kShift>
-  static V srai32(V v) { return _mm256_srai_epi32(v, kShift); }
-  template <int kShift>
-  static V slli32(V v) { return _mm256_slli_epi32(v, kShift); }
-  static V srli32(V v, int shift) { return _mm256_srli_epi32(v, shift); }
-  static V cmpgt32(V a, V b) { return _mm256_cmpgt_epi32(a, b); }
-  static V cmpeq32(V a, V b) { return _mm256_cmpeq_epi32(a, b); }
-  static V min32(V a, V b) { return _mm256_min_epi32(a, b); }
-  static V max32(V a, V b) { return _mm256_max_epi32(a, b); }
-  static V abs32(V v) { return _mm256_abs_epi32(v); }
+  static V blend16_odd(V a, V b) { return _mm256_blend_epi16(a, b, 0xAA); }  // per half
   static unsigned movemask32(V v) {
     return static_cast<unsigned>(_mm256_movemask_ps(_mm256_castsi256_ps(v)));
   }
-
-  static F cvt_ps(V v) { return _mm256_cvtepi32_ps(v); }
-  static F mul_ps(F a, F b) { return _mm256_mul_ps(a, b); }
-  static void store_ps_aligned(float* p, F v) { _mm256_store_ps(p, v); }
   static __m128 ps_group(F v, int h) {
     return h == 0 ? _mm256_castps256_ps128(v) : _mm256_extractf128_ps(v, 1);
   }
@@ -282,6 +263,22 @@ struct Avx2 {
   using Half = Sse41;
 };
 #endif
+
+#undef LANDSIGHT_FLOW_OPS
+#undef LANDSIGHT_FLOW_LOAD
+#undef LANDSIGHT_FLOW_STORE
+#undef LANDSIGHT_FLOW_NULLARY
+#undef LANDSIGHT_FLOW_SET1
+#undef LANDSIGHT_FLOW_UNARY
+#undef LANDSIGHT_FLOW_BINARY
+#undef LANDSIGHT_FLOW_SHIFT
+#undef LANDSIGHT_FLOW_TESTZ
+#undef LANDSIGHT_FLOW_MASK
+#undef LANDSIGHT_FLOW_CVT
+#undef LANDSIGHT_FLOW_FBINARY
+#undef LANDSIGHT_FLOW_FSTORE
+#undef LANDSIGHT_FLOW_SSE41
+#undef LANDSIGHT_FLOW_AVX2
 
 }  // namespace
 }  // namespace landsight::LANDSIGHT_X86_TARGET
