@@ -9,7 +9,7 @@
 // scalar kernels on random and extreme patches, every window size and partial gradient bounds.
 //
 // Stricter than DESIGN.md's "within 0.01 px": the SIMD kernels compute the same integers and
-// the same float operations in the same order as the scalar ones (see simd/lk_avx2.cpp), so
+// the same float operations in the same order as the scalar ones (see simd/lk_x86.h), so
 // anything but bit-identity is a bug.
 #include <gtest/gtest.h>
 

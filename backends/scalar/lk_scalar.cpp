@@ -47,7 +47,7 @@
 //
 // Structure: this file holds the CPU driver shared by every CPU backend (simd/lk_driver.h: the
 // per-point loop above, patches, pyramids) and the scalar kernels (template, gradient sums,
-// mismatch sums, pyrDown). The SIMD backends (simd/lk_sse41.cpp, lk_avx2.cpp, lk_neon.cpp)
+// mismatch sums, pyrDown). The SIMD backends (simd/lk_x86.h for sse41/avx2, lk_neon.cpp)
 // replace only the kernels, with bit-identical results.
 //
 // Allocation: configure() sizes every buffer (pyramids, patches, kernel workspace) from the

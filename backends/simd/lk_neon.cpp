@@ -8,7 +8,7 @@
 // integers of the scalar kernels. vmull of the low halves plus vmlal of the high halves gives
 // OpenCV's column-pair sums d[k]*g[k] + d[k+4]*g[k+4] in lane k directly.
 //
-// Float sums and exactness: as in lk_avx2.cpp. The gradient matrix is summed in float in the
+// Float sums and exactness: as in lk_x86.h. The gradient matrix is summed in float in the
 // scalar order. The mismatch sums are computed exactly in int32 and used when the scalar float
 // chain provably performs only exact operations (every pair sum and partial sum an integer of
 // magnitude <= 2^24: group running sums kept in [-2^L, 2^L) with 2^L = 2^24 / P, P the power of
