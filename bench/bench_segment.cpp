@@ -1,6 +1,6 @@
 // segment/<backend>/<W>x<H>/<mode>: the sliding-window roughness map (window 50, stride 4, 50
 // patches per window in sampled mode: the paper's settings) of a real 3-channel frame, for every
-// CPU backend that is available here. Checked first: scalar's exact map's window 0 equals its
+// backend that is available here (OpenCL in real time: its work runs on the device's threads). Checked first: scalar's exact map's window 0 equals its
 // histogram recomputed from the stage's own label grid, and every other backend's map (and, in
 // exact mode, label grid) equals scalar's bit for bit; a mismatch is reported as an error
 // instead of a time.
@@ -87,14 +87,15 @@ void segment_backend(benchmark::State& state, Backend backend, int w, int h, Seg
 }  // namespace
 
 void register_segment_benchmarks() {
-  for (Backend b : {Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon}) {
+  for (Backend b : stage_ports("segment")) {
     if (!backend_status(b).available) continue;
     for (SegmentMode m : {SegmentMode::exact, SegmentMode::sampled}) {
-      benchmark::RegisterBenchmark(("segment/" + std::string(backend_name(b)) + "/320x240/" +
-                                    std::string(segment_mode_name(m)))
-                                       .c_str(),
-                                   [b, m](benchmark::State& s) { segment_backend(s, b, 320, 240, m); })
-          ->Unit(benchmark::kMillisecond);
+      auto* bm = benchmark::RegisterBenchmark(("segment/" + std::string(backend_name(b)) + "/320x240/" +
+                                               std::string(segment_mode_name(m)))
+                                                  .c_str(),
+                                              [b, m](benchmark::State& s) { segment_backend(s, b, 320, 240, m); });
+      bm->Unit(benchmark::kMillisecond);
+      if (b == Backend::opencl) bm->UseRealTime();
     }
   }
 }

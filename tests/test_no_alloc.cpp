@@ -176,9 +176,13 @@ struct AppearanceFixture {
   }
 };
 
-TEST(TextonNoAlloc, RunAllocatesNothing) {
+class TextonNoAlloc : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(TextonNoAlloc, RunAllocatesNothing) {
+  const Backend backend = GetParam();
+  if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
   const AppearanceFixture f;
-  auto texton = make_texton(Backend::scalar);
+  auto texton = make_texton(backend);
   texton->configure(f.image.shape(), f.dictionary, 25);
   std::vector<PatchPosition> positions(25);
   std::vector<std::uint16_t> labels(25);
@@ -188,8 +192,11 @@ TEST(TextonNoAlloc, RunAllocatesNothing) {
     draw_patch_positions(0, 0, 160, 120, 6, seed, positions);
     texton->run(f.image.view(), positions, labels, histogram);
   }
-  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_EQ(allocations() - before, 0) << texton->name();
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, TextonNoAlloc, ::testing::Values(Backend::scalar, Backend::opencl),
+                         test::BackendName());
 
 class SegmentNoAlloc : public ::testing::TestWithParam<Backend> {};
 
@@ -230,9 +237,9 @@ TEST_P(SegmentNoAlloc, RunAllocatesNothingInBothModes) {
   }
 }
 
-// The backends with a segment stage (OpenCL has none yet).
 INSTANTIATE_TEST_SUITE_P(Backends, SegmentNoAlloc,
-                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon,
+                                           Backend::opencl),
                          test::BackendName());
 
 }  // namespace

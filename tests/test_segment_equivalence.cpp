@@ -1,7 +1,9 @@
-// Every CPU SIMD segment backend (sse41, avx2, neon) against segment/scalar: in exact mode the
+// Every segment backend (sse41, avx2, neon, opencl) against segment/scalar: in exact mode the
 // label grid is bit-identical (each label is the exact nearest texton, ties to the lowest
-// index, so every correct backend gives the same grid) and so is the map (integer box sums
-// through the same driver); sampled maps are identical too. On textured images of many shapes
+// index, so every correct backend gives the same grid) and so is the map (the same integer box
+// sums: through the same driver on the CPU, as long integers on an OpenCL device, which leaves
+// only the final affine step in double to the host); sampled maps are identical too. The
+// contract allows 1e-5 relative for OpenCL; these tests hold it to bit equality, which it meets. On textured images of many shapes
 // and every channel count, sub-image views with stride != width, the stress cases of
 // segment_cases.h (ties, flat images, floating-point dictionaries, more textons than a lane
 // group, patch sizes 1..10), reconfigured stages, and repeated runs on one object.
@@ -171,7 +173,8 @@ TEST_P(SegmentEquivalence, ReconfiguredStageMatches) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SegmentEquivalence,
-                         ::testing::Values(Backend::sse41, Backend::avx2, Backend::neon),
+                         ::testing::Values(Backend::sse41, Backend::avx2, Backend::neon,
+                                           Backend::opencl),
                          test::BackendName());
 
 }  // namespace

@@ -1,5 +1,6 @@
 // The texton stage (scalar) against an independent brute-force nearest-texton search in double
-// precision, patch positions, pixel formats and dictionary checks.
+// precision, patch positions, pixel formats and dictionary checks; every other texton backend
+// (opencl) against scalar, bit for bit (TextonEquivalence).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -106,7 +107,13 @@ void expect_histogram_consistent(const RunResult& r, int textons) {
 TEST(TextonStage, NameAndRegistry) {
   auto stage = make_texton(Backend::scalar);
   EXPECT_EQ(stage->name(), "texton/scalar");
-  for (Backend b : test::non_scalar_backends()) EXPECT_THROW(make_texton(b), Error);
+  for (Backend b : test::non_scalar_backends()) {
+    if (stage_has_port("texton", b) && backend_status(b).available) {
+      EXPECT_EQ(make_texton(b)->name(), "texton/" + std::string(backend_name(b)));
+    } else {
+      EXPECT_THROW(make_texton(b), Error) << backend_name(b);
+    }
+  }
 }
 
 class TextonFormats : public ::testing::TestWithParam<PixelFormat> {};
@@ -307,6 +314,174 @@ TEST(TextonStage, RunErrors) {
   auto fresh = make_texton(Backend::scalar);
   EXPECT_THROW(fresh->run(bgr.view(), positions, labels, histogram), Error);  // not configured
 }
+
+// ------------------------------------------------------------------------------------------------
+// Other backends against texton/scalar: labels and histograms bit-exact (the contract), on every
+// pixel format, integer (int sums), imported floating-point (16-bit fixed point, long sums) and
+// large-integer (long sums, 0 fraction bits) dictionaries, sub-image views with odd strides,
+// odd image shapes, ties, and runs repeated on one object with changing patch counts.
+
+class TextonEquivalence : public ::testing::TestWithParam<Backend> {};
+
+struct TextonTally {
+  std::size_t patches = 0;
+  std::size_t label_mismatches = 0;
+  std::size_t histogram_mismatches = 0;
+};
+
+void compare_texton(Backend backend, const ImageView& image, const TextonDictionary& d,
+                    const std::vector<PatchPosition>& positions, int max_patches,
+                    const std::string& what, TextonTally& tally) {
+  SCOPED_TRACE(what);
+  auto reference = make_texton(Backend::scalar);
+  reference->configure(image.shape(), d, max_patches);
+  const RunResult expect = run_stage(*reference, image, positions, d.textons);
+  auto stage = make_texton(backend);
+  stage->configure(image.shape(), d, max_patches);
+  for (int pass = 0; pass < 2; ++pass) {  // leaked state would show in the second run
+    const RunResult got = run_stage(*stage, image, positions, d.textons);
+    std::size_t bad = 0, bad_hist = 0;
+    for (std::size_t i = 0; i < positions.size(); ++i) bad += got.labels[i] != expect.labels[i];
+    for (std::size_t k = 0; k < got.histogram.size(); ++k) bad_hist += got.histogram[k] != expect.histogram[k];
+    tally.patches += positions.size();
+    tally.label_mismatches += bad;
+    tally.histogram_mismatches += bad_hist;
+    EXPECT_EQ(got.labels, expect.labels) << "pass " << pass;
+    EXPECT_EQ(got.histogram, expect.histogram) << "pass " << pass;
+  }
+}
+
+void report_texton(Backend b, const char* what, const TextonTally& t) {
+  std::printf("[texton/%s %s] %zu patches, %zu label mismatches, %zu histogram bins differing\n",
+              std::string(backend_name(b)).c_str(), what, t.patches, t.label_mismatches,
+              t.histogram_mismatches);
+}
+
+TEST_P(TextonEquivalence, NameIsSelfReported) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  EXPECT_EQ(make_texton(b)->name(), "texton/" + std::string(backend_name(b)));
+}
+
+TEST_P(TextonEquivalence, EveryFormatAndDictionaryKindOnOddViews) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  TextonTally tally;
+  std::uint32_t seed = 500;
+  const int shapes[][2] = {{7, 6}, {33, 17}, {63, 41}, {161, 45}};
+  for (PixelFormat f : {PixelFormat::grey, PixelFormat::bgr, PixelFormat::yuv, PixelFormat::uyvy}) {
+    const int ch = pixel_format_channels(f);
+    for (const auto& wh : shapes) {
+      for (int patch : {1, 3, 6}) {
+        if (wh[0] < patch || wh[1] < patch) continue;
+        const Image image = multi_channel_image(wh[0], wh[1], ch, seed++);
+        const test::PaddedImage padded = test::embed_in_larger(image.view(), 5, seed++);
+        for (int kind = 0; kind < 3; ++kind) {  // integer, float (q16), large integers
+          TextonDictionary d = random_dictionary(f, 23, patch, seed++, kind != 1);
+          if (kind == 2)
+            for (std::size_t i = 0; i < d.values.size(); i += 5) d.values[i] = (i % 2 ? 30000.0f : -29000.0f);
+          const std::vector<PatchPosition> all = all_patch_positions(image.shape(), patch);
+          std::vector<PatchPosition> drawn(97);
+          draw_patch_positions(0, 0, wh[0], wh[1], patch, seed++, drawn);
+          const std::string what = std::string(pixel_format_name(f)) + " " + std::to_string(wh[0]) +
+                                   "x" + std::to_string(wh[1]) + " patch " + std::to_string(patch) +
+                                   " kind " + std::to_string(kind);
+          compare_texton(b, padded.view, d, all, static_cast<int>(all.size()), what + " all", tally);
+          compare_texton(b, padded.view, d, drawn, 200, what + " drawn", tally);
+        }
+      }
+    }
+  }
+  report_texton(b, "formats", tally);
+}
+
+TEST_P(TextonEquivalence, TiesAndChangingPatchCounts) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  // The tie case of TiesGoToTheLowestIndex (integer and fixed-point): texton 1 everywhere.
+  for (float offset : {0.0f, 0.5f}) {
+    TextonDictionary d;
+    d.format = PixelFormat::grey;
+    d.textons = 5;
+    d.patch_size = 3;
+    const float level[5] = {50.0f, 90.0f - offset, 200.0f, 110.0f + offset, 90.0f - offset};
+    for (float v : level) d.values.insert(d.values.end(), 9, v);
+    const Image image(8, 8, 1, 100);
+    auto stage = make_texton(b);
+    stage->configure(image.shape(), d, 4);
+    const RunResult r = run_stage(*stage, image.view(), {{0, 0}, {5, 5}, {2, 3}}, 5);
+    for (auto l : r.labels) EXPECT_EQ(l, 1) << "offset " << offset;
+    EXPECT_EQ(r.histogram[1], 1.0f);
+  }
+  // One object, runs with 25, 0, 130, 1 and 25 patches again (then an all-zero histogram for 0).
+  const TextonDictionary d = random_dictionary(PixelFormat::bgr, 30, 6, 4, true);
+  const Image image = multi_channel_image(96, 72, 3, 6);
+  auto reference = make_texton(Backend::scalar);
+  auto stage = make_texton(b);
+  reference->configure(image.shape(), d, 130);
+  stage->configure(image.shape(), d, 130);
+  std::uint64_t seed = 70;
+  for (std::size_t n : {25u, 0u, 130u, 1u, 25u}) {
+    std::vector<PatchPosition> positions(n);
+    if (n > 0) draw_patch_positions(0, 0, 96, 72, 6, seed++, positions);
+    const RunResult got = run_stage(*stage, image.view(), positions, 30);
+    const RunResult expect = run_stage(*reference, image.view(), positions, 30);
+    EXPECT_EQ(got.labels, expect.labels) << n << " patches";
+    EXPECT_EQ(got.histogram, expect.histogram) << n << " patches";
+    if (n == 0) {
+      for (float h : got.histogram) EXPECT_EQ(h, 0.0f);
+    }
+  }
+}
+
+TEST_P(TextonEquivalence, PaparazziFloatDictionary) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  const std::string dir = test::shared_data("paparazzi-ssl");
+  if (dir.empty()) GTEST_SKIP() << "shared data folder paparazzi-ssl absent";
+  std::ifstream in(dir + "/Dictionary_00000.dat");
+  ASSERT_TRUE(in.good());
+  TextonDictionary d;
+  d.format = PixelFormat::uyvy;
+  d.textons = 30;
+  d.patch_size = 6;
+  for (double v; in >> v;) d.values.push_back(static_cast<float>(v));
+  ASSERT_EQ(d.values.size(), 2160u);
+  const Image image = multi_channel_image(161, 121, 2, 31);
+  const test::PaddedImage padded = test::embed_in_larger(image.view(), 3, 12);
+  const auto positions = all_patch_positions(image.shape(), 6);
+  TextonTally tally;
+  compare_texton(b, padded.view, d, positions, static_cast<int>(positions.size()), "paparazzi", tally);
+  report_texton(b, "paparazzi", tally);
+}
+
+TEST_P(TextonEquivalence, RunErrors) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  auto stage = make_texton(b);
+  const TextonDictionary d = random_dictionary(PixelFormat::bgr, 30, 6, 1, true);
+  const Image bgr = multi_channel_image(64, 48, 3, 1);
+  std::vector<PatchPosition> positions = {{0, 0}, {58, 42}};
+  std::vector<std::uint16_t> labels(2);
+  std::vector<float> histogram(30);
+  EXPECT_THROW(stage->run(bgr.view(), positions, labels, histogram), Error);  // not configured
+  stage->configure({64, 48}, d, 4);
+  EXPECT_NO_THROW(stage->run(bgr.view(), positions, labels, histogram));
+  const Image grey(64, 48, 1);
+  EXPECT_THROW(stage->run(grey.view(), positions, labels, histogram), Error);
+  std::vector<PatchPosition> outside = {{59, 0}};
+  std::vector<std::uint16_t> one(1);
+  EXPECT_THROW(stage->run(bgr.view(), outside, one, histogram), Error);
+  std::vector<PatchPosition> many(5);
+  std::vector<std::uint16_t> many_labels(5);
+  EXPECT_THROW(stage->run(bgr.view(), many, many_labels, histogram), Error);
+  TextonDictionary huge = random_dictionary(PixelFormat::bgr, 30, 6, 1, false);
+  huge.values[3] = 1e12f;  // int64 sums could overflow: refused like scalar
+  EXPECT_THROW(stage->configure({64, 48}, huge, 25), Error);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, TextonEquivalence, ::testing::Values(Backend::opencl),
+                         test::BackendName());
 
 TEST(TextonPatches, DrawnPositionsAreUniformInsideTheRegionAndReproducible) {
   std::vector<PatchPosition> a(2000), b(2000);

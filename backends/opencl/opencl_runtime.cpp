@@ -183,6 +183,12 @@ std::string kernel_source(std::string_view file) {
   return kernel_file("common.clh") + "\n#line 1\n" + kernel_file(file);
 }
 
+std::string kernel_source(std::initializer_list<std::string_view> files) {
+  std::string out = kernel_file("common.clh");
+  for (std::string_view file : files) out += "\n#line 1\n" + kernel_file(file);
+  return out;
+}
+
 Runtime::Runtime(cl::Platform platform, cl::Device device)
     : platform_(std::move(platform)), device_(std::move(device)) {
   checked("creating the context and queue", [&] {

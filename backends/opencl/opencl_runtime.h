@@ -33,6 +33,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -70,6 +71,9 @@ struct ProgramBuild {
 // The source text of kernels/<file> with kernels/common.clh in front, embedded or from
 // $LANDSIGHT_KERNEL_DIR. Throws Error when the file is not there.
 std::string kernel_source(std::string_view file);
+// Several kernel files in order behind one common.clh, as one program (a stage whose kernels
+// reuse another file's device functions, e.g. segment.cl after texton.cl).
+std::string kernel_source(std::initializer_list<std::string_view> files);
 
 // 64-bit FNV-1a of the text: the source part of the program cache key.
 std::uint64_t source_hash(std::string_view text);

@@ -117,11 +117,18 @@ std::vector<Backend> stage_ports(std::string_view stage) {
     add(kAvx2, Backend::avx2);
     add(kNeon, Backend::neon);
     add(kOpenCl, Backend::opencl);
-  } else if (stage == "lk" || stage == "segment") {
+  } else if (stage == "lk") {
     add(kSse41, Backend::sse41);
     add(kAvx2, Backend::avx2);
     add(kNeon, Backend::neon);
-  } else if (stage != "fit" && stage != "texton") {
+  } else if (stage == "segment") {
+    add(kSse41, Backend::sse41);
+    add(kAvx2, Backend::avx2);
+    add(kNeon, Backend::neon);
+    add(kOpenCl, Backend::opencl);
+  } else if (stage == "texton") {
+    add(kOpenCl, Backend::opencl);
+  } else if (stage != "fit") {
     throw Error("unknown stage '" + std::string(stage) + "' (fast, lk, fit, texton, segment)");
   }
   return out;
@@ -179,7 +186,13 @@ std::unique_ptr<FitStage> make_fit(Backend backend) {
 
 std::unique_ptr<TextonStage> make_texton(Backend backend) {
   require_available(backend, "texton");
-  if (backend == Backend::scalar) return scalar::make_texton_stage();
+  switch (backend) {
+    case Backend::scalar: return scalar::make_texton_stage();
+#if LANDSIGHT_HAVE_OPENCL
+    case Backend::opencl: return opencl::make_texton_stage();
+#endif
+    default: break;
+  }
   not_implemented(backend, "texton");
 }
 
@@ -195,6 +208,9 @@ std::unique_ptr<SegmentStage> make_segment(Backend backend) {
 #endif
 #if LANDSIGHT_HAVE_NEON
     case Backend::neon: return segment_driver::make_cpu_segment_stage(neon::segment_kernels());
+#endif
+#if LANDSIGHT_HAVE_OPENCL
+    case Backend::opencl: return opencl::make_segment_stage();
 #endif
     default: break;
   }

@@ -1,0 +1,451 @@
+// segment/opencl: the sliding-window roughness map (landsight/segment.h) on the shared OpenCL
+// queue (kernels/texton.cl + kernels/segment.cl as one program). The label grid is bit-exact
+// with scalar and so is the map: the device computes labels and integer box sums, the host only
+// applies the final affine step in double exactly as scalar does (devices need no fp64).
+//
+// Exact mode, per run(): the image is written into a padded device image (row pitch with zero
+// columns on the right, so every read is base + constant offset), then
+//  - fast path (integer textons whose every intermediate the scalar driver's bounds prove to fit
+//    int): seg_block_sums (a x a box sums per channel, one work-item per pixel), seg_first (one
+//    work-item per label position: bounds of every texton, exact distance of the best bound,
+//    a flag when another texton survives; vectorised across work-items by PoCL), seg_refine
+//    (one work-item per 32 positions of a row; exact distances for the survivors of the flagged
+//    positions only);
+//  - wide path (any other dictionary): seg_wide, every texton at every position in long;
+//  then seg_columns (column prefix sums of the per-position fixed-point weights, one work-item
+//  per column), seg_rows (row prefix sums: the integral image, one work-item per row) and
+//  seg_boxes (one 4-corner box sum per window). The weights are the scalar driver's int64 fixed
+//  point (same scale, same rounding), so the box sums are the same integers.
+//  The label grid (device rows gpitch apart) is read into the host grid with scalar's layout
+//  and the box sums into a host array; the second read is the one wait.
+// Sampled mode: the positions of every window are drawn once at configure() exactly as scalar
+// draws them (window w: draw_patch_positions(window rect, seed + w)) and uploaded once; per
+// run() one texton_label launch labels all of them and the labels are read back (the wait);
+// the host counts them per window and normalises and predicts exactly as scalar does, so the
+// map is bit-identical.
+// Work-groups are rows of kLocal work-items; global sizes are multiples of it where the kernel
+// vectorises (pixels, positions, columns); the per-row and per-window kernels are tiny and let
+// the runtime pick the group.
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/backend_factories.h"
+#include "landsight/error.h"
+#include "opencl/opencl_runtime.h"
+#include "opencl/texton_opencl.h"
+
+namespace landsight::opencl {
+namespace {
+
+constexpr int kLocal = 64;
+constexpr int kChunk = 32;  // positions per seg_refine work-item; divides kLocal
+// The scalar driver's limits (backends/scalar/segment_scalar.cpp), so the same weights and the
+// same choice of which intermediates fit int.
+constexpr double kIntegralLimit = 0x1.0p60;
+constexpr double kFastLimit = 0x1.0p30 - 64.0;
+constexpr std::size_t kMaxSampledPositions = std::size_t{1} << 26;
+
+std::string shape_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
+std::size_t round_up(std::size_t v, std::size_t m) { return (v + m - 1) / m * m; }
+
+class SegmentOpenCl final : public SegmentStage {
+ public:
+  std::string name() const override { return "segment/opencl"; }
+
+  void configure(Shape shape, const TextonDictionary& dictionary,
+                 const LinearRegression& regression, const SegmentParams& params) override {
+    configured_ = false;
+    params.validate();
+    dictionary.validate();
+    const int p = dictionary.patch_size;
+    require(shape.width >= 1 && shape.height >= 1,
+            "segment/opencl: image shape " + shape_text(shape.width, shape.height) + " is empty");
+    require(params.window >= p, "segment.window = " + std::to_string(params.window) +
+                                    " is smaller than the " + std::to_string(p) + "x" +
+                                    std::to_string(p) + " texton patch");
+    require(params.window <= shape.width && params.window <= shape.height,
+            "segment.window = " + std::to_string(params.window) + " does not fit in the " +
+                shape_text(shape.width, shape.height) + " image");
+    require(regression.weights.size() == static_cast<std::size_t>(dictionary.textons),
+            "segment/opencl: the regression has " + std::to_string(regression.weights.size()) +
+                " weights, the dictionary " + std::to_string(dictionary.textons) + " textons");
+    require(std::isfinite(regression.intercept),
+            "segment/opencl: the regression intercept is not finite");
+    for (std::size_t k = 0; k < regression.weights.size(); ++k) {
+      require(std::isfinite(regression.weights[k]),
+              "segment/opencl: regression weight " + std::to_string(k) + " is not finite");
+    }
+    const TextonDeviceValues values = texton_device_values(dictionary);
+
+    shape_ = shape;
+    params_ = params;
+    regression_ = regression;
+    channels_ = dictionary.channels();
+    patch_ = p;
+    textons_ = dictionary.textons;
+    grid_.cols = (shape.width - params.window) / params.stride + 1;
+    grid_.rows = (shape.height - params.window) / params.stride + 1;
+    const std::size_t windows = static_cast<std::size_t>(grid_.rows) * grid_.cols;
+
+    // Drop the other mode's host buffers (device buffers are replaced below).
+    positions_ = {};
+    window_labels_ = {};
+    label_grid_ = {};
+    boxes_ = {};
+    counts_.assign(static_cast<std::size_t>(textons_), 0);
+    histogram_.assign(static_cast<std::size_t>(textons_), 0.0f);
+
+    Runtime& rt = Runtime::get();
+    queue_ = &rt.queue();
+    const cl::Context& ctx = rt.context();
+    const int a = p / 2;
+    fast_ = params.mode == SegmentMode::exact && fast_path(dictionary);
+    std::string options = texton_build_options(dictionary, values) +
+                          " -DSEG_BLOCK=" + std::to_string(std::max(a, 1)) +
+                          " -DSEG_CHUNK=" + std::to_string(kChunk);
+
+    // Device image: rows padded with zero columns far enough for every kernel's reads.
+    label_cols_ = shape.width - p + 1;
+    label_rows_ = shape.height - p + 1;
+    gpitch_ = static_cast<int>(round_up(static_cast<std::size_t>(label_cols_), kLocal));
+    bpitch_ = static_cast<int>(round_up(static_cast<std::size_t>(gpitch_ + a), kLocal));
+    const std::size_t pixels = static_cast<std::size_t>(std::max(gpitch_ + p, bpitch_ + a));
+    pitch_ = static_cast<int>(round_up(std::max(pixels, static_cast<std::size_t>(shape.width)) * channels_, 64));
+
+    checked("segment/opencl configure", [&] {
+      program_ = rt.program("kernels/texton.cl+segment.cl", kernel_source({"texton.cl", "segment.cl"}),
+                            options);
+      const std::size_t image_bytes = static_cast<std::size_t>(pitch_) * shape.height;
+      image_ = cl::Buffer(ctx, CL_MEM_READ_ONLY, image_bytes);
+      const cl_uchar zero = 0;
+      queue_->enqueueFillBuffer(image_, zero, 0, image_bytes);
+      if (params.mode == SegmentMode::sampled) {
+        configure_sampled(ctx, values, windows);
+      } else {
+        configure_exact(ctx, dictionary, values);
+      }
+      enqueue_work();  // warm-up: PoCL compiles per work-group size at the first launch
+      queue_->finish();
+    });
+    configured_ = true;
+  }
+
+  SegmentGrid grid() const override { return grid_; }
+
+  void run(const ImageView& image, std::span<float> map) override {
+    if (!configured_) throw Error("segment/opencl: run() before configure()");
+    check_inputs(image, map);
+    checked("segment/opencl run", [&] {
+      const cl::array<cl::size_type, 3> origin{0, 0, 0};
+      const cl::array<cl::size_type, 3> region{
+          static_cast<cl::size_type>(shape_.width) * channels_, static_cast<cl::size_type>(shape_.height), 1};
+      queue_->enqueueWriteBufferRect(image_, CL_FALSE, origin, origin, region, pitch_, 0,
+                                     static_cast<cl::size_type>(image.stride), 0, image.data);
+      enqueue_work();
+      if (params_.mode == SegmentMode::sampled) {
+        queue_->enqueueReadBuffer(labels_, CL_TRUE, 0, window_labels_.size() * sizeof(cl_ushort),
+                                  window_labels_.data());
+      } else {
+        const cl::array<cl::size_type, 3> grid_region{
+            static_cast<cl::size_type>(label_cols_) * sizeof(cl_ushort),
+            static_cast<cl::size_type>(label_rows_), 1};
+        queue_->enqueueReadBufferRect(labels_, CL_FALSE, origin, origin, grid_region,
+                                      static_cast<cl::size_type>(gpitch_) * sizeof(cl_ushort), 0,
+                                      static_cast<cl::size_type>(label_cols_) * sizeof(cl_ushort), 0,
+                                      label_grid_.data());
+        queue_->enqueueReadBuffer(boxes_buf_, CL_TRUE, 0, boxes_.size() * sizeof(cl_long), boxes_.data());
+      }
+    });
+    if (params_.mode == SegmentMode::sampled) {
+      finish_sampled(map);
+    } else {
+      // scalar: intercept + double(box) * (1 / (scale * m^2)), in the same double operations.
+      for (std::size_t w = 0; w < map.size(); ++w) {
+        map[w] = static_cast<float>(regression_.intercept + static_cast<double>(boxes_[w]) * inv_scale_n_);
+      }
+    }
+  }
+
+  std::span<const std::uint16_t> labels() const override { return label_grid_; }
+
+ private:
+  // The scalar driver's fast-path condition (segment_scalar.cpp, configure_labeller), without
+  // its CPU-only limits (ring tables, row width): every bound, exact distance and threshold
+  // fits int with margin.
+  static bool fast_path(const TextonDictionary& d) {
+    const int p = d.patch_size, ch = d.channels();
+    const int a = p / 2, n = a * a, nb = 4 * ch;
+    bool integer = true;
+    double t_abs = 0.0;
+    for (float v : d.values) {
+      if (v != std::nearbyint(v)) integer = false;
+      t_abs = std::max(t_abs, std::fabs(double(v)));
+    }
+    const double len = static_cast<double>(d.texton_length());
+    const double g_max = nb * std::pow(n * t_abs, 2) + nb * (n * 255.0) * (2.0 * n * t_abs);
+    const double e_max = len * t_abs * t_abs + len * 255.0 * 2.0 * t_abs;
+    const double h_max = n * e_max + n * len * 255.0 * 255.0;
+    return integer && a >= 1 && g_max <= kFastLimit && h_max <= kFastLimit &&
+           nb * std::pow(n * 255.0, 2) <= kFastLimit;
+  }
+
+  void configure_sampled(const cl::Context& ctx, const TextonDeviceValues& values, std::size_t windows) {
+    const auto per_window = static_cast<std::size_t>(params_.patches);
+    require(windows <= kMaxSampledPositions / per_window,
+            "segment/opencl: sampled mode needs " + std::to_string(windows) + " windows x " +
+                std::to_string(per_window) + " patches, more than the " +
+                std::to_string(kMaxSampledPositions) +
+                " positions allowed (raise segment.stride or lower segment.patches)");
+    const std::size_t total = windows * per_window;
+    const std::size_t slots = round_up(total, kLocal);
+    // Padding entries stay (0, 0): a valid patch for the surplus work-items.
+    positions_.assign(slots, PatchPosition{});
+    for (std::size_t w = 0; w < windows; ++w) {
+      const int x0 = static_cast<int>(w % grid_.cols) * params_.stride;
+      const int y0 = static_cast<int>(w / grid_.cols) * params_.stride;
+      draw_patch_positions(x0, y0, params_.window, params_.window, patch_, params_.seed + w,
+                           std::span(positions_).subspan(w * per_window, per_window));
+    }
+    window_labels_.assign(total, 0);
+    sampled_global_ = slots;
+    positions_buf_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                slots * sizeof(PatchPosition), positions_.data());
+    labels_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, slots * sizeof(cl_ushort));
+    textons_buf_ = texton_value_buffer(ctx, values);
+    label_kernel_ = cl::Kernel(program_, "texton_label");
+    label_kernel_.setArg(0, image_);
+    label_kernel_.setArg(1, pitch_);
+    label_kernel_.setArg(2, positions_buf_);
+    label_kernel_.setArg(3, textons_buf_);
+    label_kernel_.setArg(4, labels_);
+  }
+
+  void configure_exact(const cl::Context& ctx, const TextonDictionary& d, const TextonDeviceValues& values) {
+    const int p = patch_, a = p / 2, n = a * a, ch = channels_, nb = 4 * ch, k_count = textons_;
+    const std::size_t grid_slots = static_cast<std::size_t>(gpitch_) * label_rows_;
+    label_grid_.assign(static_cast<std::size_t>(label_rows_) * label_cols_, 0);
+    boxes_.assign(static_cast<std::size_t>(grid_.rows) * grid_.cols, 0);
+    labels_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots * sizeof(cl_ushort));
+
+    // The scalar driver's quantisation of the weights (quantise_weights): q_k = round(w_k 2^e)
+    // with the largest 2^e that keeps the integral image within kIntegralLimit.
+    double max_abs = 0.0;
+    for (double w : regression_.weights) max_abs = std::max(max_abs, std::fabs(w));
+    double fixed_scale = 1.0;
+    if (max_abs > 0.0) {
+      const double budget = kIntegralLimit / static_cast<double>(label_grid_.size() + 1);
+      int exponent = 0;
+      std::frexp(budget / max_abs, &exponent);
+      fixed_scale = std::ldexp(1.0, exponent - 1);
+    }
+    std::vector<cl_long> weights(regression_.weights.size());
+    for (std::size_t k = 0; k < weights.size(); ++k)
+      weights[k] = static_cast<cl_long>(std::llround(regression_.weights[k] * fixed_scale));
+    const int m = params_.window - p + 1;
+    inv_scale_n_ = 1.0 / (fixed_scale * static_cast<double>(m) * m);
+    weights_buf_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                              weights.size() * sizeof(cl_long), weights.data());
+    colsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots * sizeof(cl_long));
+    ipitch_ = label_cols_ + 1;
+    const std::size_t integral_bytes =
+        static_cast<std::size_t>(ipitch_) * (label_rows_ + 1) * sizeof(cl_long);
+    integral_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, integral_bytes);
+    const cl_long zero64 = 0;
+    queue_->enqueueFillBuffer(integral_, zero64, 0, integral_bytes);
+    boxes_buf_ = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, boxes_.size() * sizeof(cl_long));
+
+    if (fast_) {
+      const int values_per_texton = static_cast<int>(d.texton_length());
+      auto t_at = [&](int k, int row, int col, int c) {
+        return static_cast<cl_int>(d.values[static_cast<std::size_t>(k) * values_per_texton +
+                                            (static_cast<std::size_t>(row) * p + col) * ch + c]);
+      };
+      std::vector<cl_int> tb(static_cast<std::size_t>(k_count) * nb), bnorm(k_count), tv(d.values.size()),
+          tnorm(k_count);
+      for (int k = 0; k < k_count; ++k) {
+        cl_int norm = 0;
+        for (int b = 0; b < nb; ++b) {
+          const int q = b / ch, c = b % ch;
+          cl_int s = 0;
+          for (int r = 0; r < a; ++r)
+            for (int i = 0; i < a; ++i) s += t_at(k, (q / 2) * a + r, (q % 2) * a + i, c);
+          tb[static_cast<std::size_t>(k) * nb + b] = -2 * s;
+          norm += s * s;
+        }
+        bnorm[k] = norm;
+        cl_int sq = 0;
+        for (int i = 0; i < values_per_texton; ++i) {
+          const std::size_t at = static_cast<std::size_t>(k) * values_per_texton + i;
+          tv[at] = static_cast<cl_int>(d.values[at]);
+          sq += tv[at] * tv[at];
+        }
+        tnorm[k] = n * sq;
+      }
+      auto upload = [&](const std::vector<cl_int>& v) {
+        return cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, v.size() * sizeof(cl_int),
+                          const_cast<cl_int*>(v.data()));
+      };
+      tb_ = upload(tb);
+      bnorm_ = upload(bnorm);
+      tv_ = upload(tv);
+      tnorm_ = upload(tnorm);
+      bh_ = shape_.height - a + 1;
+      bplane_ = bpitch_ * bh_;
+      bsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, static_cast<std::size_t>(bplane_) * ch * sizeof(cl_int));
+      ne_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots * sizeof(cl_int));
+      h_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots * sizeof(cl_int));
+      flags_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots);
+
+      block_kernel_ = cl::Kernel(program_, "seg_block_sums");
+      block_kernel_.setArg(0, image_);
+      block_kernel_.setArg(1, pitch_);
+      block_kernel_.setArg(2, bsum_);
+      block_kernel_.setArg(3, bpitch_);
+      block_kernel_.setArg(4, bplane_);
+      first_kernel_ = cl::Kernel(program_, "seg_first");
+      refine_kernel_ = cl::Kernel(program_, "seg_refine");
+      for (cl::Kernel* kernel : {&first_kernel_, &refine_kernel_}) {
+        kernel->setArg(0, image_);
+        kernel->setArg(1, pitch_);
+        kernel->setArg(2, bsum_);
+        kernel->setArg(3, bpitch_);
+        kernel->setArg(4, bplane_);
+        kernel->setArg(5, tb_);
+        kernel->setArg(6, bnorm_);
+        kernel->setArg(7, tv_);
+        kernel->setArg(8, tnorm_);
+        kernel->setArg(9, gpitch_);
+      }
+      first_kernel_.setArg(10, labels_);
+      first_kernel_.setArg(11, ne_);
+      first_kernel_.setArg(12, h_);
+      first_kernel_.setArg(13, flags_);
+      refine_kernel_.setArg(10, label_cols_);
+      refine_kernel_.setArg(11, labels_);
+      refine_kernel_.setArg(12, ne_);
+      refine_kernel_.setArg(13, h_);
+      refine_kernel_.setArg(14, flags_);
+    } else {
+      textons_buf_ = texton_value_buffer(ctx, values);
+      wide_kernel_ = cl::Kernel(program_, "seg_wide");
+      wide_kernel_.setArg(0, image_);
+      wide_kernel_.setArg(1, pitch_);
+      wide_kernel_.setArg(2, textons_buf_);
+      wide_kernel_.setArg(3, gpitch_);
+      wide_kernel_.setArg(4, labels_);
+    }
+    columns_kernel_ = cl::Kernel(program_, "seg_columns");
+    columns_kernel_.setArg(0, labels_);
+    columns_kernel_.setArg(1, weights_buf_);
+    columns_kernel_.setArg(2, gpitch_);
+    columns_kernel_.setArg(3, label_rows_);
+    columns_kernel_.setArg(4, colsum_);
+    rows_kernel_ = cl::Kernel(program_, "seg_rows");
+    rows_kernel_.setArg(0, colsum_);
+    rows_kernel_.setArg(1, gpitch_);
+    rows_kernel_.setArg(2, label_cols_);
+    rows_kernel_.setArg(3, ipitch_);
+    rows_kernel_.setArg(4, integral_);
+    boxes_kernel_ = cl::Kernel(program_, "seg_boxes");
+    boxes_kernel_.setArg(0, integral_);
+    boxes_kernel_.setArg(1, ipitch_);
+    boxes_kernel_.setArg(2, params_.stride);
+    boxes_kernel_.setArg(3, m);
+    boxes_kernel_.setArg(4, boxes_buf_);
+  }
+
+  // The kernels of one run(), on the in-order queue (no wait).
+  void enqueue_work() {
+    const cl::CommandQueue& q = *queue_;
+    const cl::NDRange row_group(kLocal, 1);
+    if (params_.mode == SegmentMode::sampled) {
+      q.enqueueNDRangeKernel(label_kernel_, cl::NullRange, cl::NDRange(sampled_global_), cl::NDRange(kLocal));
+      return;
+    }
+    const cl::NDRange grid(gpitch_, label_rows_);
+    if (fast_) {
+      q.enqueueNDRangeKernel(block_kernel_, cl::NullRange, cl::NDRange(bpitch_, bh_), row_group);
+      q.enqueueNDRangeKernel(first_kernel_, cl::NullRange, grid, row_group);
+      q.enqueueNDRangeKernel(refine_kernel_, cl::NullRange, cl::NDRange(gpitch_ / kChunk, label_rows_),
+                             cl::NullRange);
+    } else {
+      q.enqueueNDRangeKernel(wide_kernel_, cl::NullRange, grid, row_group);
+    }
+    q.enqueueNDRangeKernel(columns_kernel_, cl::NullRange, cl::NDRange(gpitch_), cl::NDRange(kLocal));
+    q.enqueueNDRangeKernel(rows_kernel_, cl::NullRange, cl::NDRange(label_rows_), cl::NullRange);
+    q.enqueueNDRangeKernel(boxes_kernel_, cl::NullRange, cl::NDRange(grid_.cols, grid_.rows), cl::NullRange);
+  }
+
+  void finish_sampled(std::span<float> map) {
+    const auto per_window = static_cast<std::size_t>(params_.patches);
+    const float n = static_cast<float>(per_window);
+    for (std::size_t w = 0; w < map.size(); ++w) {
+      std::fill(counts_.begin(), counts_.end(), 0u);
+      const std::uint16_t* labels = window_labels_.data() + w * per_window;
+      for (std::size_t i = 0; i < per_window; ++i) ++counts_[labels[i]];
+      // The same normalisation and prediction as the CPU driver, so the values are identical.
+      for (std::size_t k = 0; k < counts_.size(); ++k) {
+        histogram_[k] = static_cast<float>(counts_[k]) / n;
+      }
+      map[w] = static_cast<float>(regression_.predict(histogram_));
+    }
+  }
+
+  void check_inputs(const ImageView& image, std::span<float> map) const {
+    if (image.empty() || image.shape() != shape_ || image.channels != channels_ ||
+        image.stride < static_cast<std::ptrdiff_t>(image.width) * image.channels) {
+      throw Error("segment/opencl: image " + shape_text(image.width, image.height) + " with " +
+                  std::to_string(image.channels) + " channels (stride " +
+                  std::to_string(image.stride) + "), configured for " +
+                  shape_text(shape_.width, shape_.height) + " with " +
+                  std::to_string(channels_) + " channels");
+    }
+    const std::size_t expected = static_cast<std::size_t>(grid_.rows) * grid_.cols;
+    if (map.size() != expected) {
+      throw Error("segment/opencl: map.size() = " + std::to_string(map.size()) + ", expected " +
+                  std::to_string(expected) + " (" + std::to_string(grid_.rows) + " rows x " +
+                  std::to_string(grid_.cols) + " cols)");
+    }
+  }
+
+  bool configured_ = false;
+  Shape shape_{};
+  SegmentParams params_{};
+  LinearRegression regression_;
+  SegmentGrid grid_{};
+  int channels_ = 1, patch_ = 0, textons_ = 0;
+  bool fast_ = false;
+  int label_cols_ = 0, label_rows_ = 0;
+  int pitch_ = 0;   // bytes per device image row
+  int gpitch_ = 0;  // label positions per device grid row (multiple of kLocal)
+  int bpitch_ = 0, bh_ = 0, bplane_ = 0;  // block-sum planes
+  int ipitch_ = 0;  // integral image row length
+  double inv_scale_n_ = 1.0;
+  std::size_t sampled_global_ = 0;
+  const cl::CommandQueue* queue_ = nullptr;
+
+  cl::Program program_;
+  cl::Kernel label_kernel_, block_kernel_, first_kernel_, refine_kernel_, wide_kernel_,
+      columns_kernel_, rows_kernel_, boxes_kernel_;
+  cl::Buffer image_, labels_, positions_buf_, textons_buf_, tb_, bnorm_, tv_, tnorm_, bsum_, ne_,
+      h_, flags_, weights_buf_, colsum_, integral_, boxes_buf_;
+
+  // Host side.
+  std::vector<PatchPosition> positions_;       // sampled: [window][patch], padded
+  std::vector<std::uint16_t> window_labels_;   // sampled: labels of every position
+  std::vector<std::uint16_t> label_grid_;      // exact: (H - p + 1) x (W - p + 1)
+  std::vector<cl_long> boxes_;                 // exact: per window
+  std::vector<std::uint32_t> counts_;
+  std::vector<float> histogram_;
+};
+
+}  // namespace
+
+std::unique_ptr<SegmentStage> make_segment_stage() { return std::make_unique<SegmentOpenCl>(); }
+
+}  // namespace landsight::opencl
