@@ -4,17 +4,23 @@
 // distances, ties to the lowest index), so it equals every CPU backend's bit for bit; the box
 // sums are long integers, identical to scalar's.
 //
-// Extra build options for the fast path: -DSEG_BLOCK=<a> (patch / 2, >= 1) and
-// -DSEG_CHUNK=<positions per work-item in seg_refine>.
+// Extra build options for the fast path: -DSEG_BLOCK=<a> (patch / 2, >= 1), -DSEG_LANES=<the
+// texton count rounded up to a multiple of 8> and -DSEG_CHUNK=<positions per seg_labels
+// work-item>.
 //
-// The fast path is the block-sum pruning of backends/simd/segment_driver.h, split so that the
-// common case vectorises across work-items: seg_first computes every texton's lower bound
-// g_k = ||T_k||^2 - 2 P.T_k from the patch's block sums P_b, takes the texton with the smallest
-// bound, computes its exact n e = n ||t||^2 - 2 n p.t, and flags the position when any other
-// texton's bound does not exceed that distance (g_k <= h, h = n e + n ||p||^2 - ||P||^2); a
-// texton that is not flagged has d_k >= bound_k > d_first and can neither win nor tie.
-// seg_refine then computes exact distances of the surviving textons of flagged positions only.
+// The fast path is the block-sum pruning of backends/simd/segment_driver.h: every texton's lower
+// bound g_k = ||T_k||^2 - 2 P.T_k from the patch's block sums P_b, the exact distance
+// n e = n ||t||^2 - 2 n p.t of the texton with the smallest bound, and exact distances for the
+// textons whose bound does not exceed that (g_k <= h, h = n e + n ||p||^2 - ||P||^2); a texton
+// that is skipped has d_k >= bound_k > d_best and can neither win nor tie.
 // Every intermediate fits int: the host checks the scalar driver's bounds before choosing it.
+// The bounds alone are computed in float (products and sums of integers: 4x cheaper than int32
+// multiplies on a CPU) and rounded to int; they are only used to skip textons, so rounding is
+// allowed as long as no texton that could win or tie is skipped: the threshold is raised by
+// SEG_MARGIN (-DSEG_MARGIN=<m>), the host's bound on the rounding error of the 4 * channels + 1
+// float operations per bound (2 n u sum |terms|, u = 2^-24, plus 1 for the conversion). The
+// labels stay exact: every texton that is not skipped gets its exact integer distance, and the
+// texton taken as "first" may be any one (the smallest rounded bound).
 
 #ifndef SEG_BLOCK
 #define SEG_BLOCK 1
@@ -22,128 +28,129 @@
 #ifndef SEG_CHUNK
 #define SEG_CHUNK 32
 #endif
+#ifndef SEG_LANES
+#define SEG_LANES 8
+#endif
+// Patch values per texton in the short tables, TEXTON_LENGTH rounded up to a multiple of 16.
+#define SEG_VALUES ((TEXTON_LENGTH + 15) / 16 * 16)
+#ifndef SEG_MARGIN
+#define SEG_MARGIN 0
+#endif
 #define SEG_AREA (SEG_BLOCK * SEG_BLOCK)
 #define SEG_BLOCKS (4 * TEXTON_CHANNELS)
 
-// Sum of channel c over the a x a square at (x, y), for every (x, y) of a bpitch x bh grid:
-// bsum[c * bplane + y * bpitch + x]. Columns past W - a read the image's zero padding.
-__kernel void seg_block_sums(__global const uchar* restrict image, int pitch,
-                             __global int* restrict bsum, int bpitch, int bplane) {
-  const size_t x = get_global_id(0);
+// Block sums in two separable passes over image values (v = x * channels + c), one work-item
+// per value, so neighbouring work-items touch neighbouring values in both:
+//   seg_vsums:  vsum[y][v] = sum over r < a of image[y + r][v]
+//   seg_hsums:  bsum[y][v] = sum over i < a of vsum[y][v + i * channels]
+// bsum[y][x * channels + c] is then the sum of channel c over the a x a square at (x, y).
+// Values past the image's width read its zero padding; their sums are never used.
+__kernel void seg_vsums(__global const uchar* restrict image, int pitch, __global int* restrict vsum) {
+  const size_t v = get_global_id(0);
   const size_t y = get_global_id(1);
-  for (int c = 0; c < TEXTON_CHANNELS; ++c) {
-    int s = 0;
-    for (int r = 0; r < SEG_BLOCK; ++r)
-      for (int i = 0; i < SEG_BLOCK; ++i)
-        s += image[(y + r) * (size_t)pitch + (x + i) * TEXTON_CHANNELS + c];
-    bsum[c * (size_t)bplane + y * (size_t)bpitch + x] = s;
-  }
+  int s = 0;
+  for (int r = 0; r < SEG_BLOCK; ++r) s += image[(y + r) * (size_t)pitch + v];
+  vsum[y * (size_t)pitch + v] = s;
 }
 
-// The patch's block sums: block b = quadrant q * channels + channel c, quadrant q at
-// ((q % 2) a, (q / 2) a).
-#define SEG_LOAD_BLOCKS(P)                                                                    \
-  for (int b = 0; b < SEG_BLOCKS; ++b) {                                                      \
-    const int q = b / TEXTON_CHANNELS, c = b % TEXTON_CHANNELS;                               \
-    P[b] = bsum[c * (size_t)bplane + (y + (q / 2) * SEG_BLOCK) * (size_t)bpitch + x +          \
-                (q % 2) * SEG_BLOCK];                                                         \
-  }
-
-// g_k from the block sums; tb holds -2 T_k[b] ([texton][block]), bnorm ||T_k||^2.
-inline int seg_bound(const int* P, __global const int* tb, __global const int* bnorm, int k) {
-  int g = bnorm[k];
-  for (int b = 0; b < SEG_BLOCKS; ++b) g += P[b] * tb[k * SEG_BLOCKS + b];
-  return g;
-}
-
-// One work-item per label-grid position (x, y) of a gpitch x rows grid (columns past the last
-// real one compute on padding; their results are never read back). Writes the texton with the
-// smallest bound as the provisional label, its n e, the threshold h, and whether any other
-// texton survives the bound.
-__kernel void seg_first(__global const uchar* restrict image, int pitch,
-                        __global const int* restrict bsum, int bpitch, int bplane,
-                        __global const int* restrict tb, __global const int* restrict bnorm,
-                        __global const int* restrict tv, __global const int* restrict tnorm,
-                        int gpitch, __global ushort* restrict labels, __global int* restrict ne_out,
-                        __global int* restrict h_out, __global uchar* restrict flags) {
-  const size_t x = get_global_id(0);
+__kernel void seg_hsums(__global const int* restrict vsum, int pitch, __global int* restrict bsum) {
+  const size_t v = get_global_id(0);
   const size_t y = get_global_id(1);
-  int P[SEG_BLOCKS];
-  SEG_LOAD_BLOCKS(P)
-  int gmin = INT_MAX, first = 0;
-  for (int k = 0; k < TEXTON_COUNT; ++k) {
-    const int g = seg_bound(P, tb, bnorm, k);
-    const int better = g < gmin;
-    gmin = better ? g : gmin;
-    first = better ? k : first;
-  }
-  // ||p||^2 and p.t_first over the patch.
-  const size_t at = y * (size_t)pitch + x * TEXTON_CHANNELS;
-  __global const int* t = tv + (size_t)first * TEXTON_LENGTH;
-  int pn = 0, pt = 0;
-  for (int r = 0; r < TEXTON_PATCH; ++r) {
-    for (int j = 0; j < TEXTON_ROW_VALUES; ++j) {
-      const int v = image[at + r * (size_t)pitch + j];
-      pn += v * v;
-      pt += v * t[r * TEXTON_ROW_VALUES + j];
-    }
-  }
-  int pp = 0;
-  for (int b = 0; b < SEG_BLOCKS; ++b) pp += P[b] * P[b];
-  const int ne = tnorm[first] - 2 * SEG_AREA * pt;
-  const int h = ne + SEG_AREA * pn - pp;
-  int survivors = 0;
-  for (int k = 0; k < TEXTON_COUNT; ++k) {
-    const int g = seg_bound(P, tb, bnorm, k);
-    survivors += (g <= h) & (k != first);
-  }
-  const size_t out = y * (size_t)gpitch + x;
-  labels[out] = (ushort)first;
-  ne_out[out] = ne;
-  h_out[out] = h;
-  flags[out] = survivors > 0;
+  int s = 0;
+  for (int i = 0; i < SEG_BLOCK; ++i) s += vsum[y * (size_t)pitch + v + i * TEXTON_CHANNELS];
+  bsum[y * (size_t)pitch + v] = s;
 }
 
-// One work-item per SEG_CHUNK consecutive positions of a row: the flagged ones (a minority)
-// get exact distances for every texton whose bound does not exceed the best distance so far,
-// in texton order, ties to the lowest index. Per-work-item loops with data-dependent branches:
-// PoCL runs this kernel as plain scalar code, so only the flagged positions cost anything.
-__kernel void seg_refine(__global const uchar* restrict image, int pitch,
-                         __global const int* restrict bsum, int bpitch, int bplane,
-                         __global const int* restrict tb, __global const int* restrict bnorm,
-                         __global const int* restrict tv, __global const int* restrict tnorm,
-                         int gpitch, int cols, __global ushort* restrict labels,
-                         __global const int* restrict ne_in, __global const int* restrict h_in,
-                         __global const uchar* restrict flags) {
+// One work-item per SEG_CHUNK consecutive label positions of a row (work-groups of one: the
+// per-position search has data-dependent branches, so PoCL cannot vectorise across work-items;
+// instead each work-item's inner loops run over textons or patch values, which the compiler
+// vectorises, as the scalar driver does). Per position:
+//  1. g_k for every lane k (textons padded to SEG_LANES; padding lanes have g = 0x3fffffff, so
+//     they are never the smallest and never survive), from the 4 * channels block sums;
+//  2. first = the lowest index of the smallest g; its exact n e from the patch values;
+//  3. h = n e + n ||p||^2 - ||P||^2; every other texton with g_k <= h gets its exact n e too
+//     (rare: most positions have none), ties to the lowest index.
+// Columns past the last real one (padding of the gpitch grid) are labelled too, on the zero
+// padding of the image: their labels are valid indices for seg_columns and never read back.
+__kernel void seg_labels(__global const uchar* restrict image, int pitch,
+                         __global const int* restrict bsum,
+                         __global const float* restrict tb, __global const float* restrict bnorm,
+                         __global const short* restrict tv, __global const int* restrict tnorm,
+                         int gpitch, __global ushort* restrict labels) {
   const size_t y = get_global_id(1);
   const size_t x0 = get_global_id(0) * SEG_CHUNK;
+  int g[SEG_LANES];
+  short pv[SEG_VALUES];
   for (size_t x = x0; x < x0 + SEG_CHUNK; ++x) {
-    const size_t out = y * (size_t)gpitch + x;
-    if (flags[out] && x < (size_t)cols) {
-      int P[SEG_BLOCKS];
-      SEG_LOAD_BLOCKS(P)
-      const int first = labels[out];
-      int best = first;
-      int best_ne = ne_in[out];
-      const int c0 = h_in[out] - best_ne;
-      int h = h_in[out];
-      const size_t at = y * (size_t)pitch + x * TEXTON_CHANNELS;
+    // Unrolled with constant offsets, so P lives in registers and the texton loops below are
+    // the innermost ones (vectorised over textons, no stores of partial sums).
+    int P[SEG_BLOCKS];
+    int pp = 0;
+#pragma unroll
+    for (int q = 0; q < 4; ++q) {
+#pragma unroll
+      for (int c = 0; c < TEXTON_CHANNELS; ++c) {
+        const int v = bsum[(y + (q / 2) * SEG_BLOCK) * (size_t)pitch +
+                           (x + (q % 2) * SEG_BLOCK) * TEXTON_CHANNELS + c];
+        P[q * TEXTON_CHANNELS + c] = v;
+        pp += v * v;
+      }
+    }
+    float Pf[SEG_BLOCKS];
+#pragma unroll
+    for (int b = 0; b < SEG_BLOCKS; ++b) Pf[b] = (float)P[b];
+    int gmin = INT_MAX;
+    for (int k = 0; k < SEG_LANES; ++k) {
+      // Four partial sums: short dependency chains (the sum of 13 terms would otherwise be one
+      // chain of multiply-adds, latency-bound).
+      float s[4] = {bnorm[k], 0.0f, 0.0f, 0.0f};
+#pragma unroll
+      for (int b = 0; b < SEG_BLOCKS; ++b) s[b % 4] += Pf[b] * tb[b * SEG_LANES + k];
+      const int gi = (int)((s[0] + s[1]) + (s[2] + s[3]));
+      g[k] = gi;
+      gmin = LS_MIN(gmin, gi);
+    }
+    int first = SEG_LANES;
+    for (int k = 0; k < SEG_LANES; ++k) first = LS_MIN(first, g[k] == gmin ? k : SEG_LANES);
+
+    const size_t at = y * (size_t)pitch + x * TEXTON_CHANNELS;
+    for (int r = 0; r < TEXTON_PATCH; ++r)
+      for (int j = 0; j < TEXTON_ROW_VALUES; ++j)
+        pv[r * TEXTON_ROW_VALUES + j] = image[at + r * (size_t)pitch + j];
+    for (int i = TEXTON_LENGTH; i < SEG_VALUES; ++i) pv[i] = 0;
+    // int16 x int16 products summed in int over a multiple of 16 values (the textons are
+    // zero-padded alike): the compiler's multiply-add of 16-bit pairs, no remainder loop.
+    int pn = 0, pt = 0;
+    __global const short* t = tv + (size_t)first * SEG_VALUES;
+    // Two loops: the compiler finds the 16-bit multiply-add in each, not in a fused one.
+#pragma clang loop vectorize_width(16)
+    for (int i = 0; i < SEG_VALUES; ++i) pn += (int)pv[i] * (int)pv[i];
+#pragma clang loop vectorize_width(16)
+    for (int i = 0; i < SEG_VALUES; ++i) pt += (int)pv[i] * (int)t[i];
+    int best = first;
+    int best_ne = tnorm[first] - 2 * SEG_AREA * pt;
+    const int c0 = SEG_AREA * pn - pp;
+    // The threshold with the bounds' rounding margin: a texton whose exact g_k <= h has a
+    // float-computed g within SEG_MARGIN of it, so it still passes (never skipped wrongly).
+    int h = best_ne + c0 + SEG_MARGIN;
+    int survivors = 0;
+    for (int k = 0; k < SEG_LANES; ++k) survivors += g[k] <= h;
+    if (survivors > 1) {
       for (int k = 0; k < TEXTON_COUNT; ++k) {
-        if (k == first || seg_bound(P, tb, bnorm, k) > h) continue;
-        __global const int* t = tv + (size_t)k * TEXTON_LENGTH;
-        int pt = 0;
-        for (int r = 0; r < TEXTON_PATCH; ++r)
-          for (int j = 0; j < TEXTON_ROW_VALUES; ++j)
-            pt += image[at + r * (size_t)pitch + j] * t[r * TEXTON_ROW_VALUES + j];
-        const int ne = tnorm[k] - 2 * SEG_AREA * pt;
+        if (k == first || g[k] > h) continue;
+        __global const short* tk = tv + (size_t)k * SEG_VALUES;
+        int dot = 0;
+#pragma clang loop vectorize_width(16)
+        for (int i = 0; i < SEG_VALUES; ++i) dot += (int)pv[i] * (int)tk[i];
+        const int ne = tnorm[k] - 2 * SEG_AREA * dot;
         if (ne < best_ne || (ne == best_ne && k < best)) {
           best = k;
           best_ne = ne;
-          h = best_ne + c0;
+          h = best_ne + c0 + SEG_MARGIN;
         }
       }
-      labels[out] = (ushort)best;
     }
+    labels[y * (size_t)gpitch + x] = (ushort)best;
   }
 }
 

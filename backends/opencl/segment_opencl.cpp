@@ -4,13 +4,17 @@
 // applies the final affine step in double exactly as scalar does (devices need no fp64).
 //
 // Exact mode, per run(): the image is written into a padded device image (row pitch with zero
-// columns on the right, so every read is base + constant offset), then
+// values on the right, so every read is base + constant offset), then
 //  - fast path (integer textons whose every intermediate the scalar driver's bounds prove to fit
-//    int): seg_block_sums (a x a box sums per channel, one work-item per pixel), seg_first (one
-//    work-item per label position: bounds of every texton, exact distance of the best bound,
-//    a flag when another texton survives; vectorised across work-items by PoCL), seg_refine
-//    (one work-item per 32 positions of a row; exact distances for the survivors of the flagged
-//    positions only);
+//    int, and int16 texton values): seg_vsums and seg_hsums (the a x a block sums of every
+//    pixel and channel, separably, one work-item per value, row-shaped groups), then
+//    seg_labels: one work-item per 64 positions of a row, in work-groups of one. The
+//    per-position search (bounds of every texton, exact distance of the best bound, exact
+//    distances of the few survivors) branches on data, which PoCL cannot vectorise across
+//    work-items, so the kernel is written for vectors inside a work-item instead: its loops
+//    run over textons (bounds) and over patch values (16-bit multiply-adds), like the scalar
+//    driver's rows. (A GPU would rather take one position per work-item; the same kernel
+//    runs there, with narrow groups.)
 //  - wide path (any other dictionary): seg_wide, every texton at every position in long;
 //  then seg_columns (column prefix sums of the per-position fixed-point weights, one work-item
 //  per column), seg_rows (row prefix sums: the integral image, one work-item per row) and
@@ -43,11 +47,15 @@ namespace landsight::opencl {
 namespace {
 
 constexpr int kLocal = 64;
-constexpr int kChunk = 32;  // positions per seg_refine work-item; divides kLocal
+constexpr int kChunk = 64;  // positions per seg_labels work-item; divides kLocal (measured: 32 and 64 alike)
 // The scalar driver's limits (backends/scalar/segment_scalar.cpp), so the same weights and the
 // same choice of which intermediates fit int.
 constexpr double kIntegralLimit = 0x1.0p60;
 constexpr double kFastLimit = 0x1.0p30 - 64.0;
+// g of a padding lane: above every real bound plus the margin (< 2^30 + 2^12), exact in float and
+// below INT_MAX, so a padding lane is never first and never survives.
+constexpr cl_float kPadNorm = 0x1.8p30f;
+constexpr int kLaneMultiple = 8;          // textons padded to a multiple (the kernels' vectors)
 constexpr std::size_t kMaxSampledPositions = std::size_t{1} << 26;
 
 std::string shape_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
@@ -104,18 +112,26 @@ class SegmentOpenCl final : public SegmentStage {
     queue_ = &rt.queue();
     const cl::Context& ctx = rt.context();
     const int a = p / 2;
+    lanes_ = static_cast<int>(round_up(static_cast<std::size_t>(textons_), kLaneMultiple));
     fast_ = params.mode == SegmentMode::exact && fast_path(dictionary);
     std::string options = texton_build_options(dictionary, values) +
                           " -DSEG_BLOCK=" + std::to_string(std::max(a, 1)) +
-                          " -DSEG_CHUNK=" + std::to_string(kChunk);
+                          " -DSEG_CHUNK=" + std::to_string(kChunk) +
+                          " -DSEG_LANES=" + std::to_string(lanes_) +
+                          " -DSEG_MARGIN=" + std::to_string(fast_ ? bound_margin(dictionary) : 0);
 
     // Device image: rows padded with zero columns far enough for every kernel's reads.
     label_cols_ = shape.width - p + 1;
     label_rows_ = shape.height - p + 1;
     gpitch_ = static_cast<int>(round_up(static_cast<std::size_t>(label_cols_), kLocal));
-    bpitch_ = static_cast<int>(round_up(static_cast<std::size_t>(gpitch_ + a), kLocal));
-    const std::size_t pixels = static_cast<std::size_t>(std::max(gpitch_ + p, bpitch_ + a));
-    pitch_ = static_cast<int>(round_up(std::max(pixels, static_cast<std::size_t>(shape.width)) * channels_, 64));
+    // Values per row the block sums need (positions up to gpitch_ + a), and one pitch for the
+    // image, the vertical sums and the block sums that covers those plus the horizontal pass's
+    // reads (a * channels further) and every patch read ((gpitch_ + p) * channels).
+    bvalues_ = static_cast<int>(round_up(static_cast<std::size_t>(gpitch_ + a) * channels_, kLocal));
+    pitch_ = static_cast<int>(round_up(std::max({static_cast<std::size_t>(bvalues_ + a * channels_),
+                                                 static_cast<std::size_t>(gpitch_ + p) * channels_,
+                                                 static_cast<std::size_t>(shape.width) * channels_}),
+                                       kLocal));
 
     checked("segment/opencl configure", [&] {
       program_ = rt.program("kernels/texton.cl+segment.cl", kernel_source({"texton.cl", "segment.cl"}),
@@ -190,8 +206,21 @@ class SegmentOpenCl final : public SegmentStage {
     const double g_max = nb * std::pow(n * t_abs, 2) + nb * (n * 255.0) * (2.0 * n * t_abs);
     const double e_max = len * t_abs * t_abs + len * 255.0 * 2.0 * t_abs;
     const double h_max = n * e_max + n * len * 255.0 * 255.0;
-    return integer && a >= 1 && g_max <= kFastLimit && h_max <= kFastLimit &&
+    return integer && a >= 1 && 2.0 * t_abs <= 32767.0 && g_max <= kFastLimit && h_max <= kFastLimit &&
            nb * std::pow(n * 255.0, 2) <= kFastLimit;
+  }
+
+  // Rounding error bound of a float-computed g_k (see kernels/segment.cl): 2 m u S / (1 - 2 m u)
+  // with m = 4 * channels + 1 operations and S <= g_max the sum of the absolute terms, plus 1
+  // for the conversion to int and 1 for safety.
+  static int bound_margin(const TextonDictionary& d) {
+    const int p = d.patch_size, ch = d.channels();
+    const int a = p / 2, n = a * a, nb = 4 * ch;
+    double t_abs = 0.0;
+    for (float v : d.values) t_abs = std::max(t_abs, std::fabs(double(v)));
+    const double g_max = nb * std::pow(n * t_abs, 2) + nb * (n * 255.0) * (2.0 * n * t_abs);
+    const double gamma = 2.0 * (nb + 1) * 0x1.0p-24;
+    return static_cast<int>(std::ceil(gamma * g_max / (1.0 - gamma))) + 2;
   }
 
   void configure_sampled(const cl::Context& ctx, const TextonDeviceValues& values, std::size_t windows) {
@@ -265,8 +294,13 @@ class SegmentOpenCl final : public SegmentStage {
         return static_cast<cl_int>(d.values[static_cast<std::size_t>(k) * values_per_texton +
                                             (static_cast<std::size_t>(row) * p + col) * ch + c]);
       };
-      std::vector<cl_int> tb(static_cast<std::size_t>(k_count) * nb), bnorm(k_count), tv(d.values.size()),
-          tnorm(k_count);
+      // Lanes: textons padded to lanes_; padding lanes have weights 0 and norm kPadNorm, so their
+      // g is never the smallest and always above the threshold h (< kFastLimit).
+      std::vector<cl_float> tb(static_cast<std::size_t>(nb) * lanes_, 0.0f), bnorm(lanes_, kPadNorm);
+      std::vector<cl_int> tnorm(k_count);
+      // [texton][values rounded up to 16], zero-padded (kernels/segment.cl, SEG_VALUES).
+      const std::size_t padded = round_up(static_cast<std::size_t>(values_per_texton), 16);
+      std::vector<cl_short> tv(padded * k_count, 0);  // |t| <= 16383 on the fast path
       for (int k = 0; k < k_count; ++k) {
         cl_int norm = 0;
         for (int b = 0; b < nb; ++b) {
@@ -274,15 +308,15 @@ class SegmentOpenCl final : public SegmentStage {
           cl_int s = 0;
           for (int r = 0; r < a; ++r)
             for (int i = 0; i < a; ++i) s += t_at(k, (q / 2) * a + r, (q % 2) * a + i, c);
-          tb[static_cast<std::size_t>(k) * nb + b] = -2 * s;
+          tb[static_cast<std::size_t>(b) * lanes_ + k] = static_cast<cl_float>(-2 * s);  // |.| < 2^15: exact
           norm += s * s;
         }
-        bnorm[k] = norm;
+        bnorm[k] = static_cast<cl_float>(norm);  // rounding covered by the margin
         cl_int sq = 0;
         for (int i = 0; i < values_per_texton; ++i) {
-          const std::size_t at = static_cast<std::size_t>(k) * values_per_texton + i;
-          tv[at] = static_cast<cl_int>(d.values[at]);
-          sq += tv[at] * tv[at];
+          const cl_short v = static_cast<cl_short>(d.values[static_cast<std::size_t>(k) * values_per_texton + i]);
+          tv[static_cast<std::size_t>(k) * padded + i] = v;
+          sq += cl_int{v} * v;
         }
         tnorm[k] = n * sq;
       }
@@ -290,46 +324,39 @@ class SegmentOpenCl final : public SegmentStage {
         return cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, v.size() * sizeof(cl_int),
                           const_cast<cl_int*>(v.data()));
       };
-      tb_ = upload(tb);
-      bnorm_ = upload(bnorm);
-      tv_ = upload(tv);
+      auto upload_float = [&](const std::vector<cl_float>& v) {
+        return cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, v.size() * sizeof(cl_float),
+                          const_cast<cl_float*>(v.data()));
+      };
+      tb_ = upload_float(tb);
+      bnorm_ = upload_float(bnorm);
+      tv_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tv.size() * sizeof(cl_short), tv.data());
       tnorm_ = upload(tnorm);
       bh_ = shape_.height - a + 1;
-      bplane_ = bpitch_ * bh_;
-      bsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, static_cast<std::size_t>(bplane_) * ch * sizeof(cl_int));
-      ne_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots * sizeof(cl_int));
-      h_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots * sizeof(cl_int));
-      flags_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots);
+      const std::size_t sums_bytes = static_cast<std::size_t>(pitch_) * shape_.height * sizeof(cl_int);
+      vsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, sums_bytes);
+      bsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, sums_bytes);
+      const cl_int zero32 = 0;  // the horizontal pass reads vertical sums past the last written value
+      queue_->enqueueFillBuffer(vsum_, zero32, 0, sums_bytes);
 
-      block_kernel_ = cl::Kernel(program_, "seg_block_sums");
-      block_kernel_.setArg(0, image_);
-      block_kernel_.setArg(1, pitch_);
-      block_kernel_.setArg(2, bsum_);
-      block_kernel_.setArg(3, bpitch_);
-      block_kernel_.setArg(4, bplane_);
-      first_kernel_ = cl::Kernel(program_, "seg_first");
-      refine_kernel_ = cl::Kernel(program_, "seg_refine");
-      for (cl::Kernel* kernel : {&first_kernel_, &refine_kernel_}) {
-        kernel->setArg(0, image_);
-        kernel->setArg(1, pitch_);
-        kernel->setArg(2, bsum_);
-        kernel->setArg(3, bpitch_);
-        kernel->setArg(4, bplane_);
-        kernel->setArg(5, tb_);
-        kernel->setArg(6, bnorm_);
-        kernel->setArg(7, tv_);
-        kernel->setArg(8, tnorm_);
-        kernel->setArg(9, gpitch_);
-      }
-      first_kernel_.setArg(10, labels_);
-      first_kernel_.setArg(11, ne_);
-      first_kernel_.setArg(12, h_);
-      first_kernel_.setArg(13, flags_);
-      refine_kernel_.setArg(10, label_cols_);
-      refine_kernel_.setArg(11, labels_);
-      refine_kernel_.setArg(12, ne_);
-      refine_kernel_.setArg(13, h_);
-      refine_kernel_.setArg(14, flags_);
+      vsum_kernel_ = cl::Kernel(program_, "seg_vsums");
+      vsum_kernel_.setArg(0, image_);
+      vsum_kernel_.setArg(1, pitch_);
+      vsum_kernel_.setArg(2, vsum_);
+      hsum_kernel_ = cl::Kernel(program_, "seg_hsums");
+      hsum_kernel_.setArg(0, vsum_);
+      hsum_kernel_.setArg(1, pitch_);
+      hsum_kernel_.setArg(2, bsum_);
+      label_kernel_ = cl::Kernel(program_, "seg_labels");
+      label_kernel_.setArg(0, image_);
+      label_kernel_.setArg(1, pitch_);
+      label_kernel_.setArg(2, bsum_);
+      label_kernel_.setArg(3, tb_);
+      label_kernel_.setArg(4, bnorm_);
+      label_kernel_.setArg(5, tv_);
+      label_kernel_.setArg(6, tnorm_);
+      label_kernel_.setArg(7, gpitch_);
+      label_kernel_.setArg(8, labels_);
     } else {
       textons_buf_ = texton_value_buffer(ctx, values);
       wide_kernel_ = cl::Kernel(program_, "seg_wide");
@@ -369,10 +396,11 @@ class SegmentOpenCl final : public SegmentStage {
     }
     const cl::NDRange grid(gpitch_, label_rows_);
     if (fast_) {
-      q.enqueueNDRangeKernel(block_kernel_, cl::NullRange, cl::NDRange(bpitch_, bh_), row_group);
-      q.enqueueNDRangeKernel(first_kernel_, cl::NullRange, grid, row_group);
-      q.enqueueNDRangeKernel(refine_kernel_, cl::NullRange, cl::NDRange(gpitch_ / kChunk, label_rows_),
-                             cl::NullRange);
+      q.enqueueNDRangeKernel(vsum_kernel_, cl::NullRange, cl::NDRange(pitch_, bh_), row_group);
+      q.enqueueNDRangeKernel(hsum_kernel_, cl::NullRange, cl::NDRange(bvalues_, bh_), row_group);
+      // Work-groups of one work-item: see seg_labels in kernels/segment.cl.
+      q.enqueueNDRangeKernel(label_kernel_, cl::NullRange, cl::NDRange(gpitch_ / kChunk, label_rows_),
+                             cl::NDRange(1, 1));
     } else {
       q.enqueueNDRangeKernel(wide_kernel_, cl::NullRange, grid, row_group);
     }
@@ -420,20 +448,21 @@ class SegmentOpenCl final : public SegmentStage {
   SegmentGrid grid_{};
   int channels_ = 1, patch_ = 0, textons_ = 0;
   bool fast_ = false;
+  int lanes_ = 0;  // textons rounded up to kLaneMultiple
   int label_cols_ = 0, label_rows_ = 0;
   int pitch_ = 0;   // bytes per device image row
   int gpitch_ = 0;  // label positions per device grid row (multiple of kLocal)
-  int bpitch_ = 0, bh_ = 0, bplane_ = 0;  // block-sum planes
+  int bvalues_ = 0, bh_ = 0;  // block sums: values per row computed, rows
   int ipitch_ = 0;  // integral image row length
   double inv_scale_n_ = 1.0;
   std::size_t sampled_global_ = 0;
   const cl::CommandQueue* queue_ = nullptr;
 
   cl::Program program_;
-  cl::Kernel label_kernel_, block_kernel_, first_kernel_, refine_kernel_, wide_kernel_,
+  cl::Kernel label_kernel_, vsum_kernel_, hsum_kernel_, wide_kernel_,
       columns_kernel_, rows_kernel_, boxes_kernel_;
-  cl::Buffer image_, labels_, positions_buf_, textons_buf_, tb_, bnorm_, tv_, tnorm_, bsum_, ne_,
-      h_, flags_, weights_buf_, colsum_, integral_, boxes_buf_;
+  cl::Buffer image_, labels_, positions_buf_, textons_buf_, tb_, bnorm_, tv_, tnorm_, vsum_, bsum_,
+      weights_buf_, colsum_, integral_, boxes_buf_;
 
   // Host side.
   std::vector<PatchPosition> positions_;       // sampled: [window][patch], padded
