@@ -191,13 +191,16 @@ __kernel void seg_rows(__global const long* restrict colsum, int gpitch, int col
   }
 }
 
-// One work-item per window (j, i): the 4-corner box sum of its m x m label positions.
+// One work-item per row i of windows: the 4-corner box sum of each window's m x m label
+// positions, boxes[i * cols + j].
 __kernel void seg_boxes(__global const long* restrict integral, int ipitch, int stride, int m,
-                        __global long* restrict boxes) {
-  const size_t j = get_global_id(0);
-  const size_t i = get_global_id(1);
-  const size_t top = i * (size_t)stride * (size_t)ipitch + j * (size_t)stride;
-  const size_t bottom = top + (size_t)m * (size_t)ipitch;
-  boxes[i * get_global_size(0) + j] =
-      (integral[bottom + m] - integral[bottom]) - (integral[top + m] - integral[top]);
+                        int cols, __global long* restrict boxes) {
+  const size_t i = get_global_id(0);
+  const size_t top_row = i * (size_t)stride * (size_t)ipitch;
+  for (int j = 0; j < cols; ++j) {
+    const size_t top = top_row + (size_t)j * (size_t)stride;
+    const size_t bottom = top + (size_t)m * (size_t)ipitch;
+    boxes[i * (size_t)cols + j] =
+        (integral[bottom + m] - integral[bottom]) - (integral[top + m] - integral[top]);
+  }
 }

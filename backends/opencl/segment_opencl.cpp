@@ -18,7 +18,7 @@
 //  - wide path (any other dictionary): seg_wide, every texton at every position in long;
 //  then seg_columns (column prefix sums of the per-position fixed-point weights, one work-item
 //  per column), seg_rows (row prefix sums: the integral image, one work-item per row) and
-//  seg_boxes (one 4-corner box sum per window). The weights are the scalar driver's int64 fixed
+//  seg_boxes (the 4-corner box sums of one row of windows per work-item). The weights are the scalar driver's int64 fixed
 //  point (same scale, same rounding), so the box sums are the same integers.
 //  The label grid (device rows gpitch apart) is read into the host grid with scalar's layout
 //  and the box sums into a host array; the second read is the one wait.
@@ -27,9 +27,9 @@
 // run() one texton_label launch labels all of them and the labels are read back (the wait);
 // the host counts them per window and normalises and predicts exactly as scalar does, so the
 // map is bit-identical.
-// Work-groups are rows of kLocal work-items; global sizes are multiples of it where the kernel
-// vectorises (pixels, positions, columns); the per-row and per-window kernels are tiny and let
-// the runtime pick the group.
+// Work-groups are rows of kLocal work-items where the kernel vectorises across work-items
+// (values, columns, sampled positions; global sizes are multiples of kLocal), and single
+// work-items where it loops serially (seg_labels, seg_rows, seg_boxes).
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -383,7 +383,8 @@ class SegmentOpenCl final : public SegmentStage {
     boxes_kernel_.setArg(1, ipitch_);
     boxes_kernel_.setArg(2, params_.stride);
     boxes_kernel_.setArg(3, m);
-    boxes_kernel_.setArg(4, boxes_buf_);
+    boxes_kernel_.setArg(4, grid_.cols);
+    boxes_kernel_.setArg(5, boxes_buf_);
   }
 
   // The kernels of one run(), on the in-order queue (no wait).
@@ -405,8 +406,10 @@ class SegmentOpenCl final : public SegmentStage {
       q.enqueueNDRangeKernel(wide_kernel_, cl::NullRange, grid, row_group);
     }
     q.enqueueNDRangeKernel(columns_kernel_, cl::NullRange, cl::NDRange(gpitch_), cl::NDRange(kLocal));
-    q.enqueueNDRangeKernel(rows_kernel_, cl::NullRange, cl::NDRange(label_rows_), cl::NullRange);
-    q.enqueueNDRangeKernel(boxes_kernel_, cl::NullRange, cl::NDRange(grid_.cols, grid_.rows), cl::NullRange);
+    // Serial per row, groups of one: a fixed group size, so PoCL compiles these once, not once
+    // per image height.
+    q.enqueueNDRangeKernel(rows_kernel_, cl::NullRange, cl::NDRange(label_rows_), cl::NDRange(1));
+    q.enqueueNDRangeKernel(boxes_kernel_, cl::NullRange, cl::NDRange(grid_.rows), cl::NDRange(1));
   }
 
   void finish_sampled(std::span<float> map) {
