@@ -33,6 +33,8 @@
 #endif
 // Patch values per texton in the short tables, TEXTON_LENGTH rounded up to a multiple of 16.
 #define SEG_VALUES ((TEXTON_LENGTH + 15) / 16 * 16)
+#define SEG_RING_COLS (SEG_CHUNK + TEXTON_PATCH)
+#define SEG_RING_VALUES (SEG_RING_COLS * TEXTON_CHANNELS)
 #ifndef SEG_MARGIN
 #define SEG_MARGIN 0
 #endif
@@ -80,8 +82,32 @@ __kernel void seg_labels(__global const uchar* restrict image, int pitch,
   const size_t y = get_global_id(1);
   const size_t x0 = get_global_id(0) * SEG_CHUNK;
   int g[SEG_LANES];
-  short pv[SEG_VALUES];
+  // The patch rows y .. y + p - 1 over this work-item's columns, interleaved per value:
+  // value v (counted from column x0) of patch row r at ring[v * p + r]. The patch of position
+  // x is then the TEXTON_LENGTH consecutive values from ring + (x - x0) * channels * p, in the
+  // (value, row) order the host gives the texton table; the zeros past the end let the last
+  // position read SEG_VALUES values (the texton table is zero there).
+  short ring[SEG_RING_VALUES * TEXTON_PATCH + 16];
+  int colsq[SEG_RING_COLS];  // per column: sum of its squared values over the patch rows
+  for (int r = 0; r < TEXTON_PATCH; ++r) {
+    const size_t row = (y + r) * (size_t)pitch + x0 * TEXTON_CHANNELS;
+    for (int v = 0; v < SEG_RING_VALUES; ++v) ring[v * TEXTON_PATCH + r] = image[row + v];
+  }
+  for (int i = SEG_RING_VALUES * TEXTON_PATCH; i < SEG_RING_VALUES * TEXTON_PATCH + 16; ++i) ring[i] = 0;
+  for (int col = 0; col < SEG_RING_COLS; ++col) {
+    int sq = 0;
+    for (int i = 0; i < TEXTON_ROW_VALUES; ++i) {
+      const int v = ring[col * TEXTON_ROW_VALUES + i];
+      sq += v * v;
+    }
+    colsq[col] = sq;
+  }
+  // ||p||^2 of the current position, slid along the row one column at a time.
+  int pn = 0;
+  for (int col = 0; col < TEXTON_PATCH; ++col) pn += colsq[col];
   for (size_t x = x0; x < x0 + SEG_CHUNK; ++x) {
+    const int xr = (int)(x - x0);
+    const short* pv = ring + xr * TEXTON_ROW_VALUES;
     // Unrolled with constant offsets, so P lives in registers and the texton loops below are
     // the innermost ones (vectorised over textons, no stores of partial sums).
     int P[SEG_BLOCKS];
@@ -113,18 +139,11 @@ __kernel void seg_labels(__global const uchar* restrict image, int pitch,
     int first = SEG_LANES;
     for (int k = 0; k < SEG_LANES; ++k) first = LS_MIN(first, g[k] == gmin ? k : SEG_LANES);
 
-    const size_t at = y * (size_t)pitch + x * TEXTON_CHANNELS;
-    for (int r = 0; r < TEXTON_PATCH; ++r)
-      for (int j = 0; j < TEXTON_ROW_VALUES; ++j)
-        pv[r * TEXTON_ROW_VALUES + j] = image[at + r * (size_t)pitch + j];
-    for (int i = TEXTON_LENGTH; i < SEG_VALUES; ++i) pv[i] = 0;
     // int16 x int16 products summed in int over a multiple of 16 values (the textons are
-    // zero-padded alike): the compiler's multiply-add of 16-bit pairs, no remainder loop.
-    int pn = 0, pt = 0;
+    // zero-padded past TEXTON_LENGTH): the compiler's multiply-add of 16-bit pairs, no
+    // remainder loop.
+    int pt = 0;
     __global const short* t = tv + (size_t)first * SEG_VALUES;
-    // Two loops: the compiler finds the 16-bit multiply-add in each, not in a fused one.
-#pragma clang loop vectorize_width(16)
-    for (int i = 0; i < SEG_VALUES; ++i) pn += (int)pv[i] * (int)pv[i];
 #pragma clang loop vectorize_width(16)
     for (int i = 0; i < SEG_VALUES; ++i) pt += (int)pv[i] * (int)t[i];
     int best = first;
@@ -133,11 +152,17 @@ __kernel void seg_labels(__global const uchar* restrict image, int pitch,
     // The threshold with the bounds' rounding margin: a texton whose exact g_k <= h has a
     // float-computed g within SEG_MARGIN of it, so it still passes (never skipped wrongly).
     int h = best_ne + c0 + SEG_MARGIN;
-    int survivors = 0;
-    for (int k = 0; k < SEG_LANES; ++k) survivors += g[k] <= h;
-    if (survivors > 1) {
-      for (int k = 0; k < TEXTON_COUNT; ++k) {
-        if (k == first || g[k] > h) continue;
+    // The survivors as bit masks of 64 lanes, visited in index order (lowest set bit first):
+    // no branch per texton, only per survivor (most positions have none but `first`).
+    for (int base = 0; base < SEG_LANES; base += 64) {
+      ulong m = 0;
+      for (int k = 0; k < 64; ++k)
+        m |= (ulong)(base + k < SEG_LANES && g[LS_MIN(base + k, SEG_LANES - 1)] <= h) << k;
+      if (first >= base && first < base + 64) m &= ~((ulong)1 << (first - base));
+      while (m != 0) {
+        const int k = base + 63 - (int)clz(m & (~m + 1));
+        m &= m - 1;
+        if (g[k] > h) continue;  // h has tightened since the mask was made
         __global const short* tk = tv + (size_t)k * SEG_VALUES;
         int dot = 0;
 #pragma clang loop vectorize_width(16)
@@ -151,6 +176,7 @@ __kernel void seg_labels(__global const uchar* restrict image, int pitch,
       }
     }
     labels[y * (size_t)gpitch + x] = (ushort)best;
+    pn += colsq[xr + TEXTON_PATCH] - colsq[xr];
   }
 }
 

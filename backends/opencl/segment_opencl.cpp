@@ -313,10 +313,15 @@ class SegmentOpenCl final : public SegmentStage {
         }
         bnorm[k] = static_cast<cl_float>(norm);  // rounding covered by the margin
         cl_int sq = 0;
-        for (int i = 0; i < values_per_texton; ++i) {
-          const cl_short v = static_cast<cl_short>(d.values[static_cast<std::size_t>(k) * values_per_texton + i]);
-          tv[static_cast<std::size_t>(k) * padded + i] = v;
-          sq += cl_int{v} * v;
+        // (value, row) order, as seg_labels reads its ring: value j of patch row r at j * p + r.
+        const int row_values = p * ch;
+        for (int r = 0; r < p; ++r) {
+          for (int j = 0; j < row_values; ++j) {
+            const cl_short v = static_cast<cl_short>(
+                d.values[static_cast<std::size_t>(k) * values_per_texton + static_cast<std::size_t>(r) * row_values + j]);
+            tv[static_cast<std::size_t>(k) * padded + static_cast<std::size_t>(j) * p + r] = v;
+            sq += cl_int{v} * v;
+          }
         }
         tnorm[k] = n * sq;
       }
