@@ -6,30 +6,31 @@
 // Exact mode, per run(): the image is written into a padded device image (row pitch with zero
 // values on the right, so every read is base + constant offset), then
 //  - fast path (integer textons whose every intermediate the scalar driver's bounds prove to fit
-//    int, and int16 texton values): seg_vsums and seg_hsums (the a x a block sums of every
-//    pixel and channel, separably, one work-item per value, row-shaped groups), then
-//    seg_labels: one work-item per 64 positions of a row, in work-groups of one. The
-//    per-position search (bounds of every texton, exact distance of the best bound, exact
-//    distances of the few survivors) branches on data, which PoCL cannot vectorise across
-//    work-items, so the kernel is written for vectors inside a work-item instead: its loops
-//    run over textons (bounds) and over patch values (16-bit multiply-adds), like the scalar
-//    driver's rows. (A GPU would rather take one position per work-item; the same kernel
-//    runs there, with narrow groups.)
-//  - wide path (any other dictionary): seg_wide, every texton at every position in long;
-//  then seg_columns (column prefix sums of the per-position fixed-point weights, one work-item
-//  per column), seg_rows (row prefix sums: the integral image, one work-item per row) and
-//  seg_boxes (the 4-corner box sums of one row of windows per work-item). The weights are the scalar driver's int64 fixed
-//  point (same scale, same rounding), so the box sums are the same integers.
+//    int, and int16 texton values): seg_labels, one work-item per label row in work-groups of
+//    one: it copies the row's patch rows into a ring of interleaved rows, forms the block sums,
+//    labels every position (bounds of every texton, exact distance of the best bound, exact
+//    distances of the few survivors) and then sums the fixed-point weights of the row's
+//    labels over each window's columns. The per-position search branches on data, which PoCL
+//    cannot vectorise across work-items, so the kernel vectorises inside a work-item instead
+//    (over textons, and over patch values with 16-bit multiply-adds), like the scalar driver's
+//    rows. One kernel for all of it because under load every extra launch costs a wake-up of
+//    PoCL's threads. (A GPU would rather take one position per work-item; this kernel runs
+//    there too, with little parallelism.)
+//  - wide path (any other dictionary): seg_wide, every texton at every position in long (one
+//    work-item per position, row-shaped groups), then seg_window_rows (the same row sums);
+//  then seg_boxes (one work-item per window column: each window's sum of its m row sums). The
+//  weights are the scalar driver's int64 fixed point (same scale, same rounding), so the window
+//  sums are the same integers as scalar's box sums.
 //  The label grid (device rows gpitch apart) is read into the host grid with scalar's layout
-//  and the box sums into a host array; the second read is the one wait.
+//  and the window sums into a host array; the second read is the one wait.
 // Sampled mode: the positions of every window are drawn once at configure() exactly as scalar
 // draws them (window w: draw_patch_positions(window rect, seed + w)) and uploaded once; per
 // run() one texton_label launch labels all of them and the labels are read back (the wait);
 // the host counts them per window and normalises and predicts exactly as scalar does, so the
 // map is bit-identical.
 // Work-groups are rows of kLocal work-items where the kernel vectorises across work-items
-// (values, columns, sampled positions; global sizes are multiples of kLocal), and single
-// work-items where it loops serially (seg_labels, seg_rows, seg_boxes).
+// (seg_wide, sampled positions; global sizes are multiples of kLocal), and single work-items
+// where it loops serially (seg_labels, seg_window_rows, seg_boxes).
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -47,7 +48,6 @@ namespace landsight::opencl {
 namespace {
 
 constexpr int kLocal = 64;
-constexpr int kChunk = 64;  // positions per seg_labels work-item; divides kLocal (measured: 32 and 64 alike)
 // The scalar driver's limits (backends/scalar/segment_scalar.cpp), so the same weights and the
 // same choice of which intermediates fit int.
 constexpr double kIntegralLimit = 0x1.0p60;
@@ -55,7 +55,7 @@ constexpr double kFastLimit = 0x1.0p30 - 64.0;
 // g of a padding lane: above every real bound plus the margin (< 2^30 + 2^12), exact in float and
 // below INT_MAX, so a padding lane is never first and never survives.
 constexpr cl_float kPadNorm = 0x1.8p30f;
-constexpr int kLaneMultiple = 8;          // textons padded to a multiple (the kernels' vectors)
+constexpr int kLaneMultiple = 32;  // textons padded to a multiple (the kernels' 32-bit lane masks)
 constexpr std::size_t kMaxSampledPositions = std::size_t{1} << 26;
 
 std::string shape_text(int w, int h) { return std::to_string(w) + "x" + std::to_string(h); }
@@ -116,7 +116,6 @@ class SegmentOpenCl final : public SegmentStage {
     fast_ = params.mode == SegmentMode::exact && fast_path(dictionary);
     std::string options = texton_build_options(dictionary, values) +
                           " -DSEG_BLOCK=" + std::to_string(std::max(a, 1)) +
-                          " -DSEG_CHUNK=" + std::to_string(kChunk) +
                           " -DSEG_LANES=" + std::to_string(lanes_) +
                           " -DSEG_MARGIN=" + std::to_string(fast_ ? bound_margin(dictionary) : 0);
 
@@ -124,13 +123,10 @@ class SegmentOpenCl final : public SegmentStage {
     label_cols_ = shape.width - p + 1;
     label_rows_ = shape.height - p + 1;
     gpitch_ = static_cast<int>(round_up(static_cast<std::size_t>(label_cols_), kLocal));
-    // Values per row the block sums need (positions up to gpitch_ + a), and one pitch for the
-    // image, the vertical sums and the block sums that covers those plus the horizontal pass's
-    // reads (a * channels further) and every patch read ((gpitch_ + p) * channels).
-    bvalues_ = static_cast<int>(round_up(static_cast<std::size_t>(gpitch_ + a) * channels_, kLocal));
-    pitch_ = static_cast<int>(round_up(std::max({static_cast<std::size_t>(bvalues_ + a * channels_),
-                                                 static_cast<std::size_t>(gpitch_ + p) * channels_,
-                                                 static_cast<std::size_t>(shape.width) * channels_}),
+    // Every kernel reads at most the values of gpitch_ + p columns of a row (the patches of
+    // the gpitch_ positions; seg_labels copies exactly that span into its ring).
+    pitch_ = static_cast<int>(round_up(std::max(static_cast<std::size_t>(gpitch_ + p),
+                                                static_cast<std::size_t>(shape.width)) * channels_,
                                        kLocal));
 
     checked("segment/opencl configure", [&] {
@@ -279,13 +275,11 @@ class SegmentOpenCl final : public SegmentStage {
     inv_scale_n_ = 1.0 / (fixed_scale * static_cast<double>(m) * m);
     weights_buf_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                               weights.size() * sizeof(cl_long), weights.data());
-    colsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, grid_slots * sizeof(cl_long));
-    ipitch_ = label_cols_ + 1;
-    const std::size_t integral_bytes =
-        static_cast<std::size_t>(ipitch_) * (label_rows_ + 1) * sizeof(cl_long);
-    integral_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, integral_bytes);
-    const cl_long zero64 = 0;
-    queue_->enqueueFillBuffer(integral_, zero64, 0, integral_bytes);
+    // Per label row: its window sums, and cols + 1 longs of prefix-sum scratch.
+    window_rows_ = cl::Buffer(ctx, CL_MEM_READ_WRITE,
+                              static_cast<std::size_t>(label_rows_) * grid_.cols * sizeof(cl_long));
+    long_scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE,
+                               static_cast<std::size_t>(label_rows_) * (label_cols_ + 1) * sizeof(cl_long));
     boxes_buf_ = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, boxes_.size() * sizeof(cl_long));
 
     if (fast_) {
@@ -337,31 +331,36 @@ class SegmentOpenCl final : public SegmentStage {
       bnorm_ = upload_float(bnorm);
       tv_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tv.size() * sizeof(cl_short), tv.data());
       tnorm_ = upload(tnorm);
-      bh_ = shape_.height - a + 1;
-      const std::size_t sums_bytes = static_cast<std::size_t>(pitch_) * shape_.height * sizeof(cl_int);
-      vsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, sums_bytes);
-      bsum_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, sums_bytes);
-      const cl_int zero32 = 0;  // the horizontal pass reads vertical sums past the last written value
-      queue_->enqueueFillBuffer(vsum_, zero32, 0, sums_bytes);
-
-      vsum_kernel_ = cl::Kernel(program_, "seg_vsums");
-      vsum_kernel_.setArg(0, image_);
-      vsum_kernel_.setArg(1, pitch_);
-      vsum_kernel_.setArg(2, vsum_);
-      hsum_kernel_ = cl::Kernel(program_, "seg_hsums");
-      hsum_kernel_.setArg(0, vsum_);
-      hsum_kernel_.setArg(1, pitch_);
-      hsum_kernel_.setArg(2, bsum_);
+      // seg_labels' per-row scratch (kernels/segment.cl): the ring of the row's patch rows and
+      // five int arrays over the values of gpitch_ + p columns.
+      const int span = (gpitch_ + p) * ch;
+      const int ring_stride = static_cast<int>(round_up(static_cast<std::size_t>(span) * p + 16, 64));
+      const int int_stride = static_cast<int>(round_up(static_cast<std::size_t>(span), 16));
+      ring_scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE,
+                                 static_cast<std::size_t>(label_rows_) * ring_stride * sizeof(cl_short));
+      int_scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE,
+                                static_cast<std::size_t>(label_rows_) * 5 * int_stride * sizeof(cl_int));
       label_kernel_ = cl::Kernel(program_, "seg_labels");
-      label_kernel_.setArg(0, image_);
-      label_kernel_.setArg(1, pitch_);
-      label_kernel_.setArg(2, bsum_);
-      label_kernel_.setArg(3, tb_);
-      label_kernel_.setArg(4, bnorm_);
-      label_kernel_.setArg(5, tv_);
-      label_kernel_.setArg(6, tnorm_);
-      label_kernel_.setArg(7, gpitch_);
-      label_kernel_.setArg(8, labels_);
+      int arg = 0;
+      label_kernel_.setArg(arg++, image_);
+      label_kernel_.setArg(arg++, pitch_);
+      label_kernel_.setArg(arg++, tb_);
+      label_kernel_.setArg(arg++, bnorm_);
+      label_kernel_.setArg(arg++, tv_);
+      label_kernel_.setArg(arg++, tnorm_);
+      label_kernel_.setArg(arg++, gpitch_);
+      label_kernel_.setArg(arg++, label_cols_);
+      label_kernel_.setArg(arg++, labels_);
+      label_kernel_.setArg(arg++, ring_scratch_);
+      label_kernel_.setArg(arg++, ring_stride);
+      label_kernel_.setArg(arg++, int_scratch_);
+      label_kernel_.setArg(arg++, int_stride);
+      label_kernel_.setArg(arg++, weights_buf_);
+      label_kernel_.setArg(arg++, params_.stride);
+      label_kernel_.setArg(arg++, m);
+      label_kernel_.setArg(arg++, grid_.cols);
+      label_kernel_.setArg(arg++, long_scratch_);
+      label_kernel_.setArg(arg++, window_rows_);
     } else {
       textons_buf_ = texton_value_buffer(ctx, values);
       wide_kernel_ = cl::Kernel(program_, "seg_wide");
@@ -370,25 +369,23 @@ class SegmentOpenCl final : public SegmentStage {
       wide_kernel_.setArg(2, textons_buf_);
       wide_kernel_.setArg(3, gpitch_);
       wide_kernel_.setArg(4, labels_);
+      rows_kernel_ = cl::Kernel(program_, "seg_window_rows");
+      rows_kernel_.setArg(0, labels_);
+      rows_kernel_.setArg(1, gpitch_);
+      rows_kernel_.setArg(2, label_cols_);
+      rows_kernel_.setArg(3, weights_buf_);
+      rows_kernel_.setArg(4, params_.stride);
+      rows_kernel_.setArg(5, m);
+      rows_kernel_.setArg(6, grid_.cols);
+      rows_kernel_.setArg(7, long_scratch_);
+      rows_kernel_.setArg(8, window_rows_);
     }
-    columns_kernel_ = cl::Kernel(program_, "seg_columns");
-    columns_kernel_.setArg(0, labels_);
-    columns_kernel_.setArg(1, weights_buf_);
-    columns_kernel_.setArg(2, gpitch_);
-    columns_kernel_.setArg(3, label_rows_);
-    columns_kernel_.setArg(4, colsum_);
-    rows_kernel_ = cl::Kernel(program_, "seg_rows");
-    rows_kernel_.setArg(0, colsum_);
-    rows_kernel_.setArg(1, gpitch_);
-    rows_kernel_.setArg(2, label_cols_);
-    rows_kernel_.setArg(3, ipitch_);
-    rows_kernel_.setArg(4, integral_);
     boxes_kernel_ = cl::Kernel(program_, "seg_boxes");
-    boxes_kernel_.setArg(0, integral_);
-    boxes_kernel_.setArg(1, ipitch_);
-    boxes_kernel_.setArg(2, params_.stride);
-    boxes_kernel_.setArg(3, m);
-    boxes_kernel_.setArg(4, grid_.cols);
+    boxes_kernel_.setArg(0, window_rows_);
+    boxes_kernel_.setArg(1, grid_.cols);
+    boxes_kernel_.setArg(2, grid_.rows);
+    boxes_kernel_.setArg(3, params_.stride);
+    boxes_kernel_.setArg(4, m);
     boxes_kernel_.setArg(5, boxes_buf_);
   }
 
@@ -400,21 +397,15 @@ class SegmentOpenCl final : public SegmentStage {
       q.enqueueNDRangeKernel(label_kernel_, cl::NullRange, cl::NDRange(sampled_global_), cl::NDRange(kLocal));
       return;
     }
-    const cl::NDRange grid(gpitch_, label_rows_);
+    // Groups of one where a work-item loops serially (a fixed group size, so PoCL compiles
+    // each kernel once, not once per image height); see seg_labels in kernels/segment.cl.
     if (fast_) {
-      q.enqueueNDRangeKernel(vsum_kernel_, cl::NullRange, cl::NDRange(pitch_, bh_), row_group);
-      q.enqueueNDRangeKernel(hsum_kernel_, cl::NullRange, cl::NDRange(bvalues_, bh_), row_group);
-      // Work-groups of one work-item: see seg_labels in kernels/segment.cl.
-      q.enqueueNDRangeKernel(label_kernel_, cl::NullRange, cl::NDRange(gpitch_ / kChunk, label_rows_),
-                             cl::NDRange(1, 1));
+      q.enqueueNDRangeKernel(label_kernel_, cl::NullRange, cl::NDRange(label_rows_), cl::NDRange(1));
     } else {
-      q.enqueueNDRangeKernel(wide_kernel_, cl::NullRange, grid, row_group);
+      q.enqueueNDRangeKernel(wide_kernel_, cl::NullRange, cl::NDRange(gpitch_, label_rows_), row_group);
+      q.enqueueNDRangeKernel(rows_kernel_, cl::NullRange, cl::NDRange(label_rows_), cl::NDRange(1));
     }
-    q.enqueueNDRangeKernel(columns_kernel_, cl::NullRange, cl::NDRange(gpitch_), cl::NDRange(kLocal));
-    // Serial per row, groups of one: a fixed group size, so PoCL compiles these once, not once
-    // per image height.
-    q.enqueueNDRangeKernel(rows_kernel_, cl::NullRange, cl::NDRange(label_rows_), cl::NDRange(1));
-    q.enqueueNDRangeKernel(boxes_kernel_, cl::NullRange, cl::NDRange(grid_.rows), cl::NDRange(1));
+    q.enqueueNDRangeKernel(boxes_kernel_, cl::NullRange, cl::NDRange(grid_.cols), cl::NDRange(1));
   }
 
   void finish_sampled(std::span<float> map) {
@@ -460,17 +451,14 @@ class SegmentOpenCl final : public SegmentStage {
   int label_cols_ = 0, label_rows_ = 0;
   int pitch_ = 0;   // bytes per device image row
   int gpitch_ = 0;  // label positions per device grid row (multiple of kLocal)
-  int bvalues_ = 0, bh_ = 0;  // block sums: values per row computed, rows
-  int ipitch_ = 0;  // integral image row length
   double inv_scale_n_ = 1.0;
   std::size_t sampled_global_ = 0;
   const cl::CommandQueue* queue_ = nullptr;
 
   cl::Program program_;
-  cl::Kernel label_kernel_, vsum_kernel_, hsum_kernel_, wide_kernel_,
-      columns_kernel_, rows_kernel_, boxes_kernel_;
-  cl::Buffer image_, labels_, positions_buf_, textons_buf_, tb_, bnorm_, tv_, tnorm_, vsum_, bsum_,
-      weights_buf_, colsum_, integral_, boxes_buf_;
+  cl::Kernel label_kernel_, wide_kernel_, rows_kernel_, boxes_kernel_;
+  cl::Buffer image_, labels_, positions_buf_, textons_buf_, tb_, bnorm_, tv_, tnorm_, ring_scratch_,
+      int_scratch_, weights_buf_, long_scratch_, window_rows_, boxes_buf_;
 
   // Host side.
   std::vector<PatchPosition> positions_;       // sampled: [window][patch], padded
