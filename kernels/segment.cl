@@ -55,7 +55,7 @@ inline void seg_row_windows(__global const ushort* row_labels, __global const lo
 // the kernel is written for vectors inside a work-item instead: its loops run over textons
 // (bounds) and over patch values (16-bit multiply-adds), like the scalar driver's rows.
 //
-// Per row, in the work-item's scratch (ring_stride shorts of ring_scratch, 5 arrays of
+// Per row, in the work-item's scratch (ring_stride shorts of ring_scratch, 6 arrays of
 // int_stride ints of int_scratch, cols + 1 longs of long_scratch):
 //  - ring: the patch rows y .. y + p - 1 interleaved per value, value v of patch row r at
 //    ring[v * p + r], for the gpitch + p columns the row's patches touch. The patch of x is then
@@ -65,8 +65,8 @@ inline void seg_row_windows(__global const ushort* row_labels, __global const lo
 //  - block sums: band sums over the top a rows (ta) and the next a rows (tb) per value, then
 //    their horizontal a-sums (ha, hb): P of quadrant (0,0) channel c is ha[x * channels + c],
 //    (a,0) ha[(x + a) * channels + c], (0,a) hb[x * channels + c], (a,a) hb[(x + a) ...].
-//  - colsq: per column, the sum of its squared values over the patch rows, so that ||p||^2
-//    slides along the row.
+//  - vsq, colsq: per value and per column, the sum of the squared values over the patch rows,
+//    so that ||p||^2 slides along the row.
 // Positions up to gpitch - 1 are labelled (padding columns on the image's zero padding: valid
 // labels, never read back); the window sums use the real `cols` only.
 __kernel void seg_labels(__global const uchar* restrict image, int pitch,
@@ -81,28 +81,34 @@ __kernel void seg_labels(__global const uchar* restrict image, int pitch,
   const size_t y = get_global_id(0);
   const int span = (gpitch + TEXTON_PATCH) * TEXTON_CHANNELS;  // values the row's patches touch
   __global short* ring = ring_scratch + y * (size_t)ring_stride;
-  __global int* ta = int_scratch + y * (size_t)int_stride * 5;
+  __global int* ta = int_scratch + y * (size_t)int_stride * 6;
   __global int* tb = ta + int_stride;
   __global int* ha = tb + int_stride;
   __global int* hb = ha + int_stride;
   __global int* colsq = hb + int_stride;
+  __global int* vsq = colsq + int_stride;
 
-  for (int r = 0; r < TEXTON_PATCH; ++r) {
-    const size_t row = (y + r) * (size_t)pitch;
-    for (int v = 0; v < span; ++v) ring[v * TEXTON_PATCH + r] = image[row + v];
-  }
-  for (int i = span * TEXTON_PATCH; i < span * TEXTON_PATCH + 16; ++i) ring[i] = 0;
+  // One pass over the span's values: the ring (stores interleaved by p, which the compiler
+  // vectorises as an interleaved store group), the band sums and the squares per value.
+  const size_t row0 = y * (size_t)pitch;
   for (int v = 0; v < span; ++v) {
-    int top = 0, bottom = 0;
-    for (int r = 0; r < SEG_BLOCK; ++r) {
-      top += ring[v * TEXTON_PATCH + r];
-      bottom += ring[v * TEXTON_PATCH + SEG_BLOCK + r];
+    int top = 0, bottom = 0, sq = 0;
+#pragma unroll
+    for (int r = 0; r < TEXTON_PATCH; ++r) {
+      const int val = image[row0 + (size_t)r * (size_t)pitch + v];
+      ring[v * TEXTON_PATCH + r] = (short)val;
+      top += r < SEG_BLOCK ? val : 0;
+      bottom += (r >= SEG_BLOCK && r < 2 * SEG_BLOCK) ? val : 0;
+      sq += val * val;
     }
     ta[v] = top;
     tb[v] = bottom;
+    vsq[v] = sq;
   }
+  for (int i = span * TEXTON_PATCH; i < span * TEXTON_PATCH + 16; ++i) ring[i] = 0;
   for (int v = 0; v + (SEG_BLOCK - 1) * TEXTON_CHANNELS < span; ++v) {
     int top = 0, bottom = 0;
+#pragma unroll
     for (int i = 0; i < SEG_BLOCK; ++i) {
       top += ta[v + i * TEXTON_CHANNELS];
       bottom += tb[v + i * TEXTON_CHANNELS];
@@ -112,10 +118,8 @@ __kernel void seg_labels(__global const uchar* restrict image, int pitch,
   }
   for (int col = 0; col < gpitch + TEXTON_PATCH; ++col) {
     int sq = 0;
-    for (int i = 0; i < TEXTON_ROW_VALUES; ++i) {
-      const int v = ring[col * TEXTON_ROW_VALUES + i];
-      sq += v * v;
-    }
+#pragma unroll
+    for (int c = 0; c < TEXTON_CHANNELS; ++c) sq += vsq[col * TEXTON_CHANNELS + c];
     colsq[col] = sq;
   }
 

@@ -332,14 +332,14 @@ class SegmentOpenCl final : public SegmentStage {
       tv_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, tv.size() * sizeof(cl_short), tv.data());
       tnorm_ = upload(tnorm);
       // seg_labels' per-row scratch (kernels/segment.cl): the ring of the row's patch rows and
-      // five int arrays over the values of gpitch_ + p columns.
+      // six int arrays over the values of gpitch_ + p columns.
       const int span = (gpitch_ + p) * ch;
       const int ring_stride = static_cast<int>(round_up(static_cast<std::size_t>(span) * p + 16, 64));
       const int int_stride = static_cast<int>(round_up(static_cast<std::size_t>(span), 16));
       ring_scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE,
                                  static_cast<std::size_t>(label_rows_) * ring_stride * sizeof(cl_short));
       int_scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE,
-                                static_cast<std::size_t>(label_rows_) * 5 * int_stride * sizeof(cl_int));
+                                static_cast<std::size_t>(label_rows_) * 6 * int_stride * sizeof(cl_int));
       label_kernel_ = cl::Kernel(program_, "seg_labels");
       int arg = 0;
       label_kernel_.setArg(arg++, image_);
