@@ -230,3 +230,18 @@ __kernel void seg_boxes(__global const long* restrict window_rows, int wcols, in
     boxes[(size_t)i * wcols + j] = s;
   }
 }
+
+// Sampled mode on the fast path: one work-item per window counts the labels of its `patches`
+// positions ([window][patch] (x, y) pairs; padding windows hold (0, 0)) in the label grid:
+// counts[window][texton]. Each work-item owns its counts, so the result is deterministic.
+__kernel void seg_sampled_counts(__global const ushort* restrict labels, int gpitch,
+                                 __global const int* restrict positions, int patches,
+                                 __global uint* restrict counts) {
+  const size_t w = get_global_id(0);
+  __global uint* c = counts + w * TEXTON_COUNT;
+  for (int k = 0; k < TEXTON_COUNT; ++k) c[k] = 0;
+  for (int i = 0; i < patches; ++i) {
+    const size_t at = (w * (size_t)patches + i) * 2;
+    c[labels[(size_t)positions[at + 1] * (size_t)gpitch + positions[at]]] += 1;
+  }
+}

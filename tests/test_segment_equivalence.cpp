@@ -123,6 +123,39 @@ TEST_P(SegmentEquivalence, ExactBitIdenticalOnStressCases) {
   report(b, "stress", tally);
 }
 
+// Sampled mode with integer dictionaries (backends may label through the exact grid) and
+// floating-point ones (per drawn position), every channel count, sub-image views.
+TEST_P(SegmentEquivalence, SampledIdenticalOnShapesAndDictionaries) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  Tally tally;
+  const int shapes[][2] = {{23, 19}, {97, 71}};
+  std::uint32_t seed = 700;
+  for (PixelFormat f : {PixelFormat::grey, PixelFormat::uyvy, PixelFormat::bgr}) {
+    const int ch = pixel_format_channels(f);
+    for (const auto& wh : shapes) {
+      const Image img = test::multi_channel_image(wh[0], wh[1], ch, seed++);
+      const test::PaddedImage padded = test::embed_in_larger(img.view(), 3, seed++);
+      TextonDictionary d = test::dictionary_from(img.view(), f, 20, 5, seed++);
+      for (bool floats : {false, true}) {
+        if (floats)
+          for (float& v : d.values) v += 0.25f;
+        SegmentParams params;
+        params.mode = SegmentMode::sampled;
+        params.window = std::min({wh[0], wh[1], 17});
+        params.stride = 3;
+        params.patches = 21;
+        params.seed = seed++;
+        compare(b, padded.view, d, params,
+                std::string(pixel_format_name(f)) + " " + std::to_string(wh[0]) + "x" +
+                    std::to_string(wh[1]) + (floats ? " float" : " integer"),
+                tally);
+      }
+    }
+  }
+  report(b, "sampled", tally);
+}
+
 TEST_P(SegmentEquivalence, PaperSettingsOnAFullFrame) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;

@@ -24,10 +24,13 @@
 //  The label grid (device rows gpitch apart) is read into the host grid with scalar's layout
 //  and the window sums into a host array; the second read is the one wait.
 // Sampled mode: the positions of every window are drawn once at configure() exactly as scalar
-// draws them (window w: draw_patch_positions(window rect, seed + w)) and uploaded once; per
-// run() one texton_label launch labels all of them and the labels are read back (the wait);
-// the host counts them per window and normalises and predicts exactly as scalar does, so the
-// map is bit-identical.
+// draws them (window w: draw_patch_positions(window rect, seed + w)) and uploaded once. On the
+// fast path, per run() the label grid is computed as in exact mode (a patch's label is the grid
+// entry at its corner; the grid costs less than brute force on the drawn positions, which
+// outnumber the grid's at the paper's settings) and seg_sampled_counts counts each window's
+// labels; on the wide path, one texton_label launch labels every drawn position. The counts
+// (or labels) are read back (the wait) and the host normalises and predicts exactly as scalar
+// does, so the map is bit-identical.
 // Work-groups are rows of kLocal work-items where the kernel vectorises across work-items
 // (seg_wide, sampled positions; global sizes are multiples of kLocal), and single work-items
 // where it loops serially (seg_labels, seg_window_rows, seg_boxes).
@@ -103,6 +106,7 @@ class SegmentOpenCl final : public SegmentStage {
     // Drop the other mode's host buffers (device buffers are replaced below).
     positions_ = {};
     window_labels_ = {};
+    window_counts_ = {};
     label_grid_ = {};
     boxes_ = {};
     counts_.assign(static_cast<std::size_t>(textons_), 0);
@@ -113,7 +117,7 @@ class SegmentOpenCl final : public SegmentStage {
     const cl::Context& ctx = rt.context();
     const int a = p / 2;
     lanes_ = static_cast<int>(round_up(static_cast<std::size_t>(textons_), kLaneMultiple));
-    fast_ = params.mode == SegmentMode::exact && fast_path(dictionary);
+    fast_ = fast_path(dictionary);
     std::string options = texton_build_options(dictionary, values) +
                           " -DSEG_BLOCK=" + std::to_string(std::max(a, 1)) +
                           " -DSEG_LANES=" + std::to_string(lanes_) +
@@ -136,11 +140,8 @@ class SegmentOpenCl final : public SegmentStage {
       image_ = cl::Buffer(ctx, CL_MEM_READ_ONLY, image_bytes);
       const cl_uchar zero = 0;
       queue_->enqueueFillBuffer(image_, zero, 0, image_bytes);
-      if (params.mode == SegmentMode::sampled) {
-        configure_sampled(ctx, values, windows);
-      } else {
-        configure_exact(ctx, dictionary, values);
-      }
+      if (params.mode == SegmentMode::exact || fast_) configure_exact(ctx, dictionary, values);
+      if (params.mode == SegmentMode::sampled) configure_sampled(ctx, values, windows);
       enqueue_work();  // warm-up: PoCL compiles per work-group size at the first launch
       queue_->finish();
     });
@@ -159,8 +160,11 @@ class SegmentOpenCl final : public SegmentStage {
       queue_->enqueueWriteBufferRect(image_, CL_FALSE, origin, origin, region, pitch_, 0,
                                      static_cast<cl::size_type>(image.stride), 0, image.data);
       enqueue_work();
-      if (params_.mode == SegmentMode::sampled) {
-        queue_->enqueueReadBuffer(labels_, CL_TRUE, 0, window_labels_.size() * sizeof(cl_ushort),
+      if (params_.mode == SegmentMode::sampled && fast_) {
+        queue_->enqueueReadBuffer(counts_buf_, CL_TRUE, 0, window_counts_.size() * sizeof(cl_uint),
+                                  window_counts_.data());
+      } else if (params_.mode == SegmentMode::sampled) {
+        queue_->enqueueReadBuffer(sampled_labels_, CL_TRUE, 0, window_labels_.size() * sizeof(cl_ushort),
                                   window_labels_.data());
       } else {
         const cl::array<cl::size_type, 3> grid_region{
@@ -227,7 +231,9 @@ class SegmentOpenCl final : public SegmentStage {
                 std::to_string(kMaxSampledPositions) +
                 " positions allowed (raise segment.stride or lower segment.patches)");
     const std::size_t total = windows * per_window;
-    const std::size_t slots = round_up(total, kLocal);
+    // Room for every work-item of either kernel: one per position (texton_label) or one per
+    // window (seg_sampled_counts), each rounded up to kLocal.
+    const std::size_t slots = std::max(round_up(total, kLocal), round_up(windows, kLocal) * per_window);
     // Padding entries stay (0, 0): a valid patch for the surplus work-items.
     positions_.assign(slots, PatchPosition{});
     for (std::size_t w = 0; w < windows; ++w) {
@@ -236,18 +242,37 @@ class SegmentOpenCl final : public SegmentStage {
       draw_patch_positions(x0, y0, params_.window, params_.window, patch_, params_.seed + w,
                            std::span(positions_).subspan(w * per_window, per_window));
     }
+    positions_buf_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
+                                positions_.size() * sizeof(PatchPosition), positions_.data());
+    if (fast_) {
+      // The label of a patch is the label grid's entry at its top-left corner, and the fast
+      // path labels the whole grid for less than brute force costs on the drawn positions
+      // (there are more of them than grid positions at the paper's settings: 163,200 against
+      // 74,025 at 320x240). seg_sampled_counts then counts each window's labels.
+      label_grid_ = {};  // labels() is the exact mode's; sampled mode keeps no grid
+      boxes_ = {};
+      const std::size_t window_slots = round_up(windows, kLocal);
+      window_counts_.assign(windows * static_cast<std::size_t>(textons_), 0);
+      counts_buf_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, window_slots * textons_ * sizeof(cl_uint));
+      counts_kernel_ = cl::Kernel(program_, "seg_sampled_counts");
+      counts_kernel_.setArg(0, labels_);
+      counts_kernel_.setArg(1, gpitch_);
+      counts_kernel_.setArg(2, positions_buf_);
+      counts_kernel_.setArg(3, params_.patches);
+      counts_kernel_.setArg(4, counts_buf_);
+      sampled_global_ = window_slots;
+      return;
+    }
     window_labels_.assign(total, 0);
     sampled_global_ = slots;
-    positions_buf_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
-                                slots * sizeof(PatchPosition), positions_.data());
-    labels_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, slots * sizeof(cl_ushort));
+    sampled_labels_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, slots * sizeof(cl_ushort));
     textons_buf_ = texton_value_buffer(ctx, values);
     label_kernel_ = cl::Kernel(program_, "texton_label");
     label_kernel_.setArg(0, image_);
     label_kernel_.setArg(1, pitch_);
     label_kernel_.setArg(2, positions_buf_);
     label_kernel_.setArg(3, textons_buf_);
-    label_kernel_.setArg(4, labels_);
+    label_kernel_.setArg(4, sampled_labels_);
   }
 
   void configure_exact(const cl::Context& ctx, const TextonDictionary& d, const TextonDeviceValues& values) {
@@ -393,7 +418,7 @@ class SegmentOpenCl final : public SegmentStage {
   void enqueue_work() {
     const cl::CommandQueue& q = *queue_;
     const cl::NDRange row_group(kLocal, 1);
-    if (params_.mode == SegmentMode::sampled) {
+    if (params_.mode == SegmentMode::sampled && !fast_) {
       q.enqueueNDRangeKernel(label_kernel_, cl::NullRange, cl::NDRange(sampled_global_), cl::NDRange(kLocal));
       return;
     }
@@ -405,16 +430,25 @@ class SegmentOpenCl final : public SegmentStage {
       q.enqueueNDRangeKernel(wide_kernel_, cl::NullRange, cl::NDRange(gpitch_, label_rows_), row_group);
       q.enqueueNDRangeKernel(rows_kernel_, cl::NullRange, cl::NDRange(label_rows_), cl::NDRange(1));
     }
-    q.enqueueNDRangeKernel(boxes_kernel_, cl::NullRange, cl::NDRange(grid_.cols), cl::NDRange(1));
+    if (params_.mode == SegmentMode::sampled) {
+      q.enqueueNDRangeKernel(counts_kernel_, cl::NullRange, cl::NDRange(sampled_global_), cl::NDRange(kLocal));
+    } else {
+      q.enqueueNDRangeKernel(boxes_kernel_, cl::NullRange, cl::NDRange(grid_.cols), cl::NDRange(1));
+    }
   }
 
   void finish_sampled(std::span<float> map) {
     const auto per_window = static_cast<std::size_t>(params_.patches);
     const float n = static_cast<float>(per_window);
     for (std::size_t w = 0; w < map.size(); ++w) {
-      std::fill(counts_.begin(), counts_.end(), 0u);
-      const std::uint16_t* labels = window_labels_.data() + w * per_window;
-      for (std::size_t i = 0; i < per_window; ++i) ++counts_[labels[i]];
+      if (fast_) {
+        std::copy_n(window_counts_.begin() + static_cast<std::ptrdiff_t>(w * counts_.size()), counts_.size(),
+                    counts_.begin());
+      } else {
+        std::fill(counts_.begin(), counts_.end(), 0u);
+        const std::uint16_t* labels = window_labels_.data() + w * per_window;
+        for (std::size_t i = 0; i < per_window; ++i) ++counts_[labels[i]];
+      }
       // The same normalisation and prediction as the CPU driver, so the values are identical.
       for (std::size_t k = 0; k < counts_.size(); ++k) {
         histogram_[k] = static_cast<float>(counts_[k]) / n;
@@ -456,13 +490,14 @@ class SegmentOpenCl final : public SegmentStage {
   const cl::CommandQueue* queue_ = nullptr;
 
   cl::Program program_;
-  cl::Kernel label_kernel_, wide_kernel_, rows_kernel_, boxes_kernel_;
+  cl::Kernel label_kernel_, wide_kernel_, rows_kernel_, boxes_kernel_, counts_kernel_;
   cl::Buffer image_, labels_, positions_buf_, textons_buf_, tb_, bnorm_, tv_, tnorm_, ring_scratch_,
-      int_scratch_, weights_buf_, long_scratch_, window_rows_, boxes_buf_;
+      int_scratch_, weights_buf_, long_scratch_, window_rows_, boxes_buf_, sampled_labels_, counts_buf_;
 
   // Host side.
   std::vector<PatchPosition> positions_;       // sampled: [window][patch], padded
-  std::vector<std::uint16_t> window_labels_;   // sampled: labels of every position
+  std::vector<std::uint16_t> window_labels_;   // sampled, wide path: labels of every position
+  std::vector<cl_uint> window_counts_;         // sampled, fast path: [window][texton] counts
   std::vector<std::uint16_t> label_grid_;      // exact: (H - p + 1) x (W - p + 1)
   std::vector<cl_long> boxes_;                 // exact: per window
   std::vector<std::uint32_t> counts_;
