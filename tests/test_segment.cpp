@@ -353,12 +353,12 @@ TEST(SegmentErrors, ConfigureAndRunNameTheValue) {
   }
 }
 
-// sse41, avx2 and neon exist where they are compiled in and the CPU has them; every other
-// backend (OpenCL: no segment stage yet) is a clear error, never a silent fallback.
+// Every backend with a segment port (stage_ports) exists where it is compiled in and available
+// here (the CPU has it, an OpenCL device is there); every other one is a clear error, never a
+// silent fallback.
 TEST(SegmentErrors, MissingOrUnavailableBackendsFailClearly) {
   for (Backend b : test::non_scalar_backends()) {
-    const bool cpu_simd = b == Backend::sse41 || b == Backend::avx2 || b == Backend::neon;
-    if (cpu_simd && backend_status(b).available) {
+    if (stage_has_port("segment", b) && backend_status(b).available) {
       EXPECT_EQ(make_segment(b)->name(), "segment/" + std::string(backend_name(b)));
     } else {
       const std::string message = error_of([&] { make_segment(b); });
