@@ -111,8 +111,8 @@ void add_segment_command(CLI::App& app, Action& action) {
   cmd->add_option("--model", o->model, "Model file (.lsm)")->required();
   cmd->add_option("--mode", o->mode, "sampled | exact (default: preset segment.mode)");
   cmd->add_option("--backend", o->backend,
-                  "Backend of the segment stage: scalar, sse41, avx2, neon (the CPU backends give "
-                  "identical maps; default: $LANDSIGHT_BACKEND, else scalar)");
+                  "Backend of the segment stage: scalar, sse41, avx2, neon, opencl (every backend "
+                  "gives the same map; default: $LANDSIGHT_BACKEND, else scalar)");
   o->window_opt = cmd->add_option("--window", o->window, "Window side in px (default: preset segment.window)");
   o->stride_opt = cmd->add_option("--stride", o->stride, "Window step in px (default: preset segment.stride)");
   o->patches_opt = cmd->add_option("--patches", o->patches, "Patches per window, sampled mode (default: preset segment.patches)");
