@@ -111,7 +111,7 @@ void add_segment_command(CLI::App& app, Action& action) {
   cmd->add_option("--model", o->model, "Model file (.lsm)")->required();
   cmd->add_option("--mode", o->mode, "sampled | exact (default: preset segment.mode)");
   cmd->add_option("--backend", o->backend,
-                  backend_option_help("the segment stage (every backend gives the same label grid)"));
+                  backend_option_help("the segment stage (every backend gives the same map)"));
   o->window_opt = cmd->add_option("--window", o->window, "Window side in px (default: preset segment.window)");
   o->stride_opt = cmd->add_option("--stride", o->stride, "Window step in px (default: preset segment.stride)");
   o->patches_opt = cmd->add_option("--patches", o->patches, "Patches per window, sampled mode (default: preset segment.patches)");
