@@ -1,9 +1,13 @@
-// fit/scalar/<W>x<H>/<model>: the RANSAC fit (30 hypotheses, 0.5 px) of the flow of 25 points:
-// the selected FAST corners of the first frame tracked by lk/scalar into the second, the same
-// input the pipeline gives the fit in flight. Checked first: the fit is valid, and a second run
-// gives the same result.
+// fit/<backend>/<W>x<H>/<model>[/<N>points]: the RANSAC fit (30 hypotheses, 0.5 px) of the flow
+// of the selected FAST corners of the first frame tracked by lk/scalar into the second, the same
+// input the pipeline gives the fit in flight (25 points); the /<N>points rows fit the flow of
+// up to N corners (no selection), where scoring over the points dominates. Every CPU backend
+// with a fit port available here. Checked first: scalar's fit is valid and a second run gives
+// the same result; every other backend's result equals scalar's (inlier counts, parameters,
+// eps; the contract's identical inlier sets and 1e-5 relative, here met exactly).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -16,14 +20,23 @@
 namespace landsight::bench {
 namespace {
 
-std::vector<FlowVector> tracked_flow(const FramePair& pair) {
+// max_points 0: the selector's corners; otherwise the first max_points corners FAST finds.
+std::vector<FlowVector> tracked_flow(const FramePair& pair, int max_points) {
   auto fast = make_fast(Backend::scalar);
   fast->configure(pair.first.shape(), FastParams{});
   CornerSelector selector;
   selector.configure(pair.first.shape(), SelectParams{});
   std::vector<Point2f> pts;
-  for (const Corner& k : selector.select(fast->run(pair.first.view())))
-    pts.push_back({static_cast<float>(k.x), static_cast<float>(k.y)});
+  const auto corners = fast->run(pair.first.view());
+  if (max_points == 0) {
+    for (const Corner& k : selector.select(corners))
+      pts.push_back({static_cast<float>(k.x), static_cast<float>(k.y)});
+  } else {
+    // Every k-th corner, so the points spread over the frame.
+    const std::size_t step = std::max<std::size_t>(1, corners.size() / static_cast<std::size_t>(max_points));
+    for (std::size_t i = 0; i < corners.size() && pts.size() < static_cast<std::size_t>(max_points); i += step)
+      pts.push_back({static_cast<float>(corners[i].x), static_cast<float>(corners[i].y)});
+  }
   auto lk = make_lk(Backend::scalar);
   lk->configure(pair.first.shape(), LkParams{});
   std::vector<Point2f> out(pts.size());
@@ -35,16 +48,29 @@ std::vector<FlowVector> tracked_flow(const FramePair& pair) {
   return flow;
 }
 
-void fit_scalar(benchmark::State& state, int w, int h, FlowModel model) {
+bool same_result(const FitResult& a, const FitResult& b) {
+  return a.valid == b.valid && a.inliers_u == b.inliers_u && a.inliers_v == b.inliers_v &&
+         a.pu == b.pu && a.pv == b.pv && a.eps_u == b.eps_u && a.eps_v == b.eps_v;
+}
+
+void fit_backend(benchmark::State& state, Backend backend, int w, int h, FlowModel model,
+                 int max_points) {
   const FramePair& pair = frame_pair(w, h);
-  const std::vector<FlowVector> flow = tracked_flow(pair);
-  auto fit = make_fit(Backend::scalar);
+  const std::vector<FlowVector> flow = tracked_flow(pair, max_points);
   FitParams params;
   params.model = model;
-  fit->configure(Intrinsics{}.resolved(w, h), params);
-  const FitResult a = fit->run(flow, 1), b = fit->run(flow, 1);
-  if (!a.valid || a.eps != b.eps || a.inliers_u != b.inliers_u) {
+  params.max_points = std::max(params.max_points, static_cast<int>(flow.size()));
+  auto reference = make_fit(Backend::scalar);
+  reference->configure(Intrinsics{}.resolved(w, h), params);
+  const FitResult a = reference->run(flow, 1), b = reference->run(flow, 1);
+  if (!a.valid || !same_result(a, b)) {
     state.SkipWithError("fit invalid or not repeatable");
+    return;
+  }
+  auto fit = make_fit(backend);
+  fit->configure(Intrinsics{}.resolved(w, h), params);
+  if (!same_result(fit->run(flow, 1), a)) {
+    state.SkipWithError("fit result differs from fit/scalar");
     return;
   }
   for (auto _ : state) {
@@ -57,14 +83,23 @@ void fit_scalar(benchmark::State& state, int w, int h, FlowModel model) {
 }  // namespace
 
 void register_fit_benchmarks() {
-  for (auto [w, h] : kResolutions) {
-    const std::string size = std::to_string(w) + "x" + std::to_string(h);
-    for (FlowModel m : {FlowModel::quadratic, FlowModel::linear}) {
-      benchmark::RegisterBenchmark(
-          ("fit/scalar/" + size + "/" + std::string(flow_model_name(m))).c_str(),
-          [w = w, h = h, m](benchmark::State& s) { fit_scalar(s, w, h, m); })
-          ->Unit(benchmark::kMicrosecond);
+  for (Backend b : stage_ports("fit")) {
+    if (!backend_status(b).available) continue;
+    const std::string name = "fit/" + std::string(backend_name(b)) + "/";
+    for (auto [w, h] : kResolutions) {
+      const std::string size = std::to_string(w) + "x" + std::to_string(h);
+      for (FlowModel m : {FlowModel::quadratic, FlowModel::linear}) {
+        benchmark::RegisterBenchmark(
+            (name + size + "/" + std::string(flow_model_name(m))).c_str(),
+            [b, w = w, h = h, m](benchmark::State& s) { fit_backend(s, b, w, h, m, 0); })
+            ->Unit(benchmark::kMicrosecond);
+      }
     }
+    benchmark::RegisterBenchmark((name + "640x480/quadratic/500points").c_str(),
+                                 [b](benchmark::State& s) {
+                                   fit_backend(s, b, 640, 480, FlowModel::quadratic, 500);
+                                 })
+        ->Unit(benchmark::kMicrosecond);
   }
 }
 

@@ -1,6 +1,8 @@
-// texton/scalar/<W>x<H>/<K>patches: texton distribution of K patches (6x6x3, 30 textons) of a
-// real frame; and regression/predict, regression/fit/<N>samples, regression/rls_update.
-// Checked first: every label equals a brute-force nearest texton computed here in double.
+// texton/<backend>/<W>x<H>/<K>patches: texton distribution of K patches (6x6x3, 30 textons) of
+// a real frame, on every CPU backend with a texton port available here; and regression/predict,
+// regression/fit/<N>samples, regression/rls_update.
+// Checked first: scalar's labels each equal a brute-force nearest texton computed here in double,
+// and every other backend's labels and histogram equal scalar's bit for bit.
 #include <benchmark/benchmark.h>
 
 #include <limits>
@@ -37,20 +39,27 @@ int brute_force_label(const ImageView& img, const TextonDictionary& d, PatchPosi
   return best;
 }
 
-void texton_scalar(benchmark::State& state, int w, int h, int patches) {
+void texton_backend(benchmark::State& state, Backend backend, int w, int h, int patches) {
   const AppearanceData& d = appearance_data(w, h);
-  auto stage = make_texton(Backend::scalar);
-  stage->configure(d.colour.shape(), d.dictionary, patches);
   std::vector<PatchPosition> pos(static_cast<std::size_t>(patches));
   draw_patch_positions(0, 0, w, h, d.dictionary.patch_size, 1, pos);
-  std::vector<std::uint16_t> labels(pos.size());
-  std::vector<float> hist(static_cast<std::size_t>(d.dictionary.textons));
-  stage->run(d.colour.view(), pos, labels, hist);
+  std::vector<std::uint16_t> labels(pos.size()), want(pos.size());
+  std::vector<float> hist(static_cast<std::size_t>(d.dictionary.textons)), want_hist(hist.size());
+  auto reference = make_texton(Backend::scalar);
+  reference->configure(d.colour.shape(), d.dictionary, patches);
+  reference->run(d.colour.view(), pos, want, want_hist);
   for (std::size_t i = 0; i < pos.size(); ++i) {
-    if (labels[i] != brute_force_label(d.colour.view(), d.dictionary, pos[i])) {
+    if (want[i] != brute_force_label(d.colour.view(), d.dictionary, pos[i])) {
       state.SkipWithError("texton label differs from the brute-force nearest texton");
       return;
     }
+  }
+  auto stage = make_texton(backend);
+  stage->configure(d.colour.shape(), d.dictionary, patches);
+  stage->run(d.colour.view(), pos, labels, hist);
+  if (labels != want || hist != want_hist) {
+    state.SkipWithError("texton labels or histogram differ from texton/scalar");
+    return;
   }
   for (auto _ : state) {
     stage->run(d.colour.view(), pos, labels, hist);
@@ -104,10 +113,14 @@ void regression_rls(benchmark::State& state) {
 }  // namespace
 
 void register_texton_benchmarks() {
-  for (int k : {25, 50}) {
-    benchmark::RegisterBenchmark(("texton/scalar/320x240/" + std::to_string(k) + "patches").c_str(),
-                                 [k](benchmark::State& s) { texton_scalar(s, 320, 240, k); })
-        ->Unit(benchmark::kMicrosecond);
+  for (Backend b : stage_ports("texton")) {
+    if (!backend_status(b).available) continue;
+    for (int k : {25, 50}) {
+      benchmark::RegisterBenchmark(
+          ("texton/" + std::string(backend_name(b)) + "/320x240/" + std::to_string(k) + "patches").c_str(),
+          [b, k](benchmark::State& s) { texton_backend(s, b, 320, 240, k); })
+          ->Unit(benchmark::kMicrosecond);
+    }
   }
   benchmark::RegisterBenchmark("regression/predict", regression_predict);
   for (int n : {200, 1000}) {

@@ -49,6 +49,10 @@ function(landsight_add_backends target)
     set_source_files_properties(backends/simd/segment_sse41.cpp PROPERTIES COMPILE_OPTIONS "-msse4.1")
     target_sources(${target} PRIVATE backends/simd/lk_sse41.cpp)
     set_source_files_properties(backends/simd/lk_sse41.cpp PROPERTIES COMPILE_OPTIONS "-msse4.1")
+    # One instantiation each of the kernels written once in simd/texton_x86.h and fit_x86.h.
+    target_sources(${target} PRIVATE backends/simd/texton_sse41.cpp backends/simd/fit_sse41.cpp)
+    set_source_files_properties(backends/simd/texton_sse41.cpp backends/simd/fit_sse41.cpp
+                                PROPERTIES COMPILE_OPTIONS "-msse4.1")
   endif()
   if(LANDSIGHT_HAVE_AVX2)
     target_sources(${target} PRIVATE backends/simd/fast_avx2.cpp)
@@ -57,11 +61,16 @@ function(landsight_add_backends target)
     set_source_files_properties(backends/simd/segment_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
     target_sources(${target} PRIVATE backends/simd/lk_avx2.cpp)
     set_source_files_properties(backends/simd/lk_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2")
+    # One instantiation each of the kernels written once in simd/texton_x86.h and fit_x86.h.
+    target_sources(${target} PRIVATE backends/simd/texton_avx2.cpp backends/simd/fit_avx2.cpp)
+    set_source_files_properties(backends/simd/texton_avx2.cpp backends/simd/fit_avx2.cpp
+                                PROPERTIES COMPILE_OPTIONS "-mavx2")
   endif()
   if(LANDSIGHT_HAVE_NEON)
     target_sources(${target} PRIVATE backends/simd/fast_neon.cpp)
     target_sources(${target} PRIVATE backends/simd/segment_neon.cpp)
     target_sources(${target} PRIVATE backends/simd/lk_neon.cpp)
+    target_sources(${target} PRIVATE backends/simd/texton_neon.cpp backends/simd/fit_neon.cpp)
   endif()
   if(LANDSIGHT_HAVE_OPENCL)
     target_sources(${target} PRIVATE

@@ -58,6 +58,7 @@ if(LANDSIGHT_HAVE_OPENCV)
     test_lk_opencv.cpp
     test_flow_ris.cpp
     test_ssl_ris.cpp
+    test_texton_fit_ris.cpp
   )
   target_link_libraries(landsight_reference_tests PRIVATE landsight_test_support landsight_io
                         GTest::gtest_main)

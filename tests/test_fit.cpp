@@ -1,5 +1,8 @@
 // Reference tests of fit/scalar against flow fields known in closed form (DESIGN.md: "a known
-// flow field plus outliers for the fit"), plus the shared RANSAC sample drawing.
+// flow field plus outliers for the fit"), plus the shared RANSAC sample drawing; and every other
+// CPU port (stage_ports("fit")) against scalar: the same winner, so identical inlier sets and
+// (by design of the shared driver, simd/fit_driver.h) bit-identical numbers, which implies the
+// contract's 1e-5 relative.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,6 +21,8 @@
 #include "core/rng.h"
 #include "landsight/error.h"
 #include "landsight/fit.h"
+#include "simd/fit_driver.h"
+#include "test_support.h"
 
 namespace landsight {
 namespace {
@@ -366,6 +371,239 @@ TEST(RansacSamples, DistinctInRangeAndReproducible) {
   EXPECT_THROW(draw_ransac_samples(3, 4, 5, 10, a), Error);
   EXPECT_THROW(draw_ransac_samples(3, 40, 5, 1000, a), Error);  // buffer too small
 }
+
+// ---- Every fit port against fit/scalar. ----
+
+std::vector<Backend> fit_ports() {
+  std::vector<Backend> out;
+  for (Backend b : stage_ports("fit"))
+    if (b != Backend::scalar) out.push_back(b);
+  return out;
+}
+
+// n points of the model's field with `outliers` of them (every k-th) displaced by 2..6 px and
+// every point perturbed by up to +-noise px: counts then vary between hypotheses.
+std::vector<FlowVector> noisy_field(FlowModel model, int n, std::uint64_t seed, double outlier_rate,
+                                    double noise) {
+  const Intrinsics cam = camera_320x240();
+  const PlaneMotion m = model == FlowModel::quadratic ? quadratic_motion() : linear_motion();
+  std::vector<FlowVector> flow = positions(n, seed);
+  Rng rng(seed * 7 + 3);
+  for (auto& f : flow) {
+    f = plane_flow(m, cam, f.x, f.y);
+    f.u += static_cast<float>(noise * (2.0 * rng.uniform() - 1.0));
+    f.v += static_cast<float>(noise * (2.0 * rng.uniform() - 1.0));
+    if (rng.uniform() < outlier_rate) {
+      f.u += static_cast<float>((2.0 + 4.0 * rng.uniform()) * (rng.below(2) ? 1 : -1));
+      f.v += static_cast<float>((2.0 + 4.0 * rng.uniform()) * (rng.below(2) ? 1 : -1));
+    }
+  }
+  return flow;
+}
+
+// Inlier set of one component, recomputed from returned parameters (the test's own arithmetic).
+std::vector<bool> inlier_set(const std::vector<FlowVector>& flow, FlowModel model,
+                             const std::array<double, 5>& p, bool is_u, double threshold) {
+  const Intrinsics cam = camera_320x240();
+  std::vector<bool> out;
+  for (const FlowVector& f : flow) {
+    const double x = (f.x - cam.cx) / cam.fx, y = (f.y - cam.cy) / cam.fy;
+    out.push_back(std::abs((is_u ? f.u : f.v) - model_value(model, p, x, y, is_u)) < threshold);
+  }
+  return out;
+}
+
+double relative(double a, double b) {
+  const double scale = std::max({std::abs(a), std::abs(b), 1e-300});
+  return a == b ? 0.0 : std::abs(a - b) / scale;
+}
+
+struct FitTally {
+  int runs = 0;
+  int valid = 0;
+  int differing = 0;     // runs whose numbers were not bit-identical
+  double worst = 0.0;    // worst relative deviation of a parameter or eps
+};
+
+void expect_same_as_scalar(Backend backend, FlowModel model, const std::vector<FlowVector>& flow,
+                           std::uint64_t seed, int hypotheses, const std::string& what,
+                           FitTally& tally) {
+  SCOPED_TRACE(what);
+  FitParams params;
+  params.model = model;
+  params.hypotheses = hypotheses;
+  params.max_points = 1024;
+  auto reference = make_fit(Backend::scalar);
+  reference->configure(camera_320x240(), params);
+  const FitResult e = reference->run(flow, seed);
+  auto stage = make_fit(backend);
+  stage->configure(camera_320x240(), params);
+  for (int pass = 0; pass < 2; ++pass) {
+    const FitResult r = stage->run(flow, seed);
+    ++tally.runs;
+    tally.valid += r.valid ? 1 : 0;
+    ASSERT_EQ(r.valid, e.valid) << "pass " << pass;
+    EXPECT_EQ(r.points, e.points);
+    EXPECT_EQ(r.inliers_u, e.inliers_u) << "pass " << pass;
+    EXPECT_EQ(r.inliers_v, e.inliers_v) << "pass " << pass;
+    EXPECT_EQ(inlier_set(flow, model, r.pu, true, params.inlier_threshold),
+              inlier_set(flow, model, e.pu, true, params.inlier_threshold));
+    EXPECT_EQ(inlier_set(flow, model, r.pv, false, params.inlier_threshold),
+              inlier_set(flow, model, e.pv, false, params.inlier_threshold));
+    double worst = std::max({relative(r.eps_u, e.eps_u), relative(r.eps_v, e.eps_v),
+                             relative(r.eps, e.eps),
+                             relative(r.divergence_per_frame, e.divergence_per_frame)});
+    for (std::size_t k = 0; k < 5; ++k)
+      worst = std::max({worst, relative(r.pu[k], e.pu[k]), relative(r.pv[k], e.pv[k])});
+    tally.worst = std::max(tally.worst, worst);
+    tally.differing += worst > 0.0 ? 1 : 0;
+    EXPECT_LE(worst, 1e-5) << "pass " << pass;
+    // The shared driver picks the scalar winner and refits with bit-identical residuals.
+    EXPECT_EQ(r.pu, e.pu) << "pass " << pass;
+    EXPECT_EQ(r.pv, e.pv) << "pass " << pass;
+    EXPECT_EQ(r.eps_u, e.eps_u) << "pass " << pass;
+    EXPECT_EQ(r.eps_v, e.eps_v) << "pass " << pass;
+  }
+}
+
+void report(Backend b, const char* what, const FitTally& t) {
+  std::printf("[fit/%s %s] %d runs (%d valid), %d not bit-identical, worst relative deviation %.3g\n",
+              std::string(backend_name(b)).c_str(), what, t.runs, t.valid, t.differing, t.worst);
+}
+
+class FitEquivalence : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(FitEquivalence, NameIsSelfReported) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  EXPECT_EQ(make_fit(b)->name(), "fit/" + std::string(backend_name(b)));
+}
+
+TEST_P(FitEquivalence, NoisyFieldsWithOutliersManySizes) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  FitTally tally;
+  for (FlowModel model : {FlowModel::quadratic, FlowModel::linear}) {
+    // Sizes around every lane count and unroll (1, 2, 4, 8 points) and the configured maximum.
+    for (int n : {3, 5, 6, 7, 8, 9, 13, 33, 40, 201, 1024}) {
+      if (n < fit_terms(model)) continue;
+      for (std::uint64_t seed : {1u, 2u, 3u}) {
+        const auto flow = noisy_field(model, n, seed + 10u * static_cast<std::uint64_t>(n), 0.25, 0.4);
+        expect_same_as_scalar(b, model, flow, seed, 30, std::string(flow_model_name(model)) +
+                              " n " + std::to_string(n) + " seed " + std::to_string(seed), tally);
+      }
+    }
+  }
+  report(b, "noisy", tally);
+  EXPECT_GT(tally.valid, 0);
+}
+
+TEST_P(FitEquivalence, TiesInTheInlierCount) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  // Exact fields: every clean sample has every point as an inlier, so the winner is decided by
+  // sums that differ in the last bits; an all-zero field ties exactly (every sum 0: the earliest
+  // hypothesis stays); a field given twice over (repeated points) makes samples that are the
+  // same points in another order.
+  FitTally tally;
+  for (FlowModel model : {FlowModel::quadratic, FlowModel::linear}) {
+    const std::string name(flow_model_name(model));
+    for (int n : {17, 40, 333}) {
+      expect_same_as_scalar(b, model, noisy_field(model, n, 5, 0.0, 0.0), 9, 60, name + " exact", tally);
+      std::vector<FlowVector> zero = positions(n, 4);
+      expect_same_as_scalar(b, model, zero, 9, 30, name + " zero", tally);
+      std::vector<FlowVector> twice = noisy_field(model, n, 6, 0.2, 0.0);
+      const std::vector<FlowVector> copy = twice;
+      twice.insert(twice.end(), copy.begin(), copy.end());
+      expect_same_as_scalar(b, model, twice, 9, 200, name + " twice", tally);
+    }
+  }
+  report(b, "ties", tally);
+}
+
+TEST_P(FitEquivalence, DegenerateInputsAndManyHypotheses) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  FitTally tally;
+  const Intrinsics cam = camera_320x240();
+  std::vector<FlowVector> line;
+  for (int k = 0; k < 30; ++k)
+    line.push_back(plane_flow(quadratic_motion(), cam, static_cast<float>(20 + 9 * k),
+                              static_cast<float>(10 + 7 * k)));
+  for (FlowModel model : {FlowModel::quadratic, FlowModel::linear}) {
+    expect_same_as_scalar(b, model, {}, 1, 30, "empty", tally);
+    expect_same_as_scalar(b, model, line, 1, 30, "collinear", tally);
+    expect_same_as_scalar(b, model, noisy_field(model, 500, 8, 0.45, 0.45), 77, 500, "many", tally);
+  }
+  report(b, "degenerate", tally);
+}
+
+// The kernels themselves: residuals bit-identical to scalar's, the inlier count exact, and the
+// lane-wise sum within the bound the driver relies on to order sums (simd/fit_driver.h).
+const fit_driver::FitKernels* kernels_of(Backend b) {
+  switch (b) {
+#if LANDSIGHT_HAVE_SSE41
+    case Backend::sse41: return sse41::fit_kernels();
+#endif
+#if LANDSIGHT_HAVE_AVX2
+    case Backend::avx2: return avx2::fit_kernels();
+#endif
+#if LANDSIGHT_HAVE_NEON
+    case Backend::neon: return neon::fit_kernels();
+#endif
+    default: return nullptr;
+  }
+}
+
+TEST_P(FitEquivalence, KernelsMatchTheScalarResidualsAndCount) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  const fit_driver::FitKernels* k = kernels_of(b);
+  ASSERT_NE(k, nullptr);
+  const fit_driver::FitKernels* s = fit_driver::scalar_kernels();
+  Rng rng(99);
+  double worst_sum = 0.0;
+  for (int n : {1, 2, 3, 4, 5, 7, 8, 9, 15, 16, 17, 100, 1001}) {
+    std::vector<double> cols[5], target(static_cast<std::size_t>(n));
+    for (auto& c : cols) {
+      c.resize(static_cast<std::size_t>(n));
+      for (double& v : c) v = 2.0 * rng.uniform() - 1.0;
+    }
+    for (double& t : target) t = 4.0 * rng.uniform() - 2.0;
+    fit_driver::Points points;
+    for (int j = 1; j < 5; ++j) points.column[j] = cols[j].data();
+    points.target = target.data();
+    points.n = n;
+    for (int terms : {3, 5}) {
+      double params[5];
+      for (double& p : params) p = 2.0 * rng.uniform() - 1.0;
+      std::vector<double> want(static_cast<std::size_t>(n)), got(static_cast<std::size_t>(n));
+      s->residuals(points, terms, params, want.data());
+      k->residuals(points, terms, params, got.data());
+      ASSERT_EQ(got, want) << "n " << n << " terms " << terms;
+      for (double threshold : {0.1, 0.7, 5.0}) {
+        int inliers = 0;
+        double sum = 0.0;
+        for (double r : want) {
+          inliers += r < threshold ? 1 : 0;
+          sum += r < threshold ? r : 0.0;
+        }
+        if (k->score == nullptr) continue;  // this build scores in point order (driver)
+        const fit_driver::Score score = k->score(points, terms, params, threshold);
+        EXPECT_EQ(score.inliers, inliers) << "n " << n << " threshold " << threshold;
+        const double bound = 2.0 * n * 0x1p-53 * sum;
+        EXPECT_LE(std::abs(score.error - sum), bound) << "n " << n;
+        worst_sum = std::max(worst_sum, sum > 0 ? std::abs(score.error - sum) / sum : 0.0);
+      }
+    }
+  }
+  std::printf("[fit/%s kernels] worst relative difference of the lane-wise inlier sum %.3g\n",
+              std::string(backend_name(b)).c_str(), worst_sum);
+}
+
+INSTANTIATE_TEST_SUITE_P(Ports, FitEquivalence, ::testing::ValuesIn(fit_ports()),
+                         test::BackendName());
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FitEquivalence);
 
 }  // namespace
 }  // namespace landsight

@@ -66,13 +66,19 @@ TEST(Registry, UnavailableBackendFailsClearlyNeverFallsBack) {
 }
 
 TEST(Registry, StageWithoutThatBackendSaysSo) {
+  // fit and texton have every CPU port but no OpenCL one (yet): asking for it says so.
   for (Backend b : test::non_scalar_backends()) {
     if (!backend_status(b).available) continue;
-    try {
-      make_fit(b);
-      FAIL() << "make_fit(" << backend_name(b) << ") returned a stage";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("stage 'fit' has no"), std::string::npos) << e.what();
+    for (const std::string stage : {"fit", "texton"}) {
+      if (stage_has_port(stage, b)) continue;
+      try {
+        if (stage == "fit") make_fit(b);
+        if (stage == "texton") make_texton(b);
+        ADD_FAILURE() << "make_" << stage << "(" << backend_name(b) << ") returned a stage";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("stage '" + stage + "' has no"), std::string::npos)
+            << e.what();
+      }
     }
   }
 }

@@ -1,5 +1,6 @@
 // The texton stage (scalar) against an independent brute-force nearest-texton search in double
-// precision, patch positions, pixel formats and dictionary checks.
+// precision, patch positions, pixel formats and dictionary checks; and every other CPU port
+// (stage_ports("texton")) against scalar: labels and histograms bit-identical.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -13,6 +14,7 @@
 #include "core/rng.h"
 #include "landsight/error.h"
 #include "landsight/texton.h"
+#include "scalar/texton_kernel.h"
 #include "test_support.h"
 
 namespace landsight {
@@ -106,7 +108,12 @@ void expect_histogram_consistent(const RunResult& r, int textons) {
 TEST(TextonStage, NameAndRegistry) {
   auto stage = make_texton(Backend::scalar);
   EXPECT_EQ(stage->name(), "texton/scalar");
-  for (Backend b : test::non_scalar_backends()) EXPECT_THROW(make_texton(b), Error);
+  // A backend without a texton port, or not available here, fails clearly.
+  for (Backend b : test::non_scalar_backends()) {
+    if (!stage_has_port("texton", b) || !backend_status(b).available) {
+      EXPECT_THROW(make_texton(b), Error) << backend_name(b);
+    }
+  }
 }
 
 class TextonFormats : public ::testing::TestWithParam<PixelFormat> {};
@@ -375,6 +382,218 @@ TEST(TextonPixelFormats, NamesChannelsAndParsing) {
   d.values.clear();
   EXPECT_THROW(d.validate(), Error);
 }
+
+// ---- Every texton port against texton/scalar: labels and histograms bit-identical. ----
+
+struct EquivalenceTally {
+  std::size_t patches = 0;
+  std::size_t label_mismatches = 0;
+  std::size_t histogram_mismatches = 0;
+};
+
+// Runs scalar and `backend` on the same inputs (the backend twice on one object) and compares.
+void expect_same_as_scalar(Backend backend, const TextonDictionary& d, const ImageView& view,
+                           const std::vector<PatchPosition>& positions, const std::string& what,
+                           EquivalenceTally& tally) {
+  SCOPED_TRACE(what);
+  auto reference = make_texton(Backend::scalar);
+  const int capacity = std::max<int>(1, static_cast<int>(positions.size()));
+  reference->configure(view.shape(), d, capacity);
+  const RunResult expect = run_stage(*reference, view, positions, d.textons);
+  auto stage = make_texton(backend);
+  stage->configure(view.shape(), d, capacity);
+  for (int pass = 0; pass < 2; ++pass) {
+    const RunResult got = run_stage(*stage, view, positions, d.textons);
+    std::size_t bad = 0;
+    for (std::size_t i = 0; i < positions.size(); ++i) bad += got.labels[i] != expect.labels[i];
+    std::size_t bad_hist = 0;
+    for (int k = 0; k < d.textons; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      bad_hist += got.histogram[uk] != expect.histogram[uk];
+    }
+    tally.patches += positions.size();
+    tally.label_mismatches += bad;
+    tally.histogram_mismatches += bad_hist;
+    EXPECT_EQ(bad, 0u) << "pass " << pass << ": " << bad << " of " << positions.size()
+                       << " labels differ";
+    EXPECT_EQ(got.histogram, expect.histogram) << "pass " << pass;
+  }
+}
+
+void report(Backend b, const char* what, const EquivalenceTally& t) {
+  std::printf("[texton/%s %s] %zu patches, %zu label mismatches, %zu histogram mismatches\n",
+              std::string(backend_name(b)).c_str(), what, t.patches, t.label_mismatches,
+              t.histogram_mismatches);
+}
+
+std::vector<Backend> texton_ports() {
+  std::vector<Backend> out;
+  for (Backend b : stage_ports("texton"))
+    if (b != Backend::scalar) out.push_back(b);
+  return out;
+}
+
+class TextonEquivalence : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(TextonEquivalence, NameIsSelfReported) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  EXPECT_EQ(make_texton(b)->name(), "texton/" + std::string(backend_name(b)));
+}
+
+TEST_P(TextonEquivalence, EveryFormatOddStridesAndManyDictionaryShapes) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  EquivalenceTally tally;
+  std::uint64_t seed = 1;
+  for (PixelFormat format : {PixelFormat::grey, PixelFormat::bgr, PixelFormat::uyvy}) {
+    const int ch = pixel_format_channels(format);
+    // Texton counts below, at and beyond one 32-lane group; patch sizes with odd value counts.
+    for (int textons : {1, 5, 30, 32, 33, 70}) {
+      for (int patch : {1, 3, 5, 6, 8}) {
+        ++seed;
+        const TextonDictionary d = random_dictionary(format, textons, patch, seed, true);
+        const Image image = multi_channel_image(37 + patch, 23 + patch, ch, static_cast<std::uint32_t>(seed));
+        const test::PaddedImage padded = test::embed_in_larger(image.view(), 5, 13);
+        ASSERT_NE(padded.view.stride, static_cast<std::ptrdiff_t>(image.width()) * ch);
+        std::vector<PatchPosition> positions(301);
+        draw_patch_positions(0, 0, image.width(), image.height(), patch, seed, positions);
+        const std::string what = std::string(pixel_format_name(format)) + " textons " +
+                                 std::to_string(textons) + " patch " + std::to_string(patch);
+        expect_same_as_scalar(b, d, padded.view, positions, what, tally);
+      }
+    }
+  }
+  report(b, "formats", tally);
+}
+
+TEST_P(TextonEquivalence, AllPositionsOnAPaddedViewAndNoPatches) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  EquivalenceTally tally;
+  for (PixelFormat format : {PixelFormat::grey, PixelFormat::bgr, PixelFormat::uyvy}) {
+    const int ch = pixel_format_channels(format);
+    const TextonDictionary d = random_dictionary(format, 30, 6, 77, true);
+    const Image image = multi_channel_image(71, 45, ch, 19);
+    const test::PaddedImage padded = test::embed_in_larger(image.view(), 3, 4);
+    expect_same_as_scalar(b, d, padded.view, all_patch_positions(image.shape(), 6),
+                          std::string(pixel_format_name(format)) + " all positions", tally);
+    expect_same_as_scalar(b, d, padded.view, {}, "no patches", tally);
+  }
+  report(b, "all positions", tally);
+}
+
+TEST_P(TextonEquivalence, TiesGoToTheLowestIndex) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  // Duplicated textons (each of 12 distinct ones repeated, in several groups) on a flat image
+  // and on a texture: every distance ties with its copies, so only the lowest index is right.
+  EquivalenceTally tally;
+  TextonDictionary d = random_dictionary(PixelFormat::bgr, 70, 4, 5, true);
+  for (int k = 12; k < d.textons; ++k) {
+    const auto len = d.texton_length();
+    std::copy_n(d.values.begin() + static_cast<std::ptrdiff_t>((k % 12) * len), len,
+                d.values.begin() + static_cast<std::ptrdiff_t>(k * len));
+  }
+  const Image flat(30, 20, 3, 100);
+  const Image texture = multi_channel_image(30, 20, 3, 6);
+  for (const Image* image : {&flat, &texture}) {
+    const auto positions = all_patch_positions(image->shape(), 4);
+    expect_same_as_scalar(b, d, image->view(), positions, "duplicates", tally);
+    auto stage = make_texton(b);
+    stage->configure(image->shape(), d, static_cast<int>(positions.size()));
+    const RunResult r = run_stage(*stage, image->view(), positions, d.textons);
+    for (auto l : r.labels) ASSERT_LT(l, 12);
+  }
+  report(b, "ties", tally);
+}
+
+TEST_P(TextonEquivalence, NarrowKernelAtItsOverflowLimit) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  // The largest integer values the int32 lanes take (texton_kernel.h: |p - t| <= 32767 and
+  // length * max|diff|^2 <= 2^31 - 1): 1x1 uyvy patches (2 values, differences up to 32767) and
+  // 2x2 grey patches (4 values, up to 23170). Scalar labels them with its narrow kernel too.
+  EquivalenceTally tally;
+  struct Case {
+    PixelFormat format;
+    int patch;
+    float low, high;  // texton values; pixels 0 or 255 give |diff| up to high or 255 - low
+  };
+  for (const Case& c : {Case{PixelFormat::uyvy, 1, -32512.0f, 32767.0f},
+                        Case{PixelFormat::grey, 2, -22915.0f, 23170.0f}}) {
+    TextonDictionary d = random_dictionary(c.format, 40, c.patch, 9, true);
+    Rng rng(17);
+    for (float& v : d.values) {
+      const std::uint64_t r = rng.below(4);
+      v = r == 0 ? c.low : r == 1 ? c.high : static_cast<float>(rng.below(256));
+    }
+    const int ch = pixel_format_channels(c.format);
+    Image image(24, 16, ch);
+    for (int y = 0; y < 16; ++y)
+      for (int x = 0; x < 24; ++x)
+        for (int k = 0; k < ch; ++k)
+          image.at(x, y, k) = static_cast<std::uint8_t>(rng.below(3) == 0 ? 128 : rng.below(2) * 255);
+    texton_kernel::NearestTexton kernel;
+    kernel.configure(d);
+    ASSERT_TRUE(kernel.narrow()) << "the case must stay in the int32 kernel";
+    expect_same_as_scalar(b, d, image.view(), all_patch_positions(image.shape(), c.patch),
+                          std::string("limit ") + std::string(pixel_format_name(c.format)), tally);
+  }
+  report(b, "overflow limit", tally);
+}
+
+TEST_P(TextonEquivalence, WideKernelDictionaries) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  // Float values (16 fraction bits) and integers far outside 0..255: the int64 kernel.
+  EquivalenceTally tally;
+  TextonDictionary large = random_dictionary(PixelFormat::bgr, 12, 4, 21, true);
+  for (std::size_t i = 0; i < large.values.size(); i += 7) large.values[i] = (i % 2 ? 40000.0f : -39000.0f);
+  const Image bgr = multi_channel_image(40, 30, 3, 2);
+  expect_same_as_scalar(b, large, bgr.view(), all_patch_positions(bgr.shape(), 4), "large", tally);
+  const TextonDictionary yuv = random_dictionary(PixelFormat::yuv, 33, 5, 8, false);
+  expect_same_as_scalar(b, yuv, bgr.view(), all_patch_positions(bgr.shape(), 5), "float", tally);
+  report(b, "wide", tally);
+}
+
+// The AR.Drone 2 dictionary (real data, float: the wide kernel) and its integer rounding (the
+// narrow kernel), on a UYVY-like image.
+TEST_P(TextonEquivalence, PaparazziDictionaryAndItsRounding) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  const std::string dir = test::shared_data("paparazzi-ssl");
+  if (dir.empty()) GTEST_SKIP() << "shared data folder paparazzi-ssl absent";
+  std::ifstream in(dir + "/Dictionary_00000.dat");
+  ASSERT_TRUE(in.good());
+  TextonDictionary d;
+  d.format = PixelFormat::uyvy;
+  d.textons = 30;
+  d.patch_size = 6;
+  for (double v; in >> v;) d.values.push_back(static_cast<float>(v));
+  ASSERT_EQ(d.values.size(), 2160u);
+  TextonDictionary rounded = d;
+  for (float& v : rounded.values) v = std::nearbyint(v);
+  const int w = 161, h = 97;
+  const Image luma = test::textured_image(w, h, 31);
+  const Image chroma = test::textured_image(w, h, 77);
+  Image image(w, h, 2);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      image.at(x, y, 0) = static_cast<std::uint8_t>(128 + (chroma.at(x, y) - 128) / 4);
+      image.at(x, y, 1) = luma.at(x, y);
+    }
+  const test::PaddedImage padded = test::embed_in_larger(image.view(), 1, 5);
+  const auto positions = all_patch_positions(image.shape(), 6);
+  EquivalenceTally tally;
+  expect_same_as_scalar(b, d, padded.view, positions, "paparazzi float", tally);
+  expect_same_as_scalar(b, rounded, padded.view, positions, "paparazzi rounded", tally);
+  report(b, "paparazzi", tally);
+}
+
+INSTANTIATE_TEST_SUITE_P(Ports, TextonEquivalence, ::testing::ValuesIn(texton_ports()),
+                         test::BackendName());
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(TextonEquivalence);
 
 }  // namespace
 }  // namespace landsight

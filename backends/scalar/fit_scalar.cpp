@@ -1,4 +1,6 @@
-// fit/scalar — the reference RANSAC flow-field fit (contract in landsight/fit.h).
+// fit/scalar — the reference RANSAC flow-field fit (contract in landsight/fit.h). This file is
+// also the shared CPU driver (simd/fit_driver.h): the SIMD backends are this class with their
+// own residual and scoring kernels.
 //
 // How it maps to the machine: plain loops over points, one hypothesis at a time.
 //  - configure() sizes everything run() touches: the per-point term columns (x, y, x^2, y^2,
@@ -9,7 +11,9 @@
 //    sample (fixed-size Eigen matrix) by Gaussian elimination with partial pivoting (rank
 //    check, then an exact solve), scores it on all N points (residuals into a buffer in a
 //    vectorisable loop, then a sequential, branch-free count and sum, so the sum order does
-//    not depend on the vector width), keeps the best, and refits on its inliers.
+//    not depend on the vector width; a backend's score kernel adds in its own order and the
+//    driver settles close ties in point order, simd/fit_driver.h), keeps the best, and refits
+//    on its inliers.
 //  - The refit is a least squares over a variable number of rows. A dynamic Eigen QR would
 //    allocate in run(), so the rows are folded one at a time into a K x K upper triangle with
 //    Givens rotations (orthogonal, so as well conditioned as a Householder QR of the full
@@ -33,8 +37,9 @@
 #include "core/backend_factories.h"
 #include "core/ransac_samples.h"
 #include "landsight/error.h"
+#include "simd/fit_driver.h"
 
-namespace landsight::scalar {
+namespace landsight::fit_driver {
 namespace {
 
 // A pivot below kRankTolerance times the matrix's scale (largest |entry| for a sample, largest
@@ -49,25 +54,43 @@ using Matrix = Eigen::Matrix<double, K, K>;
 template <int K>
 using Vector = Eigen::Matrix<double, K, 1>;
 
-// The columns of one component's design matrix: term 0 is the constant 1 (not stored), term k
-// (k >= 1) is column[k][i] for point i. u and v share x, y, xy and differ in x^2 / y^2.
-struct Columns {
-  std::array<const double*, kMaxFitTerms> column{};
-};
+static_assert(kMaxTerms == kMaxFitTerms);
 
 // The model's prediction for point i, in one fixed order (used for scoring, for recomputing the
 // inlier set, and for the final residuals, so all three agree bit for bit).
 template <int K>
-inline double predict(const Columns& c, std::ptrdiff_t i, const Vector<K>& p) {
+inline double predict(const Points& c, std::ptrdiff_t i, const double* p) {
   double predicted = p[0];
-  for (int k = 1; k < K; ++k) predicted += p[k] * c.column[static_cast<std::size_t>(k)][i];
+  for (int k = 1; k < K; ++k) predicted += p[k] * c.column[k][i];
   return predicted;
 }
 
 template <int K>
-void abs_residuals(const Columns& c, const double* target, int n, const Vector<K>& p,
-                   double* out) {
-  for (std::ptrdiff_t i = 0; i < n; ++i) out[i] = std::abs(target[i] - predict<K>(c, i, p));
+void abs_residuals(const Points& c, const double* p, double* out) {
+  for (std::ptrdiff_t i = 0; i < c.n; ++i) out[i] = std::abs(c.target[i] - predict<K>(c, i, p));
+}
+
+// The scalar residuals kernel (fit_driver.h).
+void residuals_scalar(const Points& points, int terms, const double* params, double* residual) {
+  if (terms == 5) {
+    abs_residuals<5>(points, params, residual);
+  } else {
+    abs_residuals<3>(points, params, residual);
+  }
+}
+
+constexpr FitKernels kScalarKernels = {"scalar", nullptr, &residuals_scalar};
+
+// Inlier count and the sum of the inliers' |r| in point order: the scalar rule's sum.
+Score sequential_score(const double* residual, int n, double threshold) {
+  Score s;
+  for (int i = 0; i < n; ++i) {
+    // Branch-free: whether a point is an inlier is data-dependent and mispredicts often.
+    const bool inlier = residual[i] < threshold;
+    s.inliers += inlier ? 1 : 0;
+    s.error += inlier ? residual[i] : 0.0;
+  }
+  return s;
 }
 
 // Solves the K x K sample system by Gaussian elimination with partial (row) pivoting on a
@@ -124,14 +147,26 @@ struct ComponentFit {
 // One component (u or v): RANSAC over the shared samples, then the refit on the winner's inliers.
 // `residual` is scratch of n doubles.
 template <int K>
-ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
+ComponentFit<K> fit_component(const FitKernels& kernels, const Points& cols,
                               const std::int32_t* samples, int hypotheses, double threshold,
                               double* residual) {
+  const int n = cols.n;
+  const double* target = cols.target;
   ComponentFit<K> out;
   bool found = false;
   int best_inliers = 0;
-  double best_error = 0.0;
+  double best_error = 0.0;    // the best's sum as the score kernel added it
+  double best_ordered = 0.0;  // ... and in point order (when best_ordered_known)
+  bool best_ordered_known = false;
   Vector<K> best = Vector<K>::Zero();
+  // The sum of the inliers' |r| in point order, from the residuals kernel.
+  const auto ordered_error = [&](const Vector<K>& params) {
+    kernels.residuals(cols, K, params.data(), residual);
+    return sequential_score(residual, n, threshold).error;
+  };
+  // Two sums of n non-negative terms, each added in some order, that differ by more than this
+  // are in the same order as their point-order sums (simd/fit_driver.h).
+  const double order_margin = static_cast<double>(n) * 0x1p-50;
 
   for (int h = 0; h < hypotheses; ++h) {
     const std::int32_t* sample = samples + static_cast<std::ptrdiff_t>(h) * K;
@@ -140,26 +175,46 @@ ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
     for (int j = 0; j < K; ++j) {
       const std::ptrdiff_t idx = sample[j];
       a(j, 0) = 1.0;
-      for (int k = 1; k < K; ++k) a(j, k) = cols.column[static_cast<std::size_t>(k)][idx];
+      for (int k = 1; k < K; ++k) a(j, k) = cols.column[k][idx];
       b[j] = target[idx];
     }
     Vector<K> p;
     if (!solve_sample<K>(a, b, p)) continue;  // degenerate sample: skipped, as fit.h says
 
-    abs_residuals<K>(cols, target, n, p, residual);
-    int inliers = 0;
-    double error = 0.0;
-    for (int i = 0; i < n; ++i) {
-      // Branch-free: whether a point is an inlier is data-dependent and mispredicts often.
-      const bool inlier = residual[i] < threshold;
-      inliers += inlier ? 1 : 0;
-      error += inlier ? residual[i] : 0.0;
+    Score score;
+    if (kernels.score == nullptr) {
+      kernels.residuals(cols, K, p.data(), residual);
+      score = sequential_score(residual, n, threshold);
+    } else {
+      score = kernels.score(cols, K, p.data(), threshold);
     }
     // Strict comparisons: on a full tie the earlier hypothesis stays.
-    if (!found || inliers > best_inliers || (inliers == best_inliers && error < best_error)) {
+    bool better = !found || score.inliers > best_inliers;
+    double ordered = 0.0;
+    bool ordered_known = kernels.score == nullptr;
+    if (found && score.inliers == best_inliers) {
+      const double margin = (score.error + best_error) * order_margin;
+      if (kernels.score == nullptr) {
+        better = score.error < best_error;
+      } else if (score.error < best_error - margin) {
+        better = true;
+      } else if (!(score.error > best_error + margin)) {
+        // Too close to call from the kernel's sums: compare them in point order.
+        if (!best_ordered_known) {
+          best_ordered = ordered_error(best);
+          best_ordered_known = true;
+        }
+        ordered = ordered_error(p);
+        ordered_known = true;
+        better = ordered < best_ordered;
+      }
+    }
+    if (better) {
       found = true;
-      best_inliers = inliers;
-      best_error = error;
+      best_inliers = score.inliers;
+      best_error = score.error;
+      best_ordered = ordered_known ? (kernels.score == nullptr ? score.error : ordered) : 0.0;
+      best_ordered_known = ordered_known;
       best = p;
     }
   }
@@ -167,7 +222,7 @@ ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
 
   // Refit: the inlier set is recomputed from `best` with the very same residual code, so it is
   // exactly the set that was counted.
-  abs_residuals<K>(cols, target, n, best, residual);
+  kernels.residuals(cols, K, best.data(), residual);
   Matrix<K> r = Matrix<K>::Zero();
   Vector<K> qtb = Vector<K>::Zero();
   int used = 0;
@@ -177,7 +232,7 @@ ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
     std::array<double, K> row{};
     row[0] = 1.0;
     for (int k = 1; k < K; ++k)
-      row[static_cast<std::size_t>(k)] = cols.column[static_cast<std::size_t>(k)][i];
+      row[static_cast<std::size_t>(k)] = cols.column[k][i];
     double t = target[i];
     for (int k = 0; k < K; ++k) {
       const auto uk = static_cast<std::size_t>(k);
@@ -208,7 +263,7 @@ ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
   if (qr.rank() < K) return out;  // rank-deficient refit: invalid
   out.params = qr.solve(qtb);
 
-  abs_residuals<K>(cols, target, n, out.params, residual);
+  kernels.residuals(cols, K, out.params.data(), residual);
   double sum = 0.0;
   for (int i = 0; i < n; ++i) sum += residual[i];
   out.valid = true;
@@ -217,15 +272,18 @@ ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
   return out;
 }
 
-class FitScalar final : public FitStage {
+class FitCpu final : public FitStage {
  public:
-  std::string name() const override { return "fit/scalar"; }
+  explicit FitCpu(const FitKernels* kernels)
+      : kernels_(kernels), name_(std::string("fit/") + kernels->name) {}
+
+  std::string name() const override { return name_; }
 
   void configure(const Intrinsics& camera, const FitParams& params) override {
     params.validate();
     camera.validate();
     require(camera.cx >= 0 && camera.cy >= 0,
-            "fit/scalar: camera must be resolved (cx, cy >= 0; use Intrinsics::resolved)");
+            name_ + ": camera must be resolved (cx, cy >= 0; use Intrinsics::resolved)");
     camera_ = camera;
     params_ = params;
     const auto points = static_cast<std::size_t>(params.max_points);
@@ -244,16 +302,16 @@ class FitScalar final : public FitStage {
   FitResult run(std::span<const FlowVector> flow, std::uint64_t seed) override {
     // Plain ifs, not require(): its message argument would be built (and allocated) on every
     // call, and run() must not allocate.
-    if (!configured_) throw Error("fit/scalar: run() before configure()");
+    if (!configured_) throw Error(name_ + ": run() before configure()");
     if (flow.size() > static_cast<std::size_t>(params_.max_points)) {
-      throw Error("fit/scalar: " + std::to_string(flow.size()) +
+      throw Error(name_ + ": " + std::to_string(flow.size()) +
                   " flow vectors exceed fit.max_points = " + std::to_string(params_.max_points));
     }
     for (std::size_t i = 0; i < flow.size(); ++i) {
       const FlowVector& f = flow[i];
       if (!(std::isfinite(f.x) && std::isfinite(f.y) && std::isfinite(f.u) &&
             std::isfinite(f.v))) {
-        throw Error("fit/scalar: flow vector " + std::to_string(i) +
+        throw Error(name_ + ": flow vector " + std::to_string(i) +
                     " is not finite (lost tracks must be left out)");
       }
     }
@@ -282,13 +340,13 @@ class FitScalar final : public FitStage {
     draw_ransac_samples(seed, n, K, params_.hypotheses, samples_);
 
     // Term order of fit.h: u = [1, x, y, x^2, xy], v = [1, x, y, y^2, xy].
-    const Columns cols_u{{nullptr, x_.data(), y_.data(), xx_.data(), xy_.data()}};
-    const Columns cols_v{{nullptr, x_.data(), y_.data(), yy_.data(), xy_.data()}};
+    const Points cols_u{{nullptr, x_.data(), y_.data(), xx_.data(), xy_.data()}, target_u_.data(), n};
+    const Points cols_v{{nullptr, x_.data(), y_.data(), yy_.data(), xy_.data()}, target_v_.data(), n};
     const ComponentFit<K> u =
-        fit_component<K>(cols_u, target_u_.data(), n, samples_.data(), params_.hypotheses,
+        fit_component<K>(*kernels_, cols_u, samples_.data(), params_.hypotheses,
                          params_.inlier_threshold, residual_.data());
     const ComponentFit<K> v =
-        fit_component<K>(cols_v, target_v_.data(), n, samples_.data(), params_.hypotheses,
+        fit_component<K>(*kernels_, cols_v, samples_.data(), params_.hypotheses,
                          params_.inlier_threshold, residual_.data());
     FitResult result;
     if (!u.valid || !v.valid) return result;
@@ -308,6 +366,8 @@ class FitScalar final : public FitStage {
     return result;
   }
 
+  const FitKernels* kernels_;
+  std::string name_;
   bool configured_ = false;
   Intrinsics camera_;
   FitParams params_;
@@ -324,6 +384,16 @@ class FitScalar final : public FitStage {
 
 }  // namespace
 
-std::unique_ptr<FitStage> make_fit_stage() { return std::make_unique<FitScalar>(); }
+const FitKernels* scalar_kernels() { return &kScalarKernels; }
 
+std::unique_ptr<FitStage> make_cpu_fit_stage(const FitKernels* kernels) {
+  return std::make_unique<FitCpu>(kernels);
+}
+
+}  // namespace landsight::fit_driver
+
+namespace landsight::scalar {
+std::unique_ptr<FitStage> make_fit_stage() {
+  return fit_driver::make_cpu_fit_stage(fit_driver::scalar_kernels());
+}
 }  // namespace landsight::scalar

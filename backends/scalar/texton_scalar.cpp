@@ -1,12 +1,13 @@
 // texton/scalar — the reference texton matcher: per patch position, the nearest texton by the
 // exact integer kernel (scalar/texton_kernel.h: fixed point, ties to the lowest index), then the
-// normalised histogram.
+// normalised histogram. This file is also the shared CPU driver (simd/texton_driver.h): the
+// SIMD backends are this class with their own inner kernel for the narrow case.
 //
-// Mapping: one patch at a time; inside the narrow kernel the textons of a block are the lanes
-// (a transposed texton matrix), so the compiler vectorises the distance loop. No borders: every
-// position must put the whole patch inside the image (checked per run, Error otherwise).
-// Allocation: configure() sizes the kernel's buffers and the counts; run() allocates nothing
-// (messages are built only when a check fails).
+// Mapping: one patch at a time; the scalar kernel compares the patch with one texton at a time
+// (texton-major, a dot-product loop the compiler vectorises). No borders: every position must
+// put the whole patch inside the image (checked per run, Error otherwise).
+// Allocation: configure() sizes the kernel's buffers, the transposed tables and the counts;
+// run() allocates nothing (messages are built only when a check fails).
 #include <algorithm>
 #include <memory>
 #include <string>
@@ -15,13 +16,19 @@
 #include "core/backend_factories.h"
 #include "landsight/error.h"
 #include "scalar/texton_kernel.h"
+#include "simd/texton_driver.h"
 
-namespace landsight::scalar {
+namespace landsight::texton_driver {
 namespace {
 
-class TextonScalar final : public TextonStage {
+constexpr TextonKernels kScalarKernels = {"scalar", Layout::pairs, nullptr};
+
+class TextonCpu final : public TextonStage {
  public:
-  std::string name() const override { return "texton/scalar"; }
+  explicit TextonCpu(const TextonKernels* kernels)
+      : kernels_(kernels), name_(std::string("texton/") + kernels->name) {}
+
+  std::string name() const override { return name_; }
 
   void configure(Shape shape, const TextonDictionary& dictionary, int max_patches) override {
     configured_ = false;
@@ -36,6 +43,7 @@ class TextonScalar final : public TextonStage {
     require(max_patches >= 1,
             "texton: max_patches = " + std::to_string(max_patches) + " (must be >= 1)");
     kernel_.configure(dictionary);
+    build_tables(dictionary);
     shape_ = shape;
     max_patches_ = max_patches;
     counts_.assign(static_cast<std::size_t>(dictionary.textons), 0);
@@ -46,7 +54,19 @@ class TextonScalar final : public TextonStage {
            std::span<std::uint16_t> labels, std::span<float> histogram) override {
     if (!configured_) throw Error("texton: run() before configure()");
     check_inputs(image, positions, labels, histogram);
-    texton_kernel::label_positions(kernel_, image, positions, labels);
+    if (vector_kernel_) {
+      LabelJob job;
+      job.image = image.data;
+      job.stride = image.stride;
+      job.positions = positions.data();
+      job.count = positions.size();
+      job.labels = labels.data();
+      job.patch = patch_.data();
+      job.tables = &tables_;
+      kernels_->label_narrow(job);
+    } else {
+      texton_kernel::label_positions(kernel_, image, positions, labels);
+    }
     std::fill(counts_.begin(), counts_.end(), 0);
     for (std::uint16_t label : labels) ++counts_[label];
     // No patches: an all-zero histogram (there is no distribution to estimate).
@@ -57,6 +77,54 @@ class TextonScalar final : public TextonStage {
   }
 
  private:
+  // The transposed texton tables of texton_driver.h, for a backend kernel in the narrow case.
+  void build_tables(const TextonDictionary& d) {
+    vector_kernel_ = kernels_->label_narrow != nullptr && kernel_.narrow();
+    pair_table_.clear();
+    value_table_.clear();
+    patch_.clear();
+    if (!vector_kernel_) return;
+    NarrowTables& t = tables_;
+    t.textons = d.textons;
+    t.groups = (d.textons + kLaneGroup - 1) / kLaneGroup;
+    t.values = static_cast<int>(d.texton_length());
+    t.pairs = (t.values + 1) / 2;
+    t.patch_size = d.patch_size;
+    t.channels = d.channels();
+    const auto lanes = static_cast<std::size_t>(t.groups) * kLaneGroup;
+    const auto padded = static_cast<std::size_t>(2 * t.pairs);
+    if (kernels_->layout == Layout::values) {
+      value_table_.reserve(lanes * padded);
+    } else {
+      pair_table_.reserve(lanes * padded / 2);
+    }
+    // value(k, i): texton k's i-th value as int16 (exact: the narrow case has |value| <= 32767);
+    // spare lanes repeat texton 0 and the pad value is 0.
+    const auto value = [&](std::size_t lane, std::size_t i) -> std::int16_t {
+      const std::size_t k = lane < static_cast<std::size_t>(d.textons) ? lane : 0;
+      return i < static_cast<std::size_t>(t.values)
+                 ? static_cast<std::int16_t>(d.values[k * static_cast<std::size_t>(t.values) + i])
+                 : std::int16_t{0};
+    };
+    for (std::size_t g = 0; g < static_cast<std::size_t>(t.groups); ++g) {
+      for (std::size_t i = 0; i < padded; ++i) {
+        for (std::size_t l = 0; l < static_cast<std::size_t>(kLaneGroup); ++l) {
+          const std::size_t lane = g * kLaneGroup + l;
+          if (kernels_->layout == Layout::values) {
+            value_table_.push_back(value(lane, i));
+          } else if (i % 2 == 0) {
+            const auto lo = static_cast<std::uint16_t>(value(lane, i));
+            const auto hi = static_cast<std::uint16_t>(value(lane, i + 1));
+            pair_table_.push_back(static_cast<std::int32_t>(lo | (std::uint32_t{hi} << 16)));
+          }
+        }
+      }
+    }
+    t.pair_table = pair_table_.data();
+    t.value_table = value_table_.data();
+    patch_.assign(padded, 0);
+  }
+
   void check_inputs(const ImageView& image, std::span<const PatchPosition> positions,
                     std::span<std::uint16_t> labels, std::span<float> histogram) const {
     const int p = kernel_.patch_size();
@@ -89,7 +157,14 @@ class TextonScalar final : public TextonStage {
     }
   }
 
+  const TextonKernels* kernels_;
+  std::string name_;
   texton_kernel::NearestTexton kernel_;
+  bool vector_kernel_ = false;  // the backend's kernel labels (narrow case), else the scalar one
+  NarrowTables tables_;
+  std::vector<std::int32_t> pair_table_;
+  std::vector<std::int16_t> value_table_;
+  std::vector<std::int16_t> patch_;
   Shape shape_;
   int max_patches_ = 0;
   bool configured_ = false;
@@ -98,6 +173,16 @@ class TextonScalar final : public TextonStage {
 
 }  // namespace
 
-std::unique_ptr<TextonStage> make_texton_stage() { return std::make_unique<TextonScalar>(); }
+const TextonKernels* scalar_kernels() { return &kScalarKernels; }
 
+std::unique_ptr<TextonStage> make_cpu_texton_stage(const TextonKernels* kernels) {
+  return std::make_unique<TextonCpu>(kernels);
+}
+
+}  // namespace landsight::texton_driver
+
+namespace landsight::scalar {
+std::unique_ptr<TextonStage> make_texton_stage() {
+  return texton_driver::make_cpu_texton_stage(texton_driver::scalar_kernels());
+}
 }  // namespace landsight::scalar

@@ -16,6 +16,8 @@ namespace landsight {
 namespace lk_driver {
 struct LkKernels;  // simd/lk_driver.h
 }
+// The fit and texton ports are the shared drivers of simd/fit_driver.h and simd/texton_driver.h
+// with each backend's kernels (fit_kernels(), texton_kernels(), declared there).
 namespace scalar {
 std::unique_ptr<FastStage> make_fast_stage();
 std::unique_ptr<LkStage> make_lk_stage();

@@ -7,8 +7,10 @@
 #include "core/cpu_features.h"
 #include "landsight/backend.h"
 #include "landsight/error.h"
+#include "simd/fit_driver.h"
 #include "simd/lk_driver.h"
 #include "simd/segment_driver.h"
+#include "simd/texton_driver.h"
 
 namespace landsight {
 
@@ -117,11 +119,11 @@ std::vector<Backend> stage_ports(std::string_view stage) {
     add(kAvx2, Backend::avx2);
     add(kNeon, Backend::neon);
     add(kOpenCl, Backend::opencl);
-  } else if (stage == "lk" || stage == "segment") {
+  } else if (stage == "lk" || stage == "segment" || stage == "fit" || stage == "texton") {
     add(kSse41, Backend::sse41);
     add(kAvx2, Backend::avx2);
     add(kNeon, Backend::neon);
-  } else if (stage != "fit" && stage != "texton") {
+  } else {
     throw Error("unknown stage '" + std::string(stage) + "' (fast, lk, fit, texton, segment)");
   }
   return out;
@@ -173,13 +175,37 @@ std::unique_ptr<LkStage> make_lk(Backend backend) {
 
 std::unique_ptr<FitStage> make_fit(Backend backend) {
   require_available(backend, "fit");
-  if (backend == Backend::scalar) return scalar::make_fit_stage();
+  switch (backend) {
+    case Backend::scalar: return scalar::make_fit_stage();
+#if LANDSIGHT_HAVE_SSE41
+    case Backend::sse41: return fit_driver::make_cpu_fit_stage(sse41::fit_kernels());
+#endif
+#if LANDSIGHT_HAVE_AVX2
+    case Backend::avx2: return fit_driver::make_cpu_fit_stage(avx2::fit_kernels());
+#endif
+#if LANDSIGHT_HAVE_NEON
+    case Backend::neon: return fit_driver::make_cpu_fit_stage(neon::fit_kernels());
+#endif
+    default: break;
+  }
   not_implemented(backend, "fit");
 }
 
 std::unique_ptr<TextonStage> make_texton(Backend backend) {
   require_available(backend, "texton");
-  if (backend == Backend::scalar) return scalar::make_texton_stage();
+  switch (backend) {
+    case Backend::scalar: return scalar::make_texton_stage();
+#if LANDSIGHT_HAVE_SSE41
+    case Backend::sse41: return texton_driver::make_cpu_texton_stage(sse41::texton_kernels());
+#endif
+#if LANDSIGHT_HAVE_AVX2
+    case Backend::avx2: return texton_driver::make_cpu_texton_stage(avx2::texton_kernels());
+#endif
+#if LANDSIGHT_HAVE_NEON
+    case Backend::neon: return texton_driver::make_cpu_texton_stage(neon::texton_kernels());
+#endif
+    default: break;
+  }
   not_implemented(backend, "texton");
 }
 

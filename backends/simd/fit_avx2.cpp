@@ -1,0 +1,26 @@
+// fit/avx2 — the scoring and residual kernels of simd/fit_x86.h on 256-bit vectors (4 double
+// lanes); the shared driver (simd/fit_driver.h) solves, chooses and refits.
+#include "simd/fit_driver.h"
+#include "simd/fit_x86.h"
+#include "simd/x86_vec.h"
+
+namespace landsight::avx2 {
+namespace {
+
+fit_driver::Score score(const fit_driver::Points& points, int terms, const double* params,
+                        double threshold) {
+  return fit_x86::score_any<simd_x86::Avx2>(points, terms, params, threshold);
+}
+
+void residuals(const fit_driver::Points& points, int terms, const double* params,
+               double* residual) {
+  fit_x86::residuals_any<simd_x86::Avx2>(points, terms, params, residual);
+}
+
+constexpr fit_driver::FitKernels kKernels = {"avx2", &score, &residuals};
+
+}  // namespace
+
+const fit_driver::FitKernels* fit_kernels() { return &kKernels; }
+
+}  // namespace landsight::avx2
