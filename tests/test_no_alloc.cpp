@@ -1,7 +1,7 @@
 // run() of every stage allocates nothing after configure(): the global operator new is
 // replaced by one that counts, and each stage's run() (the first one included) must leave the
-// count unchanged. Covers every available backend of `fast` and `lk`, the selector, fit and the
-// whole FlowPipeline::process().
+// count unchanged. Covers every available backend of `fast`, `lk`, `fit`, `texton` and
+// `segment`, the selector and the whole FlowPipeline::process().
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -119,7 +119,11 @@ INSTANTIATE_TEST_SUITE_P(Backends, LkNoAlloc,
                          ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
                          test::BackendName());
 
-TEST(FitNoAlloc, RunAllocatesNothing) {
+class FitNoAlloc : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(FitNoAlloc, RunAllocatesNothing) {
+  const Backend backend = GetParam();
+  if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
   std::vector<FlowVector> flow;
   for (int i = 0; i < 25; ++i) {
     const float x = 20.0f + 11.0f * (i % 5) * 5.0f, y = 20.0f + 9.0f * (i / 5) * 5.0f;
@@ -129,17 +133,22 @@ TEST(FitNoAlloc, RunAllocatesNothing) {
   cam.cx = 160;
   cam.cy = 120;
   for (FlowModel model : {FlowModel::quadratic, FlowModel::linear}) {
-    auto fit = make_fit(Backend::scalar);
+    auto fit = make_fit(backend);
     FitParams params;
     params.model = model;
     params.max_points = 25;
     fit->configure(cam, params);
     const long before = allocations();
     const FitResult r = fit->run(flow, 42);
-    EXPECT_EQ(allocations() - before, 0) << flow_model_name(model);
+    EXPECT_EQ(allocations() - before, 0) << fit->name() << " " << flow_model_name(model);
     EXPECT_TRUE(r.valid);
   }
 }
+
+// The backends with a fit stage (OpenCL has none yet).
+INSTANTIATE_TEST_SUITE_P(Backends, FitNoAlloc,
+                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+                         test::BackendName());
 
 TEST(FlowPipelineNoAlloc, ProcessAllocatesNothing) {
   const Image big = test::textured_image(340, 260, 11);
@@ -176,20 +185,33 @@ struct AppearanceFixture {
   }
 };
 
-TEST(TextonNoAlloc, RunAllocatesNothing) {
+class TextonNoAlloc : public ::testing::TestWithParam<Backend> {};
+
+// The integer dictionary (the backend's kernel) and a floating-point one (the scalar int64 kernel).
+TEST_P(TextonNoAlloc, RunAllocatesNothing) {
+  const Backend backend = GetParam();
+  if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
   const AppearanceFixture f;
-  auto texton = make_texton(Backend::scalar);
-  texton->configure(f.image.shape(), f.dictionary, 25);
-  std::vector<PatchPosition> positions(25);
-  std::vector<std::uint16_t> labels(25);
-  std::vector<float> histogram(30);
-  const long before = allocations();
-  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
-    draw_patch_positions(0, 0, 160, 120, 6, seed, positions);
-    texton->run(f.image.view(), positions, labels, histogram);
+  TextonDictionary fractional = f.dictionary;
+  for (float& v : fractional.values) v += 0.25f;
+  for (const TextonDictionary* d : {&f.dictionary, static_cast<const TextonDictionary*>(&fractional)}) {
+    auto texton = make_texton(backend);
+    texton->configure(f.image.shape(), *d, 25);
+    std::vector<PatchPosition> positions(25);
+    std::vector<std::uint16_t> labels(25);
+    std::vector<float> histogram(30);
+    const long before = allocations();
+    for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+      draw_patch_positions(0, 0, 160, 120, 6, seed, positions);
+      texton->run(f.image.view(), positions, labels, histogram);
+    }
+    EXPECT_EQ(allocations() - before, 0) << texton->name();
   }
-  EXPECT_EQ(allocations() - before, 0);
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, TextonNoAlloc,
+                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+                         test::BackendName());
 
 class SegmentNoAlloc : public ::testing::TestWithParam<Backend> {};
 
