@@ -209,7 +209,7 @@ TEST_P(FitRealFlow, SameInliersAndNumbersAsScalar) {
       }
     }
   }
-  std::printf("[fit/%s real flow] %d runs, %d valid, all bit-identical to scalar unless reported\n",
+  std::printf("[fit/%s real flow] %d runs compared with scalar, %d valid\n",
               std::string(backend_name(b)).c_str(), runs, valid);
   EXPECT_GT(valid, 0);
 }

@@ -82,6 +82,7 @@ class TextonCpu final : public TextonStage {
     vector_kernel_ = kernels_->label_narrow != nullptr && kernel_.narrow();
     pair_table_.clear();
     value_table_.clear();
+    norms_.clear();
     patch_.clear();
     if (!vector_kernel_) return;
     NarrowTables& t = tables_;
@@ -120,8 +121,15 @@ class TextonCpu final : public TextonStage {
         }
       }
     }
+    norms_.assign(lanes, 0);
+    for (std::size_t lane = 0; lane < lanes; ++lane) {
+      std::int32_t sum = 0;  // <= L * M^2 <= 2^31 - 1 in the narrow case
+      for (std::size_t i = 0; i < padded; ++i) sum += std::int32_t{value(lane, i)} * value(lane, i);
+      norms_[lane] = sum;
+    }
     t.pair_table = pair_table_.data();
     t.value_table = value_table_.data();
+    t.norms = norms_.data();
     patch_.assign(padded, 0);
   }
 
@@ -164,6 +172,7 @@ class TextonCpu final : public TextonStage {
   NarrowTables tables_;
   std::vector<std::int32_t> pair_table_;
   std::vector<std::int16_t> value_table_;
+  std::vector<std::int32_t> norms_;
   std::vector<std::int16_t> patch_;
   Shape shape_;
   int max_patches_ = 0;

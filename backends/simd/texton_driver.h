@@ -16,10 +16,20 @@
 //
 // Transposed texton matrix: textons are the lanes. Lanes come in groups of kLaneGroup (32); the
 // last group's spare lanes hold copies of texton 0, whose distance they repeat, so with ties to
-// the lowest index they can never be chosen. Two layouts, built at configure() as the kernel asks:
+// the lowest index they can never be chosen. The kernels rank textons by
+//     g_k = ||t_k||^2 - 2 p . t_k = ||p - t_k||^2 - ||p||^2,
+// exactly the distance less a constant of the patch, so the same texton is nearest, with the
+// same ties; per lane that is one multiply-add per value (no difference, no square), starting
+// from norms[lane] = ||t_lane||^2. Why int32 cannot overflow (narrow case: patch values p in
+// 0..255, texton integers with max(|t|, |255 - t|) <= M, M <= 32767, L * M^2 <= 2^31 - 1 for the
+// L values): after any prefix of the values the sum is
+//     sum_{i < j} ((p_i - t_i)^2 - p_i^2) + sum_{i >= j} t_i^2,
+// each term in [-255^2, M^2] with 255 <= M, so every partial sum lies in [-L M^2, L M^2]; a
+// product -2 p t of one value or the sum of two is at most 4 * 255 * 32767 < 2^27 in magnitude.
+// Two layouts, built at configure() as the kernel asks:
 //  - pairs  (x86, pmaddwd): [group][pair j][lane] one int32 packing texton values 2j (low half)
-//           and 2j + 1 (high half) as int16. A broadcast pair of patch values minus this gives
-//           two differences per lane, and pmaddwd squares and adds them into the lane's int32.
+//           and 2j + 1 (high half) as int16; pmaddwd with a broadcast pair (-2 p_2j, -2 p_2j+1)
+//           adds both products into the lane's int32.
 //  - values (NEON, vmlal): [group][value i][lane] int16.
 // An odd value count is padded with one value 0 in the patch and in every texton (adds 0).
 //
@@ -50,6 +60,7 @@ struct NarrowTables {
   int channels = 0;
   const std::int32_t* pair_table = nullptr;   // Layout::pairs: [groups][pairs][kLaneGroup]
   const std::int16_t* value_table = nullptr;  // Layout::values: [groups][2 * pairs][kLaneGroup]
+  const std::int32_t* norms = nullptr;        // [groups][kLaneGroup] ||t_lane||^2
 };
 
 // One batch: labels[i] = nearest texton of the patch whose top-left pixel is positions[i]

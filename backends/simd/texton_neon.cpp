@@ -1,15 +1,13 @@
 // texton/neon — the transposed-texton kernel (simd/texton_driver.h, Layout::values) with NEON
 // (ARMv7 with NEON and AArch64; only intrinsics both have); the shared driver does the rest.
 //
-// Lanes: the textons of one 32-lane group are the int32 lanes of eight 4-lane accumulators.
-// Per patch value i: broadcast it (int16), subtract the group's row i of int16 texton values
-// (vsubq_s16, exact: |p - t| <= 32767 in the narrow case) and square-accumulate the difference
-// with vmlal_s16 (int16 x int16 -> int32). The same overflow argument as simd/texton_x86.h:
-// every product is <= 32767^2 < 2^31, and a lane's running sum is bounded by its final value,
-// the full distance, which configure() has proven <= 2^31 - 1. The 32 distances are stored and
-// scanned in lane order with strict < (ties to the lowest index), groups in order; only real
-// textons are scanned, so the spare lanes of the last group are never read. No tails: the
-// value rows cover the patch exactly.
+// Lanes: the textons of one 32-lane group are the int32 lanes of eight 4-lane accumulators,
+// started at ||t||^2. The patch is gathered as -2 p (int16). Per patch value i: vmlal_n_s16 of
+// the group's row i of int16 texton values by that scalar (int16 x int16 -> int32), so each lane
+// ends at g = ||t||^2 - 2 p . t = ||p - t||^2 - ||p||^2 exactly, and no partial sum leaves int32
+// in the narrow case (texton_driver.h). The 32 values are stored and scanned in lane order with
+// strict < (ties to the lowest index), groups in order; only real textons are scanned. No tails:
+// the value rows cover the patch exactly.
 #include <arm_neon.h>
 
 #include <cstdint>
@@ -36,7 +34,7 @@ void label_narrow(const LabelJob& job) {
     for (int r = 0; r < t.patch_size; ++r, dst += row_values) {
       const std::uint8_t* src = job.image + static_cast<std::ptrdiff_t>(q.y + r) * job.stride +
                                 static_cast<std::ptrdiff_t>(q.x) * t.channels;
-      for (int j = 0; j < row_values; ++j) dst[j] = src[j];
+      for (int j = 0; j < row_values; ++j) dst[j] = static_cast<std::int16_t>(-2 * src[j]);
     }
 
     std::int32_t best = INT32_MAX;
@@ -44,13 +42,13 @@ void label_narrow(const LabelJob& job) {
     for (int g = 0; g < t.groups; ++g) {
       const std::int16_t* table = t.value_table + g * group_stride;
       int32x4_t acc[8];
-      for (int v = 0; v < 8; ++v) acc[v] = vdupq_n_s32(0);
+      for (int v = 0; v < 8; ++v) acc[v] = vld1q_s32(t.norms + g * kLaneGroup + 4 * v);
       for (int i = 0; i < t.values; ++i, table += kLaneGroup) {
-        const int16x8_t b = vdupq_n_s16(patch[i]);
+        const std::int16_t b = patch[i];
         for (int v = 0; v < 4; ++v) {
-          const int16x8_t d = vsubq_s16(b, vld1q_s16(table + 8 * v));
-          acc[2 * v] = vmlal_s16(acc[2 * v], vget_low_s16(d), vget_low_s16(d));
-          acc[2 * v + 1] = vmlal_s16(acc[2 * v + 1], vget_high_s16(d), vget_high_s16(d));
+          const int16x8_t row = vld1q_s16(table + 8 * v);
+          acc[2 * v] = vmlal_n_s16(acc[2 * v], vget_low_s16(row), b);
+          acc[2 * v + 1] = vmlal_n_s16(acc[2 * v + 1], vget_high_s16(row), b);
         }
       }
       for (int v = 0; v < 8; ++v) vst1q_s32(dist + 4 * v, acc[v]);

@@ -2,21 +2,14 @@
 // traits of simd/x86_vec.h and instantiated by texton_sse41.cpp and texton_avx2.cpp.
 //
 // Lanes: the textons of one 32-lane group are the int32 lanes of 32 / kLanes32 accumulators
-// (8 for SSE4.1, 4 for AVX2). Per value pair j of the patch: broadcast the pair (two int16 in
-// one int32), subtract the group's row j of packed texton pairs (psubw: two differences per
-// lane), pmaddwd the difference with itself (d0^2 + d1^2 per lane) and add. After the last pair
-// every lane holds the exact squared distance of its texton; the group's smallest is found by a
-// min tree, and its lowest lane by compare + movemask. Groups are scanned in order with strict <,
-// so ties go to the lowest index, as in the scalar kernel. Tails: none (pairs are padded with a
-// 0 value, lanes to whole groups, see texton_driver.h).
-//
-// Why int32 lanes cannot overflow here (the driver only calls this kernel for the narrow case,
-// scalar/texton_kernel.h): with patch values p in 0..255 and every texton value t an integer
-// with max(|t|, |255 - t|) <= M, configure() has proven M <= 32767 and L * M^2 <= 2^31 - 1 for
-// the L values of a patch. Then each difference p - t lies in [-M, M], so psubw is exact in
-// int16; one pmaddwd gives d0^2 + d1^2 <= 2 * 32767^2 = 2147352578 < 2^31; and a lane's running
-// sum is a sum of non-negative terms bounded by its final value, the full distance,
-// <= L * M^2 <= 2^31 - 1. Spare lanes repeat texton 0, so the same bound holds for them.
+// (8 for SSE4.1, 4 for AVX2), started at ||t||^2. The patch is gathered as -2 p (int16). Per
+// value pair j: broadcast the pair (two int16 in one int32), pmaddwd it with the group's row j of
+// packed texton pairs (-2 p0 t0 - 2 p1 t1 per lane) and add. After the last pair every lane holds
+// g = ||t||^2 - 2 p . t = ||p - t||^2 - ||p||^2 exactly (texton_driver.h, which also shows that
+// no partial sum leaves int32 in the narrow case, the only one the driver gives this kernel); the
+// group's smallest g is found by a min tree, and its lowest lane by compare + movemask. Groups
+// are scanned in order with strict <, so ties go to the lowest index, as in the scalar kernel.
+// Tails: none (pairs are padded with a 0 value, lanes to whole groups, see texton_driver.h).
 //
 // Linkage: everything here is in an unnamed namespace, so each per-target file compiles and
 // keeps its own copy with its own flags, and nothing from the standard library is instantiated
@@ -52,23 +45,20 @@ void label_narrow(const LabelJob& job) {
     for (int r = 0; r < t.patch_size; ++r, dst += row_values) {
       const std::uint8_t* src = job.image + static_cast<std::ptrdiff_t>(q.y + r) * job.stride +
                                 static_cast<std::ptrdiff_t>(q.x) * t.channels;
-      for (int j = 0; j < row_values; ++j) dst[j] = src[j];
+      for (int j = 0; j < row_values; ++j) dst[j] = static_cast<std::int16_t>(-2 * src[j]);
     }
 
-    std::int32_t best = INT32_MAX;
+    std::int32_t best = INT32_MAX;  // g >= -||p||^2 > INT32_MIN; strict < as in scalar
     int best_k = 0;
     for (int g = 0; g < t.groups; ++g) {
       const std::int32_t* table = t.pair_table + g * group_stride;
       I acc[kVectors];
-      for (int v = 0; v < kVectors; ++v) acc[v] = V::zero();
+      for (int v = 0; v < kVectors; ++v) acc[v] = V::load(t.norms + g * kLaneGroup + v * kLanes);
       for (int j = 0; j < t.pairs; ++j, table += kLaneGroup) {
         std::int32_t pair;
         std::memcpy(&pair, patch + 2 * j, sizeof pair);
         const I b = V::set1_32(pair);
-        for (int v = 0; v < kVectors; ++v) {
-          const I d = V::sub16(b, V::load(table + v * kLanes));
-          acc[v] = V::add32(acc[v], V::madd16(d, d));
-        }
+        for (int v = 0; v < kVectors; ++v) acc[v] = V::add32(acc[v], V::madd16(b, V::load(table + v * kLanes)));
       }
       I m = acc[0];
       for (int v = 1; v < kVectors; ++v) m = V::min32(m, acc[v]);
