@@ -359,7 +359,7 @@ TEST(Cli, FlowHonoursFpsAndPresetAndBackendFlags) {
 
 // --backend for every stage: stages without that port run the scalar reference and say so, with
 // the same output (every port is bit-identical to scalar); a per-stage flag naming a missing port
-// is an error.
+// is an error. The CPU SIMD backends have every flow stage (fast, lk, fit); OpenCL has fast only.
 TEST(Cli, BackendForAllStagesRunsScalarWhereAStageHasNoPort) {
   TempDir dir;
   ASSERT_EQ(run_cli({"sample", dir / "s", "--frames", "4", "--size", "160x120"}, dir).code, 0);
@@ -367,19 +367,28 @@ TEST(Cli, BackendForAllStagesRunsScalarWhereAStageHasNoPort) {
   ASSERT_EQ(ref.code, 0) << ref.err;
   EXPECT_EQ(ref.err.find("port"), std::string::npos) << ref.err;
   int tried = 0;
-  for (Backend b : {Backend::sse41, Backend::avx2, Backend::neon}) {
+  for (Backend b : {Backend::sse41, Backend::avx2, Backend::neon, Backend::opencl}) {
     if (!backend_status(b).available) continue;
     ++tried;
     const std::string name(backend_name(b));
     const CliResult r = run_cli({"flow", dir / "s/frames", "--backend", name}, dir);
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.err.find("fit: no " + name + " port yet, runs scalar"), std::string::npos) << r.err;
-    EXPECT_EQ(r.err.find("lk: no"), std::string::npos) << r.err;
+    for (const std::string stage : {"lk", "fit"}) {
+      const bool has = stage_has_port(stage, b);
+      EXPECT_EQ(r.err.find(stage + ": no " + name + " port yet, runs scalar") == std::string::npos, has)
+          << r.err;
+    }
     EXPECT_EQ(r.out, ref.out) << name;
-    expect_clean_failure(run_cli({"flow", dir / "s/frames", "--fit-backend", name, "-o", dir / "out.csv"}, dir),
-                         "stage 'fit' has no '" + name + "' backend yet (available for it: scalar)", dir);
+    if (stage_has_port("fit", b)) {
+      const CliResult one = run_cli({"flow", dir / "s/frames", "--fit-backend", name}, dir);
+      ASSERT_EQ(one.code, 0) << one.err;
+      EXPECT_EQ(one.out, ref.out) << name;
+    } else {
+      expect_clean_failure(run_cli({"flow", dir / "s/frames", "--fit-backend", name, "-o", dir / "out.csv"}, dir),
+                           "stage 'fit' has no '" + name + "' backend yet (available for it: scalar", dir);
+    }
   }
-  if (tried == 0) GTEST_SKIP() << "no SIMD backend available on this machine";
+  if (tried == 0) GTEST_SKIP() << "no other backend available on this machine";
 }
 
 TEST(Cli, ProgressOnlyWhenAsked) {
