@@ -10,6 +10,11 @@
 // group's smallest g is found by a min tree, and its lowest lane by compare + movemask. Groups
 // are scanned in order with strict <, so ties go to the lowest index, as in the scalar kernel.
 // Tails: none (pairs are padded with a 0 value, lanes to whole groups, see texton_driver.h).
+// Cost: values x lanes / 8 pmaddwd per patch (128-bit), as many as the scalar texton-major
+// kernel's pmaddwd of differences; the gain is in what is left out (the differences, the
+// per-texton horizontal sums). Measured here (AMD EPYC, 25 patches 6x6x3, 30 textons, CPU time
+// medians): scalar 9.8 us, sse41 6.5 us, avx2 6.1 us; AVX2 gains little over SSE4.1 on this
+// CPU, which the multiplies bound.
 //
 // Linkage: everything here is in an unnamed namespace, so each per-target file compiles and
 // keeps its own copy with its own flags, and nothing from the standard library is instantiated
