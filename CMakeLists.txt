@@ -80,6 +80,7 @@ add_library(landsight_core STATIC
   src/core/ransac_samples.cpp
   src/core/patches.cpp
   src/core/segment_params.cpp
+  src/core/stage_checks.cpp
   src/learn/dictionary_learning.cpp
   src/core/embedded_files.cpp
   src/pipeline/flow_geometry.cpp

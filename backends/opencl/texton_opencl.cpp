@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "core/backend_factories.h"
+#include "core/stage_checks.h"
 #include "landsight/error.h"
 #include "opencl/opencl_runtime.h"
 #include "opencl/texton_opencl.h"
@@ -80,16 +81,7 @@ class TextonOpenCl final : public TextonStage {
 
   void configure(Shape shape, const TextonDictionary& dictionary, int max_patches) override {
     configured_ = false;
-    dictionary.validate();
-    require(shape.width >= 1 && shape.height >= 1,
-            "texton/opencl: image shape " + std::to_string(shape.width) + "x" +
-                std::to_string(shape.height) + " is empty");
-    require(shape.width >= dictionary.patch_size && shape.height >= dictionary.patch_size,
-            "texton/opencl: a " + std::to_string(dictionary.patch_size) + "x" +
-                std::to_string(dictionary.patch_size) + " patch is larger than the " +
-                std::to_string(shape.width) + "x" + std::to_string(shape.height) + " image");
-    require(max_patches >= 1,
-            "texton/opencl: max_patches = " + std::to_string(max_patches) + " (must be >= 1)");
+    check_texton_configure("texton/opencl", shape, dictionary, max_patches);
     const TextonDeviceValues values = texton_device_values(dictionary);
     Runtime& rt = Runtime::get();
     queue_ = &rt.queue();

@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "core/backend_factories.h"
+#include "core/stage_checks.h"
 #include "landsight/error.h"
 #include "scalar/texton_kernel.h"
 #include "simd/segment_driver.h"
@@ -300,26 +301,8 @@ class SegmentCpu final : public SegmentStage {
   void configure(Shape shape, const TextonDictionary& dictionary,
                  const LinearRegression& regression, const SegmentParams& params) override {
     configured_ = false;
-    params.validate();
-    dictionary.validate();
+    check_segment_configure("segment", shape, dictionary, regression, params);
     const int p = dictionary.patch_size;
-    require(shape.width >= 1 && shape.height >= 1,
-            "segment: image shape " + shape_text(shape.width, shape.height) + " is empty");
-    require(params.window >= p, "segment.window = " + std::to_string(params.window) +
-                                    " is smaller than the " + std::to_string(p) + "x" +
-                                    std::to_string(p) + " texton patch");
-    require(params.window <= shape.width && params.window <= shape.height,
-            "segment.window = " + std::to_string(params.window) + " does not fit in the " +
-                shape_text(shape.width, shape.height) + " image");
-    require(regression.weights.size() == static_cast<std::size_t>(dictionary.textons),
-            "segment: the regression has " + std::to_string(regression.weights.size()) +
-                " weights, the dictionary " + std::to_string(dictionary.textons) + " textons");
-    require(std::isfinite(regression.intercept),
-            "segment: the regression intercept is not finite");
-    for (std::size_t k = 0; k < regression.weights.size(); ++k) {
-      require(std::isfinite(regression.weights[k]),
-              "segment: regression weight " + std::to_string(k) + " is not finite");
-    }
 
     kernel_.configure(dictionary);
     shape_ = shape;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/backend_factories.h"
+#include "core/stage_checks.h"
 #include "landsight/error.h"
 #include "scalar/texton_kernel.h"
 #include "simd/texton_driver.h"
@@ -32,16 +33,7 @@ class TextonCpu final : public TextonStage {
 
   void configure(Shape shape, const TextonDictionary& dictionary, int max_patches) override {
     configured_ = false;
-    dictionary.validate();
-    require(shape.width >= 1 && shape.height >= 1,
-            "texton: image shape " + std::to_string(shape.width) + "x" +
-                std::to_string(shape.height) + " is empty");
-    require(shape.width >= dictionary.patch_size && shape.height >= dictionary.patch_size,
-            "texton: a " + std::to_string(dictionary.patch_size) + "x" +
-                std::to_string(dictionary.patch_size) + " patch is larger than the " +
-                std::to_string(shape.width) + "x" + std::to_string(shape.height) + " image");
-    require(max_patches >= 1,
-            "texton: max_patches = " + std::to_string(max_patches) + " (must be >= 1)");
+    check_texton_configure("texton", shape, dictionary, max_patches);
     kernel_.configure(dictionary);
     build_tables(dictionary);
     shape_ = shape;
