@@ -10,15 +10,12 @@
 //    check, then an exact solve), scores it on all N points (residuals into a buffer in a
 //    vectorisable loop, then a sequential, branch-free count and sum, so the sum order does
 //    not depend on the vector width), keeps the best, and refits on its inliers.
-//  - The refit is a least squares over a variable number of rows. A dynamic Eigen QR would
-//    allocate in run(), so the rows are folded one at a time into a K x K upper triangle with
-//    Givens rotations (orthogonal, so as well conditioned as a Householder QR of the full
-//    matrix and not squaring the condition number as normal equations would); the triangle has
-//    the singular values of the full design matrix, and a fixed-size column-pivoting QR of it
-//    gives the rank check and the solution.
+//  - The refit folds the inlier rows into a K x K triangle with Givens rotations (no dynamic
+//    matrix, so run() allocates nothing) and solves it with a fixed-size column-pivoting QR.
+//  - The sample solve, the residuals, the score and the refit live in scalar/fit_common.h, so
+//    that a backend scoring hypotheses elsewhere (fit/opencl) solves and refits with the very
+//    same code and gets the same results bit for bit.
 // No tails or borders: every point is visited by the same scalar loop.
-#include <Eigen/Dense>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -33,96 +30,16 @@
 #include "core/backend_factories.h"
 #include "core/ransac_samples.h"
 #include "landsight/error.h"
+#include "scalar/fit_common.h"
 
 namespace landsight::scalar {
 namespace {
 
-// A pivot below kRankTolerance times the matrix's scale (largest |entry| for a sample, largest
-// pivot for the refit) counts as zero. Exactly collinear or repeated points leave pivots at
-// rounding level (~1e-16 relative); a sample of well-spread points in normalised coordinates
-// has its smallest pivot around 1e-3..1e-1 of the scale, so 1e-9 separates the two with a
-// wide margin either side.
-constexpr double kRankTolerance = 1e-9;
+using fit_common::Columns;
+using fit_common::ComponentFit;
+using fit_common::Matrix;
+using fit_common::Vector;
 
-template <int K>
-using Matrix = Eigen::Matrix<double, K, K>;
-template <int K>
-using Vector = Eigen::Matrix<double, K, 1>;
-
-// The columns of one component's design matrix: term 0 is the constant 1 (not stored), term k
-// (k >= 1) is column[k][i] for point i. u and v share x, y, xy and differ in x^2 / y^2.
-struct Columns {
-  std::array<const double*, kMaxFitTerms> column{};
-};
-
-// The model's prediction for point i, in one fixed order (used for scoring, for recomputing the
-// inlier set, and for the final residuals, so all three agree bit for bit).
-template <int K>
-inline double predict(const Columns& c, std::ptrdiff_t i, const Vector<K>& p) {
-  double predicted = p[0];
-  for (int k = 1; k < K; ++k) predicted += p[k] * c.column[static_cast<std::size_t>(k)][i];
-  return predicted;
-}
-
-template <int K>
-void abs_residuals(const Columns& c, const double* target, int n, const Vector<K>& p,
-                   double* out) {
-  for (std::ptrdiff_t i = 0; i < n; ++i) out[i] = std::abs(target[i] - predict<K>(c, i, p));
-}
-
-// Solves the K x K sample system by Gaussian elimination with partial (row) pivoting on a
-// fixed-size Eigen matrix. Rank rule: the sample is rank-deficient when a pivot is not larger
-// than kRankTolerance times the largest |entry| of the matrix (>= 1: the constant column). A
-// singular matrix always yields a zero pivot in exact arithmetic, so exact degeneracies
-// (repeated or collinear points) give pivots at rounding level and are caught; full pivoting
-// or a generic Eigen decomposition would cost several times more per sample (measured: the
-// sample solves would dominate the fit) for no difference on such cases. Returns false for a
-// rank-deficient (or non-finite) sample.
-template <int K>
-bool solve_sample(Matrix<K>& a, Vector<K>& b, Vector<K>& x) {
-  double scale = 0.0;
-  for (int j = 0; j < K; ++j)
-    for (int i = 0; i < K; ++i) scale = std::max(scale, std::abs(a(i, j)));
-  const double tiny = kRankTolerance * scale;
-  for (int k = 0; k < K; ++k) {
-    int pi = k;
-    double best = std::abs(a(k, k));
-    for (int i = k + 1; i < K; ++i) {
-      const double m = std::abs(a(i, k));
-      pi = m > best ? i : pi;
-      best = m > best ? m : best;
-    }
-    // Written so that a NaN pivot fails too.
-    if (!(best > tiny)) return false;
-    if (pi != k) {
-      for (int j = k; j < K; ++j) std::swap(a(k, j), a(pi, j));
-      std::swap(b[k], b[pi]);
-    }
-    const double inv = 1.0 / a(k, k);
-    for (int i = k + 1; i < K; ++i) {
-      const double f = a(i, k) * inv;
-      for (int j = k + 1; j < K; ++j) a(i, j) -= f * a(k, j);
-      b[i] -= f * b[k];
-    }
-  }
-  for (int k = K - 1; k >= 0; --k) {
-    double sum = b[k];
-    for (int j = k + 1; j < K; ++j) sum -= a(k, j) * x[j];
-    x[k] = sum / a(k, k);
-  }
-  return true;
-}
-
-template <int K>
-struct ComponentFit {
-  bool valid = false;
-  int inliers = 0;
-  double abs_residual_sum = 0.0;  // over all N points, after the refit
-  Vector<K> params = Vector<K>::Zero();
-};
-
-// One component (u or v): RANSAC over the shared samples, then the refit on the winner's inliers.
-// `residual` is scratch of n doubles.
 template <int K>
 ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
                               const std::int32_t* samples, int hypotheses, double threshold,
@@ -134,87 +51,24 @@ ComponentFit<K> fit_component(const Columns& cols, const double* target, int n,
   Vector<K> best = Vector<K>::Zero();
 
   for (int h = 0; h < hypotheses; ++h) {
-    const std::int32_t* sample = samples + static_cast<std::ptrdiff_t>(h) * K;
     Matrix<K> a;
     Vector<K> b;
-    for (int j = 0; j < K; ++j) {
-      const std::ptrdiff_t idx = sample[j];
-      a(j, 0) = 1.0;
-      for (int k = 1; k < K; ++k) a(j, k) = cols.column[static_cast<std::size_t>(k)][idx];
-      b[j] = target[idx];
-    }
+    fit_common::sample_system<K>(cols, target, samples + static_cast<std::ptrdiff_t>(h) * K, a, b);
     Vector<K> p;
-    if (!solve_sample<K>(a, b, p)) continue;  // degenerate sample: skipped, as fit.h says
+    if (!fit_common::solve_sample<K>(a, b, p)) continue;  // degenerate sample: skipped (fit.h)
 
-    abs_residuals<K>(cols, target, n, p, residual);
-    int inliers = 0;
-    double error = 0.0;
-    for (int i = 0; i < n; ++i) {
-      // Branch-free: whether a point is an inlier is data-dependent and mispredicts often.
-      const bool inlier = residual[i] < threshold;
-      inliers += inlier ? 1 : 0;
-      error += inlier ? residual[i] : 0.0;
-    }
+    fit_common::abs_residuals<K>(cols, target, n, p, residual);
+    const fit_common::Score s = fit_common::score_residuals(residual, n, threshold);
     // Strict comparisons: on a full tie the earlier hypothesis stays.
-    if (!found || inliers > best_inliers || (inliers == best_inliers && error < best_error)) {
+    if (!found || s.inliers > best_inliers || (s.inliers == best_inliers && s.error < best_error)) {
       found = true;
-      best_inliers = inliers;
-      best_error = error;
+      best_inliers = s.inliers;
+      best_error = s.error;
       best = p;
     }
   }
   if (!found) return out;
-
-  // Refit: the inlier set is recomputed from `best` with the very same residual code, so it is
-  // exactly the set that was counted.
-  abs_residuals<K>(cols, target, n, best, residual);
-  Matrix<K> r = Matrix<K>::Zero();
-  Vector<K> qtb = Vector<K>::Zero();
-  int used = 0;
-  for (int i = 0; i < n; ++i) {
-    if (!(residual[i] < threshold)) continue;
-    ++used;
-    std::array<double, K> row{};
-    row[0] = 1.0;
-    for (int k = 1; k < K; ++k)
-      row[static_cast<std::size_t>(k)] = cols.column[static_cast<std::size_t>(k)][i];
-    double t = target[i];
-    for (int k = 0; k < K; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      if (row[uk] == 0.0) continue;
-      const double diag = r(k, k);
-      // Entries are O(1) in normalised coordinates, so the plain sqrt cannot overflow and is
-      // much cheaper than std::hypot.
-      const double len = std::sqrt(diag * diag + row[uk] * row[uk]);
-      const double c = diag / len;
-      const double s = row[uk] / len;
-      r(k, k) = len;
-      for (int j = k + 1; j < K; ++j) {
-        const auto uj = static_cast<std::size_t>(j);
-        const double rj = r(k, j);
-        r(k, j) = c * rj + s * row[uj];
-        row[uj] = c * row[uj] - s * rj;
-      }
-      const double qb = qtb[k];
-      qtb[k] = c * qb + s * t;
-      t = c * t - s * qb;
-    }
-  }
-  if (used < K) return out;
-
-  Eigen::ColPivHouseholderQR<Matrix<K>> qr;
-  qr.setThreshold(kRankTolerance);
-  qr.compute(r);
-  if (qr.rank() < K) return out;  // rank-deficient refit: invalid
-  out.params = qr.solve(qtb);
-
-  abs_residuals<K>(cols, target, n, out.params, residual);
-  double sum = 0.0;
-  for (int i = 0; i < n; ++i) sum += residual[i];
-  out.valid = true;
-  out.inliers = used;
-  out.abs_residual_sum = sum;
-  return out;
+  return fit_common::refit_component<K>(cols, target, n, best, threshold, residual);
 }
 
 class FitScalar final : public FitStage {
@@ -266,46 +120,18 @@ class FitScalar final : public FitStage {
   FitResult run_model(std::span<const FlowVector> flow, std::uint64_t seed) {
     const int n = static_cast<int>(flow.size());
     if (n < K) return {};
-    for (int i = 0; i < n; ++i) {
-      const auto ui = static_cast<std::size_t>(i);
-      const FlowVector& f = flow[ui];
-      const double x = (f.x - camera_.cx) / camera_.fx;
-      const double y = (f.y - camera_.cy) / camera_.fy;
-      x_[ui] = x;
-      y_[ui] = y;
-      xx_[ui] = x * x;
-      yy_[ui] = y * y;
-      xy_[ui] = x * y;
-      target_u_[ui] = f.u;
-      target_v_[ui] = f.v;
-    }
+    const fit_common::PointColumns pc{x_.data(),  y_.data(),        xx_.data(),       yy_.data(),
+                                      xy_.data(), target_u_.data(), target_v_.data()};
+    fit_common::fill_columns(flow, camera_, pc);
     draw_ransac_samples(seed, n, K, params_.hypotheses, samples_);
 
-    // Term order of fit.h: u = [1, x, y, x^2, xy], v = [1, x, y, y^2, xy].
-    const Columns cols_u{{nullptr, x_.data(), y_.data(), xx_.data(), xy_.data()}};
-    const Columns cols_v{{nullptr, x_.data(), y_.data(), yy_.data(), xy_.data()}};
     const ComponentFit<K> u =
-        fit_component<K>(cols_u, target_u_.data(), n, samples_.data(), params_.hypotheses,
-                         params_.inlier_threshold, residual_.data());
+        fit_component<K>(fit_common::columns_u(pc), target_u_.data(), n, samples_.data(),
+                         params_.hypotheses, params_.inlier_threshold, residual_.data());
     const ComponentFit<K> v =
-        fit_component<K>(cols_v, target_v_.data(), n, samples_.data(), params_.hypotheses,
-                         params_.inlier_threshold, residual_.data());
-    FitResult result;
-    if (!u.valid || !v.valid) return result;
-    result.valid = true;
-    result.points = n;
-    result.inliers_u = u.inliers;
-    result.inliers_v = v.inliers;
-    result.eps_u = u.abs_residual_sum / n;
-    result.eps_v = v.abs_residual_sum / n;
-    result.eps = result.eps_u + result.eps_v;
-    for (int k = 0; k < K; ++k) {
-      result.pu[static_cast<std::size_t>(k)] = u.params[k];
-      result.pv[static_cast<std::size_t>(k)] = v.params[k];
-    }
-    // The x-term of u and the y-term of v are fx and fy times V_z dt / h: average the two.
-    result.divergence_per_frame = (result.pu[1] / camera_.fx + result.pv[2] / camera_.fy) / 2.0;
-    return result;
+        fit_component<K>(fit_common::columns_v(pc), target_v_.data(), n, samples_.data(),
+                         params_.hypotheses, params_.inlier_threshold, residual_.data());
+    return fit_common::make_result<K>(u, v, n, camera_);
   }
 
   bool configured_ = false;
