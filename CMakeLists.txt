@@ -41,7 +41,7 @@ string(STRIP "${LANDSIGHT_CXX_FLAGS_SUMMARY}" LANDSIGHT_CXX_FLAGS_SUMMARY)
 set(LANDSIGHT_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 configure_file(cmake/config.h.in ${LANDSIGHT_GENERATED_DIR}/landsight/config.h @ONLY)
 
-set(LANDSIGHT_KERNELS kernels/common.clh kernels/fast.cl)
+set(LANDSIGHT_KERNELS kernels/common.clh kernels/fast.cl kernels/lk.cl kernels/fit.cl)
 set(LANDSIGHT_PRESETS presets/paper.toml presets/ardrone2.toml)
 include(cmake/embed.cmake)
 landsight_embed_files(landsight_embedded_kernels ${LANDSIGHT_GENERATED_DIR}/embedded_kernels.cpp

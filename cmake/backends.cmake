@@ -66,7 +66,9 @@ function(landsight_add_backends target)
   if(LANDSIGHT_HAVE_OPENCL)
     target_sources(${target} PRIVATE
       backends/opencl/opencl_runtime.cpp
-      backends/opencl/fast_opencl.cpp)
+      backends/opencl/fast_opencl.cpp
+      backends/opencl/lk_opencl.cpp
+      backends/opencl/fit_opencl.cpp)
     target_compile_definitions(${target} PRIVATE
       CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120 CL_HPP_ENABLE_EXCEPTIONS)
     target_link_libraries(${target} PUBLIC OpenCL::OpenCL)

@@ -18,6 +18,7 @@ add_executable(landsight_core_tests
   test_lk_synthetic.cpp
   test_lk_equivalence.cpp
   test_fit.cpp
+  test_fit_equivalence.cpp
   test_flow_geometry.cpp
   test_flow_pipeline.cpp
   test_regression.cpp
@@ -58,6 +59,7 @@ if(LANDSIGHT_HAVE_OPENCV)
     test_lk_opencv.cpp
     test_flow_ris.cpp
     test_ssl_ris.cpp
+    test_ports_ris.cpp
   )
   target_link_libraries(landsight_reference_tests PRIVATE landsight_test_support landsight_io
                         GTest::gtest_main)

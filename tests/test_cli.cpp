@@ -377,7 +377,7 @@ TEST(Cli, BackendForAllStagesRunsScalarWhereAStageHasNoPort) {
     EXPECT_EQ(r.err.find("lk: no"), std::string::npos) << r.err;
     EXPECT_EQ(r.out, ref.out) << name;
     expect_clean_failure(run_cli({"flow", dir / "s/frames", "--fit-backend", name, "-o", dir / "out.csv"}, dir),
-                         "stage 'fit' has no '" + name + "' backend yet (available for it: scalar)", dir);
+                         "stage 'fit' has no '" + name + "' backend yet (available for it: scalar", dir);
   }
   if (tried == 0) GTEST_SKIP() << "no SIMD backend available on this machine";
 }

@@ -1,5 +1,5 @@
-// Every non-scalar lk backend (sse41, avx2, neon) against lk/scalar: bit-identical tracked
-// positions (every bit of every float, lost points included) and identical status, on
+// Every non-scalar lk backend (stage_ports("lk"): sse41, avx2, neon, opencl) against lk/scalar,
+// on
 // textured image pairs with sub-pixel and multi-pixel motion, odd sizes, every window class
 // (w8 = 0, 1, 2, odd and even numbers of 8-column groups), 0..4 levels, sub-image views with
 // stride != width, points near and beyond the borders, flat (lost) regions, extreme contrast
@@ -8,9 +8,13 @@
 // kernels (simd/lk_driver.h: template, mismatch sums, pyrDown) are fuzzed directly against the
 // scalar kernels on random and extreme patches, every window size and partial gradient bounds.
 //
-// Stricter than DESIGN.md's "within 0.01 px": the SIMD kernels compute the same integers and
-// the same float operations in the same order as the scalar ones (see simd/lk_avx2.cpp), so
-// anything but bit-identity is a bug.
+// The CPU backends are held to more than DESIGN.md's "within 0.01 px": the SIMD kernels compute
+// the same integers and the same float operations in the same order as the scalar ones (see
+// simd/lk_avx2.cpp), so anything but bit-identical positions (every bit of every float, lost
+// points included) and identical status is a bug. lk/opencl is held to DESIGN.md's OpenCL
+// contract over each test's points: status identical for >= 99 % and, for >= 99 % of the
+// points scalar tracks, the position within 0.01 px; the tests also count and print how many
+// points differ in any bit (its kernels repeat the scalar arithmetic, see lk_opencl.cpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -36,16 +40,25 @@ namespace {
 class LkEquivalence : public ::testing::TestWithParam<Backend> {};
 
 struct Tally {
+  explicit Tally(Backend b) : exact(b != Backend::opencl) {}
+  bool exact;                  // bit-identity required (CPU backends), else DESIGN.md's contract
   std::size_t points = 0;      // points compared
   std::size_t tracked = 0;     // of which scalar tracked
   std::size_t mismatches = 0;  // points whose status or position bits differ
   double worst_px = 0;         // largest position difference among tracked points
+  std::size_t status_differs = 0;  // contract mode: points whose status differs
+  std::size_t far = 0;             // contract mode: scalar-tracked points more than 0.01 px off
 };
 
+// Prints the tally and, for the contract mode, checks the 99 % bounds over the whole test.
 void print(const Tally& t, Backend b) {
   std::cout << "[ info ] lk/" << backend_name(b) << ": " << t.points << " points (" << t.tracked
-            << " tracked), " << t.mismatches << " mismatches, worst deviation " << t.worst_px
-            << " px\n";
+            << " tracked), " << t.mismatches << " differ in some bit";
+  if (!t.exact) std::cout << ", " << t.status_differs << " in status, " << t.far << " by > 0.01 px";
+  std::cout << ", worst deviation " << t.worst_px << " px\n";
+  if (t.exact) return;
+  EXPECT_LE(static_cast<double>(t.status_differs), 0.01 * static_cast<double>(t.points));
+  EXPECT_LE(static_cast<double>(t.far), 0.01 * static_cast<double>(t.tracked));
 }
 
 // The content of `src` moved by (dx, dy) (pixel (x, y) shows src at (x - dx, y - dy), bilinear,
@@ -121,6 +134,14 @@ void expect_identical(const Result& want, const Result& got, const std::vector<P
     }
     const bool same = want.status[i] == got.status[i] && same_bits(want.pos[i].x, got.pos[i].x) &&
                       same_bits(want.pos[i].y, got.pos[i].y);
+    if (!tally.exact) {
+      const double d = std::hypot(static_cast<double>(want.pos[i].x) - got.pos[i].x,
+                                  static_cast<double>(want.pos[i].y) - got.pos[i].y);
+      tally.status_differs += want.status[i] != got.status[i] ? 1 : 0;
+      tally.far += want.status[i] == 1 && !(d <= 0.01) ? 1 : 0;
+      tally.mismatches += same ? 0 : 1;
+      continue;
+    }
     if (!same) {
       ++bad;
       if (bad <= 5)
@@ -163,7 +184,7 @@ TEST_P(LkEquivalence, NameIsSelfReported) {
 TEST_P(LkEquivalence, BitIdenticalOnTexturedPairsAcrossWindowsAndLevels) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  Tally tally;
+  Tally tally(b);
   struct Case {
     int w, h, window, levels;
     double dx, dy;
@@ -193,7 +214,7 @@ TEST_P(LkEquivalence, BitIdenticalOnTexturedPairsAcrossWindowsAndLevels) {
 TEST_P(LkEquivalence, BitIdenticalOnSubImageViews) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  Tally tally;
+  Tally tally(b);
   for (int w : {67, 151, 321}) {
     const int h = w * 3 / 4 + 1;
     const Image a = test::textured_image(w, h, static_cast<std::uint32_t>(w));
@@ -223,7 +244,7 @@ TEST_P(LkEquivalence, BitIdenticalOnSubImageViews) {
 TEST_P(LkEquivalence, BitIdenticalNearBordersAndForLostPoints) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  Tally tally;
+  Tally tally(b);
   for (int window : {7, 21, 31}) {
     const int w = 120, h = 90;
     const Image a = test::textured_image(w, h, static_cast<std::uint32_t>(window));
@@ -250,7 +271,7 @@ TEST_P(LkEquivalence, BitIdenticalNearBordersAndForLostPoints) {
 TEST_P(LkEquivalence, BitIdenticalOnFlatRegionsAndIdenticalImages) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  Tally tally;
+  Tally tally(b);
   Image a = test::textured_image(160, 120, 9);
   for (int y = 0; y < 120; ++y)
     for (int x = 0; x < 70; ++x) a.at(x, y) = 100;
@@ -267,7 +288,7 @@ TEST_P(LkEquivalence, BitIdenticalOnFlatRegionsAndIdenticalImages) {
 TEST_P(LkEquivalence, BitIdenticalOnExtremeContrast) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  Tally tally;
+  Tally tally(b);
   for (int window : {9, 21, 37}) {
     Image a(150, 110);
     std::uint32_t state = static_cast<std::uint32_t>(window);
@@ -295,7 +316,7 @@ TEST_P(LkEquivalence, BitIdenticalOnExtremeContrast) {
 TEST_P(LkEquivalence, BitIdenticalOnTinyImages) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  Tally tally;
+  Tally tally(b);
   for (Shape s : {Shape{1, 1}, Shape{2, 9}, Shape{5, 3}, Shape{13, 11}, Shape{19, 24}}) {
     const Image a = test::textured_image(s.width, s.height, static_cast<std::uint32_t>(s.width * 31 + s.height));
     const Image next = moved(a, 0.6, -0.3, 3);
@@ -310,7 +331,7 @@ TEST_P(LkEquivalence, BitIdenticalOnTinyImages) {
 TEST_P(LkEquivalence, ReconfigureBetweenShapesAndWindows) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
-  Tally tally;
+  Tally tally(b);
   auto stage = make_lk(b);
   auto reference = make_lk(Backend::scalar);
   const struct {
@@ -413,7 +434,10 @@ lk_driver::Weights16 random_weights(Rand& r) {
           static_cast<std::int16_t>(16384 - a - b - c)};
 }
 
-TEST_P(LkEquivalence, KernelsMatchTheScalarKernelsBitForBit) {
+// The CPU backends' kernels (simd/lk_driver.h) against the scalar kernels.
+class LkKernelEquivalence : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(LkKernelEquivalence, KernelsMatchTheScalarKernelsBitForBit) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   const lk_driver::LkKernels* k = kernels_of(b);
@@ -472,7 +496,7 @@ TEST_P(LkEquivalence, KernelsMatchTheScalarKernelsBitForBit) {
   EXPECT_EQ(bad, 0u);
 }
 
-TEST_P(LkEquivalence, PyrDownKernelIsBitExactAndWritesOnlyTheLevel) {
+TEST_P(LkKernelEquivalence, PyrDownKernelIsBitExactAndWritesOnlyTheLevel) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   const lk_driver::LkKernels* k = kernels_of(b);
@@ -498,8 +522,19 @@ TEST_P(LkEquivalence, PyrDownKernelIsBitExactAndWritesOnlyTheLevel) {
   }
 }
 
-// The backends that implement lk besides scalar (OpenCL does not yet: make_lk says so).
-INSTANTIATE_TEST_SUITE_P(Backends, LkEquivalence,
+// Every port of lk besides scalar that this build has (stage_ports agrees with make_lk: see
+// test_registry.cpp).
+std::vector<Backend> lk_ports() {
+  std::vector<Backend> out;
+  for (Backend b : stage_ports("lk"))
+    if (b != Backend::scalar) out.push_back(b);
+  return out;
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, LkEquivalence, ::testing::ValuesIn(lk_ports()),
+                         test::BackendName());
+// The CPU backends, whose kernels are plain functions the test can call.
+INSTANTIATE_TEST_SUITE_P(Backends, LkKernelEquivalence,
                          ::testing::Values(Backend::sse41, Backend::avx2, Backend::neon),
                          test::BackendName());
 

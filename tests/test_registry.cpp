@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <sstream>
+#include <string>
 
 #include "landsight/config.h"
 #include "landsight/error.h"
@@ -65,36 +66,44 @@ TEST(Registry, UnavailableBackendFailsClearlyNeverFallsBack) {
   }
 }
 
+// A stage without a port for an available backend says so, naming the stage (never a silent
+// fallback to another backend).
 TEST(Registry, StageWithoutThatBackendSaysSo) {
-  for (Backend b : test::non_scalar_backends()) {
-    if (!backend_status(b).available) continue;
-    try {
-      make_fit(b);
-      FAIL() << "make_fit(" << backend_name(b) << ") returned a stage";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("stage 'fit' has no"), std::string::npos) << e.what();
+  const auto make = [](const std::string& stage, Backend b) {
+    if (stage == "fast") return make_fast(b) != nullptr;
+    if (stage == "lk") return make_lk(b) != nullptr;
+    if (stage == "fit") return make_fit(b) != nullptr;
+    if (stage == "texton") return make_texton(b) != nullptr;
+    return make_segment(b) != nullptr;
+  };
+  for (const std::string stage : {"fast", "lk", "fit", "texton", "segment"}) {
+    for (Backend b : test::non_scalar_backends()) {
+      if (!backend_status(b).available || stage_has_port(stage, b)) continue;
+      try {
+        make(stage, b);
+        FAIL() << "make_" << stage << "(" << backend_name(b) << ") returned a stage";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("stage '" + stage + "' has no"), std::string::npos)
+            << e.what();
+      }
     }
   }
 }
 
-// lk runs on every CPU backend; OpenCL has no lk yet and says so (never a silent fallback).
-TEST(Registry, LkOnEveryAvailableCpuBackend) {
+// lk runs on every available backend, and each says which it is.
+TEST(Registry, LkOnEveryAvailableBackend) {
   for (Backend b : kAllBackends) {
     const BackendStatus s = backend_status(b);
-    try {
-      const auto lk = make_lk(b);
-      EXPECT_TRUE(s.available) << backend_name(b);
-      EXPECT_NE(b, Backend::opencl);
-      EXPECT_EQ(lk->name(), "lk/" + std::string(backend_name(b)));
-    } catch (const Error& e) {
-      const std::string msg = e.what();
-      if (!s.available) {
-        EXPECT_NE(msg.find("unavailable"), std::string::npos) << msg;
-      } else {
-        EXPECT_EQ(b, Backend::opencl) << msg;
-        EXPECT_NE(msg.find("stage 'lk' has no 'opencl'"), std::string::npos) << msg;
+    if (!s.available) {
+      try {
+        make_lk(b);
+        FAIL() << "make_lk(" << backend_name(b) << ") returned a stage";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("unavailable"), std::string::npos) << e.what();
       }
+      continue;
     }
+    EXPECT_EQ(make_lk(b)->name(), "lk/" + std::string(backend_name(b)));
   }
 }
 

@@ -44,6 +44,8 @@ const lk_driver::LkKernels* lk_kernels();
 #if LANDSIGHT_HAVE_OPENCL
 namespace opencl {
 std::unique_ptr<FastStage> make_fast_stage();
+std::unique_ptr<LkStage> make_lk_stage();
+std::unique_ptr<FitStage> make_fit_stage();
 // Whether an OpenCL device can be used here; `detail` names the device or says why not.
 bool device_available(std::string& detail);
 }  // namespace opencl

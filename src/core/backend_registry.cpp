@@ -117,11 +117,18 @@ std::vector<Backend> stage_ports(std::string_view stage) {
     add(kAvx2, Backend::avx2);
     add(kNeon, Backend::neon);
     add(kOpenCl, Backend::opencl);
-  } else if (stage == "lk" || stage == "segment") {
+  } else if (stage == "lk") {
     add(kSse41, Backend::sse41);
     add(kAvx2, Backend::avx2);
     add(kNeon, Backend::neon);
-  } else if (stage != "fit" && stage != "texton") {
+    add(kOpenCl, Backend::opencl);
+  } else if (stage == "segment") {
+    add(kSse41, Backend::sse41);
+    add(kAvx2, Backend::avx2);
+    add(kNeon, Backend::neon);
+  } else if (stage == "fit") {
+    add(kOpenCl, Backend::opencl);
+  } else if (stage != "texton") {
     throw Error("unknown stage '" + std::string(stage) + "' (fast, lk, fit, texton, segment)");
   }
   return out;
@@ -166,6 +173,9 @@ std::unique_ptr<LkStage> make_lk(Backend backend) {
 #if LANDSIGHT_HAVE_NEON
     case Backend::neon: return lk_driver::make_cpu_lk_stage(neon::lk_kernels());
 #endif
+#if LANDSIGHT_HAVE_OPENCL
+    case Backend::opencl: return opencl::make_lk_stage();
+#endif
     default: break;
   }
   not_implemented(backend, "lk");
@@ -173,7 +183,13 @@ std::unique_ptr<LkStage> make_lk(Backend backend) {
 
 std::unique_ptr<FitStage> make_fit(Backend backend) {
   require_available(backend, "fit");
-  if (backend == Backend::scalar) return scalar::make_fit_stage();
+  switch (backend) {
+    case Backend::scalar: return scalar::make_fit_stage();
+#if LANDSIGHT_HAVE_OPENCL
+    case Backend::opencl: return opencl::make_fit_stage();
+#endif
+    default: break;
+  }
   not_implemented(backend, "fit");
 }
 

@@ -1,0 +1,276 @@
+// Pyramidal Lucas-Kanade (Bouguet) on OpenCL: the pyramids and the per-point iterations.
+// Host side, buffers and launch order: backends/opencl/lk_opencl.cpp. The arithmetic is that of
+// the scalar reference (backends/scalar/lk_scalar.cpp) operation for operation: the same
+// integers (14-bit bilinear weights, intensities x32, Scharr derivatives), the same float sums
+// in the same order, the same float expressions for the eigenvalue, the solve and the update.
+//
+// Build options: -DLK_WIN=<window side> (odd, 3..101).
+//
+// Images live in padded buffers: every level (the base included) carries a reflect-101 margin
+// of `border` = LK_WIN + 1 px on every side, so every read of a window or of its Scharr
+// neighbourhood (top-left >= -LK_WIN, one more pixel for the filter) is an unchecked read at a
+// constant offset, and the reflected values are those the scalar code reads from its padded
+// levels and reflected base-level patches.
+
+// No fused multiply-adds: the scalar reference is compiled with -ffp-contract=off.
+#pragma OPENCL FP_CONTRACT OFF
+
+#ifndef LK_WIN
+#define LK_WIN 21
+#endif
+#define LK_W8 (LK_WIN & ~7)      // columns summed in SIMD-order lanes; the rest is the tail
+#define LK_AREA (LK_WIN * LK_WIN)
+#define LK_BITS 14               // bilinear weights in 1/2^14
+#define LK_SUM_SCALE (1.0f / (float)(1 << 20))  // undoes the x32 x32 of value and gradient
+
+// Reflect-101 index, repeated for indices more than one length outside (core/pyramid.h).
+inline int lk_reflect101(int p, int n) {
+  if (n == 1) return 0;
+  while (p < 0 || p >= n) p = p < 0 ? -p : 2 * n - 2 - p;
+  return p;
+}
+
+// Kernel 1: the padded base level from the tight upload (w x h, pitch w). One work-item per
+// padded pixel (pw x ph), rows of work-items; surplus work-items read a valid pixel and store
+// nothing.
+__kernel void lk_pad(__global const uchar* restrict src, int w, int h, __global uchar* restrict dst,
+                     int dst_pitch, int pw, int ph, int border) {
+  const int px = get_global_id(0), py = get_global_id(1);
+  const int sx = lk_reflect101(LS_MIN(px, pw - 1) - border, w);
+  const int sy = lk_reflect101(LS_MIN(py, ph - 1) - border, h);
+  const uchar v = src[sy * w + sx];
+  if (px < pw && py < ph) dst[(size_t)py * (size_t)dst_pitch + (size_t)px] = v;
+}
+
+// Kernel 2: one cv::pyrDown level, margin included. A padded destination pixel is the pyrDown
+// value at the reflect-101 image of its position, which is what the scalar pyramid copies into
+// its margin; so the whole padded level is written in one pass, without a border pass. The
+// source reads (2x-2..2x+2, 2y-2..2y+2) land in the source's reflect-101 margin, which holds
+// exactly the values cv::pyrDown's reflected rows and columns give. Integer sums: bit-exact.
+__kernel void lk_pyr_down(__global const uchar* restrict src_base, int src_offset, int src_pitch,
+                          __global uchar* restrict dst_base, int dst_offset, int dst_pitch,
+                          int dw, int dh, int pw, int ph, int border) {
+  const int px = get_global_id(0), py = get_global_id(1);
+  const int rx = lk_reflect101(LS_MIN(px, pw - 1) - border, dw);
+  const int ry = lk_reflect101(LS_MIN(py, ph - 1) - border, dh);
+  const size_t sp = (size_t)src_pitch;
+  __global const uchar* s =
+      src_base + src_offset + (size_t)(2 * ry + border) * sp + (size_t)(2 * rx + border);
+  int t[5];
+  for (int d = -2; d <= 2; ++d) {
+    __global const uchar* c = s + d;
+    t[d + 2] = c[-2 * (ptrdiff_t)sp] + c[2 * sp] + 4 * (c[-(ptrdiff_t)sp] + c[sp]) + 6 * c[0];
+  }
+  const int sum = t[0] + t[4] + 4 * (t[1] + t[3]) + 6 * t[2];
+  if (px < pw && py < ph)
+    dst_base[dst_offset + (size_t)py * (size_t)dst_pitch + (size_t)px] = (uchar)((sum + 128) >> 8);
+}
+
+// 14-bit bilinear weights of the fractional offsets (a, b), as lk_scalar.cpp's
+// bilinear_weights(): the same float expressions, rounded to nearest even.
+#define LK_WEIGHTS(a, b, w00, w01, w10, w11)                                            \
+  {                                                                                     \
+    const float one_ = (float)(1 << LK_BITS);                                           \
+    w00 = convert_int_rte((1.0f - (a)) * (1.0f - (b)) * one_);                          \
+    w01 = convert_int_rte((a) * (1.0f - (b)) * one_);                                   \
+    w10 = convert_int_rte((1.0f - (a)) * (b) * one_);                                   \
+    w11 = (1 << LK_BITS) - w00 - w01 - w10;                                             \
+  }
+
+// Scharr derivatives at window-block position (u, v), i.e. level pixel (ix + u, iy + v); `p`
+// points at the block's (0, 0). Zero outside the level (OpenCV pads its derivative image with
+// zeros); inside, [3 10 3] smoothing times the central difference, as lk_scalar.cpp's
+// gradient_block().
+inline void lk_scharr(__global const uchar* p, size_t pitch, int u, int v, int inside, int* gx,
+                      int* gy) {
+  __global const uchar* c = p + (size_t)v * pitch + u;
+  const int a0 = c[-(ptrdiff_t)pitch - 1], a1 = c[-(ptrdiff_t)pitch], a2 = c[-(ptrdiff_t)pitch + 1];
+  const int b0 = c[-1], b2 = c[1];
+  const int c0 = c[pitch - 1], c1 = c[pitch], c2 = c[pitch + 1];
+  const int x = (3 * (a2 + c2) + 10 * b2) - (3 * (a0 + c0) + 10 * b0);
+  const int y = 3 * ((c0 - a0) + (c2 - a2)) + 10 * (c1 - a1);
+  *gx = inside ? x : 0;
+  *gy = inside ? y : 0;
+}
+
+// Kernel 3: one work-item per point, all levels, coarse to fine (lk_scalar.cpp's track()).
+// The template of the current level (intensities x32 and derivatives, int16) lives in
+// `scratch`, element e of work-item g at e * global_size + g (coalesced on GPUs, consecutive
+// across the work-items PoCL vectorises over). `info` holds (offset, pitch, width, height) per
+// level, the same for both pyramids. Surplus work-items track the last point again and store
+// nothing.
+__kernel void lk_track(__global const uchar* restrict prev, __global const uchar* restrict next,
+                       __constant int* info, int levels, int border,
+                       __global const float* restrict points, __global float* restrict tracked,
+                       __global uchar* restrict status, __global short* restrict scratch, int n,
+                       float min_eig, float eps2, int max_iterations) {
+  const int gid = get_global_id(0);
+  const int pi = LS_MIN(gid, n - 1);
+  const size_t gs = get_global_size(0);
+  __global short* t_iv = scratch + gid;
+  __global short* t_dx = t_iv + (size_t)LK_AREA * gs;
+  __global short* t_dy = t_dx + (size_t)LK_AREA * gs;
+
+  const float half_win = (float)(LK_WIN - 1) * 0.5f;
+  const float ptx = points[2 * pi], pty = points[2 * pi + 1];
+  int ok = 1;
+  float out_x = ptx, out_y = pty;
+  const int finite = isfinite(ptx) && isfinite(pty);
+  if (!finite) ok = 0;
+  for (int level = finite ? levels : -1; level >= 0; --level) {
+    const int offset = info[4 * level], pitch_i = info[4 * level + 1];
+    const int lw = info[4 * level + 2], lh = info[4 * level + 3];
+    const size_t pitch = (size_t)pitch_i;
+    const float scale = 1.0f / (float)(1 << level);  // a power of two: exact
+    const float p_x = ptx * scale, p_y = pty * scale;
+    if (level != levels) {
+      out_x = out_x * 2.0f;
+      out_y = out_y * 2.0f;
+    } else {
+      out_x = p_x;
+      out_y = p_y;
+    }
+    const float guess_x = out_x, guess_y = out_y;
+
+    const float tl_x = p_x - half_win, tl_y = p_y - half_win;
+    const float fx = floor(tl_x), fy = floor(tl_y);
+    if (!(fx >= (float)(-LK_WIN) && fx < (float)lw && fy >= (float)(-LK_WIN) && fy < (float)lh)) {
+      if (level == 0) ok = 0;
+      continue;
+    }
+    const int ix = (int)fx, iy = (int)fy;
+    int w00, w01, w10, w11;
+    LK_WEIGHTS(tl_x - fx, tl_y - fy, w00, w01, w10, w11);
+    const int u0 = LS_MAX(0, -ix), u1 = LS_MIN(LK_WIN + 1, lw - ix);
+    const int v0 = LS_MAX(0, -iy), v1 = LS_MIN(LK_WIN + 1, lh - iy);
+
+    // The template and the gradient matrix. Sums in lk_scalar.cpp's gradient_sums() order:
+    // lane k takes the columns x = k (mod 4) below LK_W8, row after row; the tail columns go
+    // to one float each; every product is exact in float.
+    __global const uchar* ip = prev + offset + (size_t)(iy + border) * pitch + (size_t)(ix + border);
+    float l11[4] = {0.f, 0.f, 0.f, 0.f}, l12[4] = {0.f, 0.f, 0.f, 0.f}, l22[4] = {0.f, 0.f, 0.f, 0.f};
+    float s11 = 0.f, s12 = 0.f, s22 = 0.f;
+    for (int y = 0; y < LK_WIN; ++y) {
+      __global const uchar* r0 = ip + (size_t)y * pitch;
+      __global const uchar* r1 = r0 + pitch;
+      const int in_y0 = y >= v0 && y < v1, in_y1 = y + 1 >= v0 && y + 1 < v1;
+      // Derivatives at block columns x and x + 1 of rows y and y + 1; the right pair of one
+      // column is the left pair of the next.
+      int gx0, gy0, gx1, gy1, gx2, gy2, gx3, gy3;
+      lk_scharr(ip, pitch, 0, y, in_y0 && 0 >= u0 && 0 < u1, &gx0, &gy0);
+      lk_scharr(ip, pitch, 0, y + 1, in_y1 && 0 >= u0 && 0 < u1, &gx2, &gy2);
+      for (int x = 0; x < LK_WIN; ++x) {
+        const int in_x = x + 1 >= u0 && x + 1 < u1;
+        lk_scharr(ip, pitch, x + 1, y, in_y0 && in_x, &gx1, &gy1);
+        lk_scharr(ip, pitch, x + 1, y + 1, in_y1 && in_x, &gx3, &gy3);
+        const int iv = (r0[x] * w00 + r0[x + 1] * w01 + r1[x] * w10 + r1[x + 1] * w11 +
+                        (1 << (LK_BITS - 6))) >> (LK_BITS - 5);
+        const int dx = (gx0 * w00 + gx1 * w01 + gx2 * w10 + gx3 * w11 + (1 << (LK_BITS - 1))) >> LK_BITS;
+        const int dy = (gy0 * w00 + gy1 * w01 + gy2 * w10 + gy3 * w11 + (1 << (LK_BITS - 1))) >> LK_BITS;
+        const size_t e = (size_t)(y * LK_WIN + x) * gs;
+        t_iv[e] = (short)iv;
+        t_dx[e] = (short)dx;
+        t_dy[e] = (short)dy;
+        const float fdx = (float)dx, fdy = (float)dy;
+        if (x < LK_W8) {
+          const int k = x & 3;
+          l22[k] = l22[k] + fdy * fdy;
+          l12[k] = l12[k] + fdx * fdy;
+          l11[k] = l11[k] + fdx * fdx;
+        } else {
+          s11 += (float)(dx * dx);
+          s12 += (float)(dx * dy);
+          s22 += (float)(dy * dy);
+        }
+        gx0 = gx1;
+        gy0 = gy1;
+        gx2 = gx3;
+        gy2 = gy3;
+      }
+    }
+    const float A11 = (s11 + ((l11[0] + l11[2]) + (l11[1] + l11[3]))) * LK_SUM_SCALE;
+    const float A12 = (s12 + ((l12[0] + l12[2]) + (l12[1] + l12[3]))) * LK_SUM_SCALE;
+    const float A22 = (s22 + ((l22[0] + l22[2]) + (l22[1] + l22[3]))) * LK_SUM_SCALE;
+    float det = A11 * A22 - A12 * A12;
+    // Smallest eigenvalue per window pixel (OpenCV's normalisation).
+    const float eig = (A22 + A11 - sqrt((A11 - A22) * (A11 - A22) + 4.0f * A12 * A12)) /
+                      (float)(2 * LK_WIN * LK_WIN);
+    if (eig < min_eig || det < FLT_EPSILON) {
+      if (level == 0) ok = 0;
+      continue;
+    }
+    det = 1.0f / det;
+
+    float pos_x = guess_x - half_win, pos_y = guess_y - half_win;  // window top-left in the next image
+    float prev_dx = 0.f, prev_dy = 0.f;
+    for (int it = 0; it < max_iterations; ++it) {
+      const float gx = floor(pos_x), gy = floor(pos_y);
+      if (!(gx >= (float)(-LK_WIN) && gx < (float)lw && gy >= (float)(-LK_WIN) && gy < (float)lh)) {
+        if (level == 0) ok = 0;
+        break;
+      }
+      const int jx = (int)gx, jy = (int)gy;
+      int m00, m01, m10, m11;
+      LK_WEIGHTS(pos_x - gx, pos_y - gy, m00, m01, m10, m11);
+      __global const uchar* jp = next + offset + (size_t)(jy + border) * pitch + (size_t)(jx + border);
+      // Mismatch sums in lk_scalar.cpp's mismatch_sums() order: per 8 columns below LK_W8,
+      // lane k takes the exact int sum of columns k and k + 4; the tail one float each.
+      float bx[4] = {0.f, 0.f, 0.f, 0.f}, by[4] = {0.f, 0.f, 0.f, 0.f};
+      float tx = 0.f, ty = 0.f;
+      for (int y = 0; y < LK_WIN; ++y) {
+        __global const uchar* r0 = jp + (size_t)y * pitch;
+        __global const uchar* r1 = r0 + pitch;
+        for (int x0 = 0; x0 < LK_W8; x0 += 8) {
+          for (int k = 0; k < 4; ++k) {
+            const int xa = x0 + k, xb = x0 + k + 4;
+            const size_t ea = (size_t)(y * LK_WIN + xa) * gs, eb = (size_t)(y * LK_WIN + xb) * gs;
+            const int da = ((r0[xa] * m00 + r0[xa + 1] * m01 + r1[xa] * m10 + r1[xa + 1] * m11 +
+                             (1 << (LK_BITS - 6))) >> (LK_BITS - 5)) - t_iv[ea];
+            const int db = ((r0[xb] * m00 + r0[xb + 1] * m01 + r1[xb] * m10 + r1[xb + 1] * m11 +
+                             (1 << (LK_BITS - 6))) >> (LK_BITS - 5)) - t_iv[eb];
+            bx[k] = bx[k] + (float)(da * t_dx[ea] + db * t_dx[eb]);
+            by[k] = by[k] + (float)(da * t_dy[ea] + db * t_dy[eb]);
+          }
+        }
+        for (int x = LK_W8; x < LK_WIN; ++x) {
+          const size_t e = (size_t)(y * LK_WIN + x) * gs;
+          const int d = ((r0[x] * m00 + r0[x + 1] * m01 + r1[x] * m10 + r1[x + 1] * m11 +
+                          (1 << (LK_BITS - 6))) >> (LK_BITS - 5)) - t_iv[e];
+          tx += (float)(d * t_dx[e]);
+          ty += (float)(d * t_dy[e]);
+        }
+      }
+      const float B1 = (tx + ((bx[0] + bx[2]) + (bx[1] + bx[3]))) * LK_SUM_SCALE;
+      const float B2 = (ty + ((by[0] + by[2]) + (by[1] + by[3]))) * LK_SUM_SCALE;
+      const float dx = (A12 * B2 - A22 * B1) * det;
+      const float dy = (A12 * B1 - A11 * B2) * det;
+      pos_x += dx;
+      pos_y += dy;
+      out_x = pos_x + half_win;
+      out_y = pos_y + half_win;
+      // The scalar reference compares dx^2 + dy^2 in double (exact squares); float differs only
+      // when the sum lies within a few float ulps of eps^2.
+      if (dx * dx + dy * dy <= eps2) break;
+      // |s| < 0.01 (double) is |s| <= 0.01f for a float s: 0.01f is the largest float below 0.01.
+      if (it > 0 && fabs(dx + prev_dx) <= 0.01f && fabs(dy + prev_dy) <= 0.01f) {
+        out_x -= dx * 0.5f;
+        out_y -= dy * 0.5f;
+        break;
+      }
+      prev_dx = dx;
+      prev_dy = dy;
+    }
+  }
+  // The final position must still have its window on the base image.
+  if (ok) {
+    const float fx = floor(out_x - half_win), fy = floor(out_y - half_win);
+    if (!(fx >= (float)(-LK_WIN) && fx < (float)info[2] && fy >= (float)(-LK_WIN) &&
+          fy < (float)info[3]))
+      ok = 0;
+  }
+  if (gid < n) {
+    tracked[2 * gid] = out_x;
+    tracked[2 * gid + 1] = out_y;
+    status[gid] = (uchar)ok;
+  }
+}
