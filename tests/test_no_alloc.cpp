@@ -1,6 +1,6 @@
 // run() of every stage allocates nothing after configure(): the global operator new is
 // replaced by one that counts, and each stage's run() (the first one included) must leave the
-// count unchanged. Covers every available backend of `fast` and `lk`, the selector, fit and the
+// count unchanged. Covers every available backend of `fast`, `lk` and `fit`, the selector and the
 // whole FlowPipeline::process().
 #include <gtest/gtest.h>
 
@@ -114,12 +114,15 @@ TEST_P(LkNoAlloc, RunAllocatesNothing) {
   EXPECT_GT(tracked, 20) << lk->name();
 }
 
-// The backends with an lk stage (OpenCL has none yet).
-INSTANTIATE_TEST_SUITE_P(Backends, LkNoAlloc,
-                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+// The backends with an lk stage.
+INSTANTIATE_TEST_SUITE_P(Backends, LkNoAlloc, ::testing::ValuesIn(stage_ports("lk")),
                          test::BackendName());
 
-TEST(FitNoAlloc, RunAllocatesNothing) {
+class FitNoAlloc : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(FitNoAlloc, RunAllocatesNothing) {
+  const Backend backend = GetParam();
+  if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
   std::vector<FlowVector> flow;
   for (int i = 0; i < 25; ++i) {
     const float x = 20.0f + 11.0f * (i % 5) * 5.0f, y = 20.0f + 9.0f * (i / 5) * 5.0f;
@@ -129,17 +132,21 @@ TEST(FitNoAlloc, RunAllocatesNothing) {
   cam.cx = 160;
   cam.cy = 120;
   for (FlowModel model : {FlowModel::quadratic, FlowModel::linear}) {
-    auto fit = make_fit(Backend::scalar);
+    auto fit = make_fit(backend);
     FitParams params;
     params.model = model;
     params.max_points = 25;
     fit->configure(cam, params);
     const long before = allocations();
     const FitResult r = fit->run(flow, 42);
-    EXPECT_EQ(allocations() - before, 0) << flow_model_name(model);
+    fit->run(flow, 43);
+    EXPECT_EQ(allocations() - before, 0) << fit->name() << " " << flow_model_name(model);
     EXPECT_TRUE(r.valid);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Backends, FitNoAlloc, ::testing::ValuesIn(stage_ports("fit")),
+                         test::BackendName());
 
 TEST(FlowPipelineNoAlloc, ProcessAllocatesNothing) {
   const Image big = test::textured_image(340, 260, 11);
