@@ -2,7 +2,9 @@
 // (the selected FAST corners of the first frame, paper settings), window 21, 3 levels above the
 // base, 30 iterations / 0.01 px, pyramid construction included in all. Before timing, lk/scalar
 // and cv::calcOpticalFlowPyrLK must agree (status on every point, positions within kAgreePx),
-// and every other backend must give lk/scalar's output bit for bit, or the case reports an error.
+// every CPU backend must give lk/scalar's output bit for bit and lk/opencl must meet its contract
+// (status identical, positions within 0.01 px: with 25 points, 99 % means every point), or the
+// case reports an error.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -91,6 +93,13 @@ std::string compare_with_scalar(Backend backend, const FramePair& pair, const Lk
   const LkOutput want = run_backend(Backend::scalar, pair, c);
   const LkOutput got = run_backend(backend, pair, c);
   if (want.status != got.status) return "status differs from lk/scalar";
+  if (backend == Backend::opencl) {
+    for (std::size_t i = 0; i < want.pos.size(); ++i)
+      if (want.status[i] && !(std::hypot(static_cast<double>(want.pos[i].x) - got.pos[i].x,
+                                         static_cast<double>(want.pos[i].y) - got.pos[i].y) <= 0.01))
+        return "position differs from lk/scalar by more than 0.01 px";
+    return {};
+  }
   if (std::memcmp(want.pos.data(), got.pos.data(), want.pos.size() * sizeof(Point2f)) != 0)
     return "positions differ from lk/scalar (not bit-identical)";
   return {};

@@ -176,12 +176,18 @@ TEST_P(FitEquivalence, ResidualsAtTheThresholdMatchScalar) {
   print(tally, b);
 }
 
-// Ties on the inlier count between hypotheses with different inlier sets, decided by sums that
-// differ at float resolution: two copies of one noisy field, the second shifted by 1.5 px in u
-// and v (beyond twice the threshold, so no model takes both). A sample from one copy and the
-// mirrored sample from the other tie on their counts and have sums that differ only by the
-// rounding of the shifted flow values; many hypotheses make such pairs common. The winner's copy
-// shows in the refitted constant term.
+// Ties on the inlier count between hypotheses with different inlier sets, decided by the sums:
+//  - two copies of one noisy field, the second shifted by 1.5 px in u and v (beyond twice the
+//    threshold, so no model takes both): a sample from one copy and the mirrored sample from the
+//    other tie on their counts, and their sums differ only by the rounding of the shifted flow
+//    values; many hypotheses make such pairs common. The winner's copy shows in the refitted
+//    constant term.
+//  - an exact tie: u = 0 at three points and 2^-20 at a fourth, u = 5 at three and 5 + 2^-20 at
+//    a fourth (exact in float and double): the best sample of either group has the same count
+//    and the same sum bit for bit, so the earlier hypothesis must win.
+//  - exact data: every hypothesis counts every point, sums at rounding level.
+// (The noisy-field test above is the one that fails when winners are chosen by the float sums
+// alone: 16 of its 288 fits, measured.)
 TEST_P(FitEquivalence, TiesOnInlierCountsAreBrokenAsScalar) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
@@ -201,7 +207,19 @@ TEST_P(FitEquivalence, TiesOnInlierCountsAreBrokenAsScalar) {
       }
     }
   }
-  // Exact data: every hypothesis counts every point, sums at rounding level.
+  for (FlowModel model : {FlowModel::quadratic, FlowModel::linear}) {
+    const float e = 1.0f / (1 << 20);
+    std::vector<FlowVector> tie;
+    const int k = model == FlowModel::quadratic ? 5 : 3;
+    for (int group = 0; group < 2; ++group)
+      for (int i = 0; i <= k; ++i) {
+        const float base = group == 0 ? 0.0f : 5.0f;
+        const float px = static_cast<float>(20 + 37 * i + 11 * group), py = static_cast<float>(30 + 23 * ((i * 7 + group) % 9));
+        tie.push_back({px, py, base + (i == k ? e : 0.0f), base});
+      }
+    for (std::uint64_t seed = 1; seed <= 10; ++seed)
+      compare(b, tie, params_for(model, static_cast<int>(tie.size()), 500), seed, tally, "exact tie");
+  }
   for (int n : {8, 40, 200})
     for (FlowModel model : {FlowModel::quadratic, FlowModel::linear})
       compare(b, noisy_field(n, static_cast<std::uint64_t>(n), 0.0, 0.0), params_for(model, n), 5,
