@@ -24,46 +24,68 @@
 #define LK_SUM_SCALE (1.0f / (float)(1 << 20))  // undoes the x32 x32 of value and gradient
 
 // Reflect-101 index, repeated for indices more than one length outside (core/pyramid.h).
-inline int lk_reflect101(int p, int n) {
+// `single` (uniform: the margin is at most n - 1 px) says one mirror suffices: then the index
+// is two selects, which PoCL vectorises across work-items; the loop is for tiny levels.
+inline int lk_reflect101(int p, int n, int single) {
+  if (single) {
+    p = p < 0 ? -p : p;
+    return p >= n ? 2 * n - 2 - p : p;
+  }
   if (n == 1) return 0;
   while (p < 0 || p >= n) p = p < 0 ? -p : 2 * n - 2 - p;
   return p;
 }
 
-// Kernel 1: the padded base level from the tight upload (w x h, pitch w). One work-item per
-// padded pixel (pw x ph), rows of work-items; surplus work-items read a valid pixel and store
-// nothing.
-__kernel void lk_pad(__global const uchar* restrict src, int w, int h, __global uchar* restrict dst,
-                     int dst_pitch, int pw, int ph, int border) {
-  const int px = get_global_id(0), py = get_global_id(1);
-  const int sx = lk_reflect101(LS_MIN(px, pw - 1) - border, w);
-  const int sy = lk_reflect101(LS_MIN(py, ph - 1) - border, h);
-  const uchar v = src[sy * w + sx];
-  if (px < pw && py < ph) dst[(size_t)py * (size_t)dst_pitch + (size_t)px] = v;
+// Kernel 1: the reflect-101 margin of one padded level whose interior (w x h at (border,
+// border) of rows `pitch` bytes apart, from `offset`) is already written. One work-item per
+// margin pixel, enumerated as the `border` rows above and below (full padded width) and then the
+// `border` columns left and right of every interior row; each reads the interior pixel it
+// mirrors, so the order of the work-items does not matter. PoCL costs a few ns per work-item
+// here, so the interior, most of a level, is never touched (the base level is uploaded straight
+// into it; levels above are written by kernel 2).
+__kernel void lk_margin(__global uchar* restrict level, int offset, int pitch, int w, int h,
+                        int border, int single, int count) {
+  const int m = LS_MIN((int)get_global_id(0), count - 1);
+  const int rows = 2 * border * pitch;  // pixels in the rows above and below
+  int px, py;
+  if (m < rows) {
+    const int r = m / pitch;
+    px = m - r * pitch;
+    py = r < border ? r : h + r;  // rows 0..border-1, then border+h..
+  } else {
+    const int k = m - rows, r = k / (2 * border), c = k - r * (2 * border);
+    py = border + r;
+    px = c < border ? c : w + c;  // columns 0..border-1, then border+w..
+  }
+  const int sx = lk_reflect101(px - border, w, single) + border;
+  const int sy = lk_reflect101(py - border, h, single) + border;
+  __global uchar* base = level + offset;
+  const uchar v = base[(size_t)sy * (size_t)pitch + (size_t)sx];
+  if ((int)get_global_id(0) < count) base[(size_t)py * (size_t)pitch + (size_t)px] = v;
 }
 
-// Kernel 2: one cv::pyrDown level, margin included. A padded destination pixel is the pyrDown
-// value at the reflect-101 image of its position, which is what the scalar pyramid copies into
-// its margin; so the whole padded level is written in one pass, without a border pass. The
-// source reads (2x-2..2x+2, 2y-2..2y+2) land in the source's reflect-101 margin, which holds
-// exactly the values cv::pyrDown's reflected rows and columns give. Integer sums: bit-exact.
+// Kernel 2: the interior of one cv::pyrDown level (dw x dh), one work-item per pixel, rows of
+// work-items, read from the padded level below: its reads (2x-2..2x+2, 2y-2..2y+2) that fall
+// outside that level land in its reflect-101 margin, which holds exactly the values
+// cv::pyrDown's reflected rows and columns give. Integer sums: bit-exact. Surplus work-items
+// compute on valid pixels and store nothing.
 __kernel void lk_pyr_down(__global const uchar* restrict src_base, int src_offset, int src_pitch,
                           __global uchar* restrict dst_base, int dst_offset, int dst_pitch,
-                          int dw, int dh, int pw, int ph, int border) {
+                          int dw, int dh, int border) {
   const int px = get_global_id(0), py = get_global_id(1);
-  const int rx = lk_reflect101(LS_MIN(px, pw - 1) - border, dw);
-  const int ry = lk_reflect101(LS_MIN(py, ph - 1) - border, dh);
+  const int x = LS_MIN(px, dw - 1), y = LS_MIN(py, dh - 1);
   const size_t sp = (size_t)src_pitch;
   __global const uchar* s =
-      src_base + src_offset + (size_t)(2 * ry + border) * sp + (size_t)(2 * rx + border);
+      src_base + src_offset + (size_t)(2 * y + border) * sp + (size_t)(2 * x + border);
   int t[5];
   for (int d = -2; d <= 2; ++d) {
     __global const uchar* c = s + d;
     t[d + 2] = c[-2 * (ptrdiff_t)sp] + c[2 * sp] + 4 * (c[-(ptrdiff_t)sp] + c[sp]) + 6 * c[0];
   }
   const int sum = t[0] + t[4] + 4 * (t[1] + t[3]) + 6 * t[2];
-  if (px < pw && py < ph)
-    dst_base[dst_offset + (size_t)py * (size_t)dst_pitch + (size_t)px] = (uchar)((sum + 128) >> 8);
+  if (px < dw && py < dh)
+    dst_base[dst_offset + (size_t)(py + border) * (size_t)dst_pitch + (size_t)(px + border)] =
+        (uchar)((sum + 128) >> 8);
 }
 
 // 14-bit bilinear weights of the fractional offsets (a, b), as lk_scalar.cpp's

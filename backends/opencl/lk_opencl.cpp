@@ -7,16 +7,20 @@
 // within a few ulps of epsilon^2; see lk.cl). The tests measure the agreement.
 //
 // Work-item mapping:
-//  - lk_pad: one work-item per pixel of the padded base level (rows of kLocalX work-items): the
-//    tight upload plus a reflect-101 margin of window + 1 px.
-//  - lk_pyr_down: one work-item per pixel of a padded level 1.. (margin included: the value at
-//    the reflected position), read from the level below's padded buffer; bit-exact cv::pyrDown.
+//  - Every level, the base included, is stored with a reflect-101 margin of window + 1 px. The
+//    base image is uploaded straight into the interior of level 0.
+//  - lk_pyr_down: one work-item per interior pixel of a level 1.. (rows of kLocalX
+//    work-items), read from the padded level below; bit-exact cv::pyrDown.
+//  - lk_margin: one work-item per margin pixel of a level (kMarginLocal per group), a copy of
+//    the interior pixel it mirrors. PoCL spends a few ns per work-item on these small kernels,
+//    so no kernel visits the interior it does not compute (measured: a padding pass over the
+//    whole padded base level cost ~0.3 ms per image at 320x240).
 //  - lk_track: one work-item per point (groups of kTrackLocal), all levels coarse to fine, the
 //    template of the current level in a global scratch buffer interleaved across work-items.
 // Borders need no code in the tracker: every level has a margin as wide as any read reaches.
 //
 // One run(): write prev and next (clEnqueueWriteBufferRect straight from the caller's rows, any
-// stride), 2 x (1 + levels) pyramid kernels, write the points (straight from the caller's span),
+// stride, into level 0's interior), 2 x (1 + 2 levels) pyramid kernels, write the points (straight from the caller's span),
 // lk_track, read the positions (non-blocking) and the status (blocking) straight into the
 // caller's spans: one wait. The in-order queue orders everything.
 //
@@ -47,6 +51,7 @@ static_assert(sizeof(Point2f) == 2 * sizeof(cl_float), "the device writes Point2
 
 constexpr int kLocalX = 64;     // row-shaped work-groups for the per-pixel kernels
 constexpr int kTrackLocal = 8;  // points per work-group
+constexpr int kMarginLocal = 256;  // margin pixels per work-group
 
 int round_up(int value, int multiple) { return (value + multiple - 1) / multiple * multiple; }
 
@@ -58,6 +63,7 @@ struct Level {
   int width = 0;   // the level itself
   int height = 0;
   int padded_height = 0;
+  int margin = 0;  // pixels in the reflect-101 margin
 };
 
 class LkOpenCl final : public LkStage {
@@ -85,6 +91,7 @@ class LkOpenCl final : public LkStage {
       l.pitch = s.width + 2 * border_;
       l.padded_height = s.height + 2 * border_;
       l.offset = static_cast<int>(total);
+      l.margin = 2 * border_ * (l.pitch + l.height);
       total += static_cast<std::size_t>(l.pitch) * l.padded_height;
       require(total < (std::size_t{1} << 31), "lk/opencl: image " + shape_text(shape) +
                                                   " is too large for 32-bit level offsets");
@@ -109,7 +116,6 @@ class LkOpenCl final : public LkStage {
       if ((fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT) != 0)
         options += " -cl-fp32-correctly-rounded-divide-sqrt";
       program_ = rt.program("kernels/lk.cl", kernel_source("lk.cl"), options);
-      const std::size_t base_bytes = static_cast<std::size_t>(shape.width) * shape.height;
       const std::size_t points = static_cast<std::size_t>(params.max_points);
       const std::size_t area = static_cast<std::size_t>(win_) * win_;
       info_ = cl::Buffer(ctx, CL_MEM_READ_ONLY, info.size() * sizeof(cl_int));
@@ -119,41 +125,40 @@ class LkOpenCl final : public LkStage {
       scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, 3 * area * track_global_ * sizeof(cl_short));
       const cl_uchar zero = 0;
       for (int slot = 0; slot < 2; ++slot) {
-        base_[slot] = cl::Buffer(ctx, CL_MEM_READ_ONLY, base_bytes);
         pyramid_[slot] = cl::Buffer(ctx, CL_MEM_READ_WRITE, total);
-        queue_->enqueueFillBuffer(base_[slot], zero, 0, base_bytes);
+        queue_->enqueueFillBuffer(pyramid_[slot], zero, 0, total);
       }
       const std::vector<Point2f> origin(points, Point2f{});
       queue_->enqueueWriteBuffer(points_, CL_TRUE, 0, points * sizeof(Point2f), origin.data());
       queue_->enqueueWriteBuffer(info_, CL_TRUE, 0, info.size() * sizeof(cl_int), info.data());
 
       for (int slot = 0; slot < 2; ++slot) {
-        const Level& l0 = levels_info_[0];
-        pad_[slot] = cl::Kernel(program_, "lk_pad");
-        pad_[slot].setArg(0, base_[slot]);
-        pad_[slot].setArg(1, shape.width);
-        pad_[slot].setArg(2, shape.height);
-        pad_[slot].setArg(3, pyramid_[slot]);
-        pad_[slot].setArg(4, l0.pitch);
-        pad_[slot].setArg(5, l0.pitch);
-        pad_[slot].setArg(6, l0.padded_height);
-        pad_[slot].setArg(7, border_);
+        margin_[slot].clear();
         down_[slot].clear();
-        for (int i = 1; i <= levels_; ++i) {
+        for (int i = 0; i <= levels_; ++i) {
+          const Level& l = levels_info_[static_cast<std::size_t>(i)];
+          cl::Kernel m(program_, "lk_margin");
+          m.setArg(0, pyramid_[slot]);
+          m.setArg(1, l.offset);
+          m.setArg(2, l.pitch);
+          m.setArg(3, l.width);
+          m.setArg(4, l.height);
+          m.setArg(5, border_);
+          m.setArg(6, single_mirror(l));
+          m.setArg(7, l.margin);
+          margin_[slot].push_back(m);
+          if (i == 0) continue;
           const Level& src = levels_info_[static_cast<std::size_t>(i) - 1];
-          const Level& dst = levels_info_[static_cast<std::size_t>(i)];
           cl::Kernel k(program_, "lk_pyr_down");
           k.setArg(0, pyramid_[slot]);
           k.setArg(1, src.offset);
           k.setArg(2, src.pitch);
           k.setArg(3, pyramid_[slot]);
-          k.setArg(4, dst.offset);
-          k.setArg(5, dst.pitch);
-          k.setArg(6, dst.width);
-          k.setArg(7, dst.height);
-          k.setArg(8, dst.pitch);
-          k.setArg(9, dst.padded_height);
-          k.setArg(10, border_);
+          k.setArg(4, l.offset);
+          k.setArg(5, l.pitch);
+          k.setArg(6, l.width);
+          k.setArg(7, l.height);
+          k.setArg(8, border_);
           down_[slot].push_back(k);
         }
         // track_[p]: prev in slot p, next in the other.
@@ -218,30 +223,38 @@ class LkOpenCl final : public LkStage {
                   " differs from the configured " + shape_text(shape_));
   }
 
-  // Uploads `image` into pyramid slot `slot` and builds its levels (no wait).
+  // Whether one reflect-101 mirror reaches every margin pixel of level l (lk_reflect101).
+  cl_int single_mirror(const Level& l) const {
+    return border_ <= l.width - 1 && border_ <= l.height - 1 ? 1 : 0;
+  }
+
+  // Uploads `image` into the interior of level 0 of pyramid slot `slot` and builds the rest of
+  // the pyramid (no wait).
   void enqueue_pyramid(int slot, const GreyView& image) {
-    const cl::array<cl::size_type, 3> origin{0, 0, 0};
+    const auto b = static_cast<cl::size_type>(border_);
+    const cl::array<cl::size_type, 3> buffer_origin{b, b, 0};
+    const cl::array<cl::size_type, 3> host_origin{0, 0, 0};
     const cl::array<cl::size_type, 3> region{static_cast<cl::size_type>(shape_.width),
                                              static_cast<cl::size_type>(shape_.height), 1};
-    queue_->enqueueWriteBufferRect(base_[slot], CL_FALSE, origin, origin, region,
-                                   static_cast<cl::size_type>(shape_.width), 0,
+    queue_->enqueueWriteBufferRect(pyramid_[slot], CL_FALSE, buffer_origin, host_origin, region,
+                                   static_cast<cl::size_type>(levels_info_[0].pitch), 0,
                                    static_cast<cl::size_type>(image.stride), 0, image.data);
     enqueue_build(slot);
   }
 
-  // The padded base level and levels 1.. of slot `slot` from its uploaded base image.
+  // The margin of level 0 of slot `slot` (its interior uploaded), then level by level the
+  // interior and the margin of levels 1...
   void enqueue_build(int slot) {
-    const Level& l0 = levels_info_[0];
-    queue_->enqueueNDRangeKernel(pad_[slot], cl::NullRange,
-                                 cl::NDRange(static_cast<std::size_t>(round_up(l0.pitch, kLocalX)),
-                                             static_cast<std::size_t>(l0.padded_height)),
-                                 cl::NDRange(kLocalX, 1));
-    for (int i = 1; i <= levels_; ++i) {
+    for (int i = 0; i <= levels_; ++i) {
       const Level& l = levels_info_[static_cast<std::size_t>(i)];
-      queue_->enqueueNDRangeKernel(down_[slot][static_cast<std::size_t>(i) - 1], cl::NullRange,
-                                   cl::NDRange(static_cast<std::size_t>(round_up(l.pitch, kLocalX)),
-                                               static_cast<std::size_t>(l.padded_height)),
-                                   cl::NDRange(kLocalX, 1));
+      if (i > 0)
+        queue_->enqueueNDRangeKernel(down_[slot][static_cast<std::size_t>(i) - 1], cl::NullRange,
+                                     cl::NDRange(static_cast<std::size_t>(round_up(l.width, kLocalX)),
+                                                 static_cast<std::size_t>(l.height)),
+                                     cl::NDRange(kLocalX, 1));
+      queue_->enqueueNDRangeKernel(margin_[slot][static_cast<std::size_t>(i)], cl::NullRange,
+                                   cl::NDRange(static_cast<std::size_t>(round_up(l.margin, kMarginLocal))),
+                                   cl::NDRange(kMarginLocal));
     }
   }
 
@@ -265,10 +278,11 @@ class LkOpenCl final : public LkStage {
   std::size_t track_global_ = 0;
   const cl::CommandQueue* queue_ = nullptr;  // the runtime's, which lives for the process
   cl::Program program_;
-  cl::Buffer base_[2], pyramid_[2];
+  cl::Buffer pyramid_[2];
   cl::Buffer info_, points_, tracked_, status_, scratch_;
-  cl::Kernel pad_[2], track_[2];
-  std::vector<cl::Kernel> down_[2];
+  cl::Kernel track_[2];
+  std::vector<cl::Kernel> margin_[2];  // per level 0..levels_
+  std::vector<cl::Kernel> down_[2];    // per level 1..levels_
 };
 
 }  // namespace
