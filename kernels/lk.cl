@@ -4,7 +4,8 @@
 // integers (14-bit bilinear weights, intensities x32, Scharr derivatives), the same float sums
 // in the same order, the same float expressions for the eigenvalue, the solve and the update.
 //
-// Build options: -DLK_WIN=<window side> (odd, 3..101).
+// Build options: -DLK_WIN=<window side> (odd, 3..101); -DLK_INTERLEAVE=1 to interleave the
+// work-items' scratch values (for GPUs; see lk_track).
 //
 // Images live in padded buffers: every level (the base included) carries a reflect-101 margin
 // of `border` = LK_WIN + 1 px on every side, so every read of a window or of its Scharr
@@ -20,6 +21,11 @@
 #endif
 #define LK_W8 (LK_WIN & ~7)      // columns summed in SIMD-order lanes; the rest is the tail
 #define LK_AREA (LK_WIN * LK_WIN)
+#define LK_N1 (LK_WIN + 1)
+#define LK_SCRATCH (3 * LK_AREA + 2 * LK_N1 * LK_N1)  // int16 values per work-item
+#ifndef LK_INTERLEAVE
+#define LK_INTERLEAVE 0
+#endif
 #define LK_BITS 14               // bilinear weights in 1/2^14
 #define LK_SUM_SCALE (1.0f / (float)(1 << 20))  // undoes the x32 x32 of value and gradient
 
@@ -99,26 +105,14 @@ __kernel void lk_pyr_down(__global const uchar* restrict src_base, int src_offse
     w11 = (1 << LK_BITS) - w00 - w01 - w10;                                             \
   }
 
-// Scharr derivatives at window-block position (u, v), i.e. level pixel (ix + u, iy + v); `p`
-// points at the block's (0, 0). Zero outside the level (OpenCV pads its derivative image with
-// zeros); inside, [3 10 3] smoothing times the central difference, as lk_scalar.cpp's
-// gradient_block().
-inline void lk_scharr(__global const uchar* p, size_t pitch, int u, int v, int inside, int* gx,
-                      int* gy) {
-  __global const uchar* c = p + (size_t)v * pitch + u;
-  const int a0 = c[-(ptrdiff_t)pitch - 1], a1 = c[-(ptrdiff_t)pitch], a2 = c[-(ptrdiff_t)pitch + 1];
-  const int b0 = c[-1], b2 = c[1];
-  const int c0 = c[pitch - 1], c1 = c[pitch], c2 = c[pitch + 1];
-  const int x = (3 * (a2 + c2) + 10 * b2) - (3 * (a0 + c0) + 10 * b0);
-  const int y = 3 * ((c0 - a0) + (c2 - a2)) + 10 * (c1 - a1);
-  *gx = inside ? x : 0;
-  *gy = inside ? y : 0;
-}
-
 // Kernel 3: one work-item per point, all levels, coarse to fine (lk_scalar.cpp's track()).
-// The template of the current level (intensities x32 and derivatives, int16) lives in
-// `scratch`, element e of work-item g at e * global_size + g (coalesced on GPUs, consecutive
-// across the work-items PoCL vectorises over). `info` holds (offset, pitch, width, height) per
+// The template of the current level (intensities x32 and derivatives, int16) and the Scharr
+// derivatives of its (LK_WIN+1)^2 block live in `scratch`, LK_SCRATCH values per work-item:
+// with LK_INTERLEAVE (GPUs) element e of work-item g is at e * global_size + g, so neighbouring
+// work-items touch neighbouring values (coalesced); otherwise (CPUs) each work-item's values
+// are contiguous, so the loops of one work-item read and write consecutive addresses, which is
+// what a CPU's caches and the compiler's vectoriser want (PoCL does not vectorise across
+// work-items that run loops of their own). `info` holds (offset, pitch, width, height) per
 // level, the same for both pyramids. Surplus work-items track the last point again and store
 // nothing.
 __kernel void lk_track(__global const uchar* restrict prev, __global const uchar* restrict next,
@@ -128,10 +122,18 @@ __kernel void lk_track(__global const uchar* restrict prev, __global const uchar
                        float min_eig, float eps2, int max_iterations) {
   const int gid = get_global_id(0);
   const int pi = LS_MIN(gid, n - 1);
+#if LK_INTERLEAVE
   const size_t gs = get_global_size(0);
   __global short* t_iv = scratch + gid;
-  __global short* t_dx = t_iv + (size_t)LK_AREA * gs;
-  __global short* t_dy = t_dx + (size_t)LK_AREA * gs;
+#define LK_E(e) ((size_t)(e) * gs)
+#else
+  __global short* t_iv = scratch + (size_t)gid * LK_SCRATCH;
+#define LK_E(e) ((size_t)(e))
+#endif
+  __global short* t_dx = t_iv + LK_E(LK_AREA);
+  __global short* t_dy = t_dx + LK_E(LK_AREA);
+  __global short* b_gx = t_dy + LK_E(LK_AREA);
+  __global short* b_gy = b_gx + LK_E(LK_N1 * LK_N1);
 
   const float half_win = (float)(LK_WIN - 1) * 0.5f;
   const float ptx = points[2 * pi], pty = points[2 * pi + 1];
@@ -166,48 +168,64 @@ __kernel void lk_track(__global const uchar* restrict prev, __global const uchar
     const int u0 = LS_MAX(0, -ix), u1 = LS_MIN(LK_WIN + 1, lw - ix);
     const int v0 = LS_MAX(0, -iy), v1 = LS_MIN(LK_WIN + 1, lh - iy);
 
+    // Scharr derivatives of the (LK_WIN+1)^2 block whose (0, 0) is level pixel (ix, iy): zero
+    // outside the level (OpenCV pads its derivative image with zeros); inside, [3 10 3]
+    // smoothing times the central difference, as lk_scalar.cpp's gradient_block().
+    __global const uchar* ip = prev + offset + (size_t)(iy + border) * pitch + (size_t)(ix + border);
+    for (int v = 0; v < LK_N1; ++v) {
+      __global const uchar* rm = ip + (size_t)v * pitch - pitch;
+      __global const uchar* r = rm + pitch;
+      __global const uchar* rp = r + pitch;
+      const int in_v = v >= v0 && v < v1;
+      for (int u = 0; u < LK_N1; ++u) {
+        const int sm = 3 * (rm[u - 1] + rp[u - 1]) + 10 * r[u - 1];
+        const int sp = 3 * (rm[u + 1] + rp[u + 1]) + 10 * r[u + 1];
+        const int gy = 3 * ((rp[u - 1] - rm[u - 1]) + (rp[u + 1] - rm[u + 1])) + 10 * (rp[u] - rm[u]);
+        const int inside = in_v && u >= u0 && u < u1;
+        b_gx[LK_E(v * LK_N1 + u)] = (short)(inside ? sp - sm : 0);
+        b_gy[LK_E(v * LK_N1 + u)] = (short)(inside ? gy : 0);
+      }
+    }
+
     // The template and the gradient matrix. Sums in lk_scalar.cpp's gradient_sums() order:
     // lane k takes the columns x = k (mod 4) below LK_W8, row after row; the tail columns go
     // to one float each; every product is exact in float.
-    __global const uchar* ip = prev + offset + (size_t)(iy + border) * pitch + (size_t)(ix + border);
     float l11[4] = {0.f, 0.f, 0.f, 0.f}, l12[4] = {0.f, 0.f, 0.f, 0.f}, l22[4] = {0.f, 0.f, 0.f, 0.f};
     float s11 = 0.f, s12 = 0.f, s22 = 0.f;
+#define LK_TEMPLATE_PIXEL(x, y, dx, dy)                                                        \
+  {                                                                                           \
+    __global const uchar* r0 = ip + (size_t)(y) * pitch;                                      \
+    __global const uchar* r1 = r0 + pitch;                                                    \
+    const int g0 = (y) * LK_N1 + (x), g1 = g0 + LK_N1;                                        \
+    const int iv = (r0[x] * w00 + r0[(x) + 1] * w01 + r1[x] * w10 + r1[(x) + 1] * w11 +       \
+                    (1 << (LK_BITS - 6))) >> (LK_BITS - 5);                                   \
+    dx = (b_gx[LK_E(g0)] * w00 + b_gx[LK_E(g0 + 1)] * w01 + b_gx[LK_E(g1)] * w10 +            \
+          b_gx[LK_E(g1 + 1)] * w11 + (1 << (LK_BITS - 1))) >> LK_BITS;                        \
+    dy = (b_gy[LK_E(g0)] * w00 + b_gy[LK_E(g0 + 1)] * w01 + b_gy[LK_E(g1)] * w10 +            \
+          b_gy[LK_E(g1 + 1)] * w11 + (1 << (LK_BITS - 1))) >> LK_BITS;                        \
+    const int e_ = (y) * LK_WIN + (x);                                                        \
+    t_iv[LK_E(e_)] = (short)iv;                                                               \
+    t_dx[LK_E(e_)] = (short)dx;                                                               \
+    t_dy[LK_E(e_)] = (short)dy;                                                               \
+  }
     for (int y = 0; y < LK_WIN; ++y) {
-      __global const uchar* r0 = ip + (size_t)y * pitch;
-      __global const uchar* r1 = r0 + pitch;
-      const int in_y0 = y >= v0 && y < v1, in_y1 = y + 1 >= v0 && y + 1 < v1;
-      // Derivatives at block columns x and x + 1 of rows y and y + 1; the right pair of one
-      // column is the left pair of the next.
-      int gx0, gy0, gx1, gy1, gx2, gy2, gx3, gy3;
-      lk_scharr(ip, pitch, 0, y, in_y0 && 0 >= u0 && 0 < u1, &gx0, &gy0);
-      lk_scharr(ip, pitch, 0, y + 1, in_y1 && 0 >= u0 && 0 < u1, &gx2, &gy2);
-      for (int x = 0; x < LK_WIN; ++x) {
-        const int in_x = x + 1 >= u0 && x + 1 < u1;
-        lk_scharr(ip, pitch, x + 1, y, in_y0 && in_x, &gx1, &gy1);
-        lk_scharr(ip, pitch, x + 1, y + 1, in_y1 && in_x, &gx3, &gy3);
-        const int iv = (r0[x] * w00 + r0[x + 1] * w01 + r1[x] * w10 + r1[x + 1] * w11 +
-                        (1 << (LK_BITS - 6))) >> (LK_BITS - 5);
-        const int dx = (gx0 * w00 + gx1 * w01 + gx2 * w10 + gx3 * w11 + (1 << (LK_BITS - 1))) >> LK_BITS;
-        const int dy = (gy0 * w00 + gy1 * w01 + gy2 * w10 + gy3 * w11 + (1 << (LK_BITS - 1))) >> LK_BITS;
-        const size_t e = (size_t)(y * LK_WIN + x) * gs;
-        t_iv[e] = (short)iv;
-        t_dx[e] = (short)dx;
-        t_dy[e] = (short)dy;
-        const float fdx = (float)dx, fdy = (float)dy;
-        if (x < LK_W8) {
-          const int k = x & 3;
+      for (int x0 = 0; x0 < LK_W8; x0 += 4) {
+#pragma unroll
+        for (int k = 0; k < 4; ++k) {
+          int dx, dy;
+          LK_TEMPLATE_PIXEL(x0 + k, y, dx, dy);
+          const float fdx = (float)dx, fdy = (float)dy;
           l22[k] = l22[k] + fdy * fdy;
           l12[k] = l12[k] + fdx * fdy;
           l11[k] = l11[k] + fdx * fdx;
-        } else {
-          s11 += (float)(dx * dx);
-          s12 += (float)(dx * dy);
-          s22 += (float)(dy * dy);
         }
-        gx0 = gx1;
-        gy0 = gy1;
-        gx2 = gx3;
-        gy2 = gy3;
+      }
+      for (int x = LK_W8; x < LK_WIN; ++x) {
+        int dx, dy;
+        LK_TEMPLATE_PIXEL(x, y, dx, dy);
+        s11 += (float)(dx * dx);
+        s12 += (float)(dx * dy);
+        s22 += (float)(dy * dy);
       }
     }
     const float A11 = (s11 + ((l11[0] + l11[2]) + (l11[1] + l11[3]))) * LK_SUM_SCALE;
@@ -243,9 +261,10 @@ __kernel void lk_track(__global const uchar* restrict prev, __global const uchar
         __global const uchar* r0 = jp + (size_t)y * pitch;
         __global const uchar* r1 = r0 + pitch;
         for (int x0 = 0; x0 < LK_W8; x0 += 8) {
+#pragma unroll
           for (int k = 0; k < 4; ++k) {
             const int xa = x0 + k, xb = x0 + k + 4;
-            const size_t ea = (size_t)(y * LK_WIN + xa) * gs, eb = (size_t)(y * LK_WIN + xb) * gs;
+            const size_t ea = LK_E(y * LK_WIN + xa), eb = LK_E(y * LK_WIN + xb);
             const int da = ((r0[xa] * m00 + r0[xa + 1] * m01 + r1[xa] * m10 + r1[xa + 1] * m11 +
                              (1 << (LK_BITS - 6))) >> (LK_BITS - 5)) - t_iv[ea];
             const int db = ((r0[xb] * m00 + r0[xb + 1] * m01 + r1[xb] * m10 + r1[xb + 1] * m11 +
@@ -255,7 +274,7 @@ __kernel void lk_track(__global const uchar* restrict prev, __global const uchar
           }
         }
         for (int x = LK_W8; x < LK_WIN; ++x) {
-          const size_t e = (size_t)(y * LK_WIN + x) * gs;
+          const size_t e = LK_E(y * LK_WIN + x);
           const int d = ((r0[x] * m00 + r0[x + 1] * m01 + r1[x] * m10 + r1[x + 1] * m11 +
                           (1 << (LK_BITS - 6))) >> (LK_BITS - 5)) - t_iv[e];
           tx += (float)(d * t_dx[e]);

@@ -109,7 +109,11 @@ class LkOpenCl final : public LkStage {
     queue_ = &rt.queue();
     checked("lk/opencl configure", [&] {
       const cl::Context& ctx = rt.context();
-      std::string options = "-cl-std=CL1.2 -DLK_WIN=" + std::to_string(win_);
+      // Scratch values interleaved across work-items on GPUs (coalesced), contiguous per
+      // work-item on CPUs (see lk_track).
+      const bool cpu = (rt.device().getInfo<CL_DEVICE_TYPE>() & CL_DEVICE_TYPE_CPU) != 0;
+      std::string options = "-cl-std=CL1.2 -DLK_WIN=" + std::to_string(win_) +
+                            " -DLK_INTERLEAVE=" + (cpu ? "0" : "1");
       // The scalar reference divides and takes square roots correctly rounded; OpenCL allows a
       // few ulps unless asked (and the device supports it; PoCL on CPUs is exact either way).
       const cl_device_fp_config fp = rt.device().getInfo<CL_DEVICE_SINGLE_FP_CONFIG>();
@@ -122,7 +126,9 @@ class LkOpenCl final : public LkStage {
       points_ = cl::Buffer(ctx, CL_MEM_READ_ONLY, points * sizeof(Point2f));
       tracked_ = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, points * sizeof(Point2f));
       status_ = cl::Buffer(ctx, CL_MEM_WRITE_ONLY, points);
-      scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE, 3 * area * track_global_ * sizeof(cl_short));
+      const std::size_t n1 = static_cast<std::size_t>(win_) + 1;
+      scratch_ = cl::Buffer(ctx, CL_MEM_READ_WRITE,
+                            (3 * area + 2 * n1 * n1) * track_global_ * sizeof(cl_short));
       const cl_uchar zero = 0;
       for (int slot = 0; slot < 2; ++slot) {
         pyramid_[slot] = cl::Buffer(ctx, CL_MEM_READ_WRITE, total);
