@@ -43,31 +43,25 @@ inline int lk_reflect101(int p, int n, int single) {
 }
 
 // Kernel 1: the reflect-101 margin of one padded level whose interior (w x h at (border,
-// border) of rows `pitch` bytes apart, from `offset`) is already written. One work-item per
-// margin pixel, enumerated as the `border` rows above and below (full padded width) and then the
-// `border` columns left and right of every interior row; each reads the interior pixel it
-// mirrors, so the order of the work-items does not matter. PoCL costs a few ns per work-item
-// here, so the interior, most of a level, is never touched (the base level is uploaded straight
-// into it; levels above are written by kernel 2).
+// border) of rows `pitch` bytes apart, from `offset`) is already written, as a 2-D range of
+// `cols` x `rows` work-items (rows of work-items) at padded position (x0 + i, y0 + j) with
+// x stepping over the columns given by `xs` (0: consecutive from x0; else the left margin and
+// then the right one) and likewise y: one launch covers the rows above and below (full padded
+// width), another the columns left and right of the interior rows. Each work-item copies the
+// interior pixel it mirrors, so no launch depends on another. PoCL costs a few ns per
+// work-item on these small kernels, so the interior, most of a level, is never touched (the
+// base level is uploaded straight into it; levels above are written by kernel 2).
 __kernel void lk_margin(__global uchar* restrict level, int offset, int pitch, int w, int h,
-                        int border, int single, int count) {
-  const int m = LS_MIN((int)get_global_id(0), count - 1);
-  const int rows = 2 * border * pitch;  // pixels in the rows above and below
-  int px, py;
-  if (m < rows) {
-    const int r = m / pitch;
-    px = m - r * pitch;
-    py = r < border ? r : h + r;  // rows 0..border-1, then border+h..
-  } else {
-    const int k = m - rows, r = k / (2 * border), c = k - r * (2 * border);
-    py = border + r;
-    px = c < border ? c : w + c;  // columns 0..border-1, then border+w..
-  }
+                        int border, int single, int cols, int rows, int split_x, int split_y) {
+  const int i = LS_MIN((int)get_global_id(0), cols - 1), j = get_global_id(1);
+  // split: the first `border` indices are the low margin, the rest the high one.
+  const int px = split_x ? (i < border ? i : w + i) : i;
+  const int py = split_y ? (j < border ? j : h + j) : border + j;
   const int sx = lk_reflect101(px - border, w, single) + border;
   const int sy = lk_reflect101(py - border, h, single) + border;
   __global uchar* base = level + offset;
   const uchar v = base[(size_t)sy * (size_t)pitch + (size_t)sx];
-  if ((int)get_global_id(0) < count) base[(size_t)py * (size_t)pitch + (size_t)px] = v;
+  if ((int)get_global_id(0) < cols) base[(size_t)py * (size_t)pitch + (size_t)px] = v;
 }
 
 // Kernel 2: the interior of one cv::pyrDown level (dw x dh), one work-item per pixel, rows of

@@ -11,8 +11,9 @@
 //    base image is uploaded straight into the interior of level 0.
 //  - lk_pyr_down: one work-item per interior pixel of a level 1.. (rows of kLocalX
 //    work-items), read from the padded level below; bit-exact cv::pyrDown.
-//  - lk_margin: one work-item per margin pixel of a level (kMarginLocal per group), a copy of
-//    the interior pixel it mirrors. PoCL spends a few ns per work-item on these small kernels,
+//  - lk_margin: one work-item per margin pixel of a level, in two launches (the rows above and
+//    below, rows of kLocalX work-items; the columns beside the interior, one row per group), a
+//    copy of the interior pixel it mirrors. PoCL spends a few ns per work-item on these small kernels,
 //    so no kernel visits the interior it does not compute (measured: a padding pass over the
 //    whole padded base level cost ~0.3 ms per image at 320x240).
 //  - lk_track: one work-item per point (groups of kTrackLocal), all levels coarse to fine, the
@@ -51,7 +52,6 @@ static_assert(sizeof(Point2f) == 2 * sizeof(cl_float), "the device writes Point2
 
 constexpr int kLocalX = 64;     // row-shaped work-groups for the per-pixel kernels
 constexpr int kTrackLocal = 8;  // points per work-group
-constexpr int kMarginLocal = 256;  // margin pixels per work-group
 
 int round_up(int value, int multiple) { return (value + multiple - 1) / multiple * multiple; }
 
@@ -63,7 +63,6 @@ struct Level {
   int width = 0;   // the level itself
   int height = 0;
   int padded_height = 0;
-  int margin = 0;  // pixels in the reflect-101 margin
 };
 
 class LkOpenCl final : public LkStage {
@@ -91,7 +90,6 @@ class LkOpenCl final : public LkStage {
       l.pitch = s.width + 2 * border_;
       l.padded_height = s.height + 2 * border_;
       l.offset = static_cast<int>(total);
-      l.margin = 2 * border_ * (l.pitch + l.height);
       total += static_cast<std::size_t>(l.pitch) * l.padded_height;
       require(total < (std::size_t{1} << 31), "lk/opencl: image " + shape_text(shape) +
                                                   " is too large for 32-bit level offsets");
@@ -143,16 +141,23 @@ class LkOpenCl final : public LkStage {
         down_[slot].clear();
         for (int i = 0; i <= levels_; ++i) {
           const Level& l = levels_info_[static_cast<std::size_t>(i)];
-          cl::Kernel m(program_, "lk_margin");
-          m.setArg(0, pyramid_[slot]);
-          m.setArg(1, l.offset);
-          m.setArg(2, l.pitch);
-          m.setArg(3, l.width);
-          m.setArg(4, l.height);
-          m.setArg(5, border_);
-          m.setArg(6, single_mirror(l));
-          m.setArg(7, l.margin);
-          margin_[slot].push_back(m);
+          // [0]: the rows above and below, full padded width; [1]: left and right of the
+          // interior rows.
+          for (int part = 0; part < 2; ++part) {
+            cl::Kernel m(program_, "lk_margin");
+            m.setArg(0, pyramid_[slot]);
+            m.setArg(1, l.offset);
+            m.setArg(2, l.pitch);
+            m.setArg(3, l.width);
+            m.setArg(4, l.height);
+            m.setArg(5, border_);
+            m.setArg(6, single_mirror(l));
+            m.setArg(7, part == 0 ? l.pitch : 2 * border_);
+            m.setArg(8, part == 0 ? 2 * border_ : l.height);
+            m.setArg(9, part == 0 ? 0 : 1);
+            m.setArg(10, part == 0 ? 1 : 0);
+            margin_[slot].push_back(m);
+          }
           if (i == 0) continue;
           const Level& src = levels_info_[static_cast<std::size_t>(i) - 1];
           cl::Kernel k(program_, "lk_pyr_down");
@@ -258,9 +263,14 @@ class LkOpenCl final : public LkStage {
                                      cl::NDRange(static_cast<std::size_t>(round_up(l.width, kLocalX)),
                                                  static_cast<std::size_t>(l.height)),
                                      cl::NDRange(kLocalX, 1));
-      queue_->enqueueNDRangeKernel(margin_[slot][static_cast<std::size_t>(i)], cl::NullRange,
-                                   cl::NDRange(static_cast<std::size_t>(round_up(l.margin, kMarginLocal))),
-                                   cl::NDRange(kMarginLocal));
+      const std::size_t top = static_cast<std::size_t>(round_up(l.pitch, kLocalX));
+      const std::size_t side = static_cast<std::size_t>(round_up(2 * border_, 8));
+      queue_->enqueueNDRangeKernel(margin_[slot][2 * static_cast<std::size_t>(i)], cl::NullRange,
+                                   cl::NDRange(top, 2 * static_cast<std::size_t>(border_)),
+                                   cl::NDRange(kLocalX, 1));
+      queue_->enqueueNDRangeKernel(margin_[slot][2 * static_cast<std::size_t>(i) + 1], cl::NullRange,
+                                   cl::NDRange(side, static_cast<std::size_t>(l.height)),
+                                   cl::NDRange(side, 1));
     }
   }
 
@@ -287,7 +297,7 @@ class LkOpenCl final : public LkStage {
   cl::Buffer pyramid_[2];
   cl::Buffer info_, points_, tracked_, status_, scratch_;
   cl::Kernel track_[2];
-  std::vector<cl::Kernel> margin_[2];  // per level 0..levels_
+  std::vector<cl::Kernel> margin_[2];  // per level 0..levels_: rows, then columns
   std::vector<cl::Kernel> down_[2];    // per level 1..levels_
 };
 
