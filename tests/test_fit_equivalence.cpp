@@ -214,7 +214,8 @@ TEST_P(FitEquivalence, TiesOnInlierCountsAreBrokenAsScalar) {
     for (int group = 0; group < 2; ++group)
       for (int i = 0; i <= k; ++i) {
         const float base = group == 0 ? 0.0f : 5.0f;
-        const float px = static_cast<float>(20 + 37 * i + 11 * group), py = static_cast<float>(30 + 23 * ((i * 7 + group) % 9));
+        const float px = static_cast<float>(20 + 37 * i + 11 * group);
+        const float py = static_cast<float>(30 + 23 * ((i * 7 + group) % 9));
         tie.push_back({px, py, base + (i == k ? e : 0.0f), base});
       }
     for (std::uint64_t seed = 1; seed <= 10; ++seed)

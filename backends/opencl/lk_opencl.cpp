@@ -13,17 +13,25 @@
 //    work-items), read from the padded level below; bit-exact cv::pyrDown.
 //  - lk_margin: one work-item per margin pixel of a level, in two launches (the rows above and
 //    below, rows of kLocalX work-items; the columns beside the interior, one row per group), a
-//    copy of the interior pixel it mirrors. PoCL spends a few ns per work-item on these small kernels,
-//    so no kernel visits the interior it does not compute (measured: a padding pass over the
-//    whole padded base level cost ~0.3 ms per image at 320x240).
-//  - lk_track: one work-item per point (groups of kTrackLocal), all levels coarse to fine, the
-//    template of the current level in a global scratch buffer interleaved across work-items.
+//    copy of the interior pixel it mirrors. PoCL spends a few ns per work-item on these small
+//    kernels, so no kernel visits pixels it does not compute (measured: a padding pass over
+//    the whole padded base level cost ~0.3 ms per image at 320x240, the margins alone ~0.14).
+//  - lk_track: one work-item per point (groups of kTrackLocal), all levels coarse to fine; the
+//    Scharr block and the template of the current level live in a global scratch buffer,
+//    contiguous per work-item on CPU devices and interleaved across work-items on GPUs (see
+//    lk.cl; both layouts are tested).
 // Borders need no code in the tracker: every level has a margin as wide as any read reaches.
 //
 // One run(): write prev and next (clEnqueueWriteBufferRect straight from the caller's rows, any
-// stride, into level 0's interior), 2 x (1 + 2 levels) pyramid kernels, write the points (straight from the caller's span),
-// lk_track, read the positions (non-blocking) and the status (blocking) straight into the
-// caller's spans: one wait. The in-order queue orders everything.
+// stride, into level 0's interior), per image 2 + 3 x levels pyramid kernels, write the points
+// (straight from the caller's span), lk_track, read the positions (non-blocking) and the status
+// (blocking) straight into the caller's spans: one wait. The in-order queue orders everything.
+//
+// Speed on PoCL (CPU): slower than lk/scalar. PoCL vectorises across work-items only for
+// straight-line kernels; lk_track's work-items each run their own loops (levels, iterations of
+// different lengths), so each point is tracked by plain scalar code, and the per-pixel pyramid
+// kernels cost a few ns per work-item. The mapping is meant for GPUs, where one point per
+// work-item with coalesced scratch is the usual LK layout; it was not measured on one here.
 //
 // Pyramids live in two slots. run() builds prev into one and next into the other and tracks
 // between them; enqueue_pyramid() and enqueue_track() take slots, so a frame pipeline that keeps
