@@ -1,18 +1,22 @@
 // fit/<backend>/<W>x<H>/<model>[/<N>points]: the RANSAC fit (30 hypotheses, 0.5 px) of the flow
 // of the selected FAST corners of the first frame tracked by lk/scalar into the second, the same
 // input the pipeline gives the fit in flight (25 points); the /<N>points rows fit the flow of
-// up to N corners (no selection), where scoring over the points dominates. Every CPU backend
-// with a fit port available here. Checked first: scalar's fit is valid and a second run gives
-// the same result; every other backend's result equals scalar's (inlier counts, parameters,
-// eps; the contract's identical inlier sets and 1e-5 relative, here met exactly).
+// up to N corners (no selection), where scoring over the points dominates. Every backend with a
+// fit port available here (OpenCL in real time). Checked first: scalar's fit is valid and a
+// second run gives the same result; every other backend must give fit/scalar's inlier counts,
+// parameters within 1e-9 relative and eps within 1e-4 px (the OpenCL contract; the CPU ports
+// meet it exactly), or the case reports an error.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "bench_frames.h"
 #include "bench_registry.h"
+#include "landsight/backend.h"
 #include "landsight/fast.h"
 #include "landsight/fit.h"
 #include "landsight/lk.h"
@@ -53,6 +57,19 @@ bool same_result(const FitResult& a, const FitResult& b) {
          a.pu == b.pu && a.pv == b.pv && a.eps_u == b.eps_u && a.eps_v == b.eps_v;
 }
 
+// Empty when `got` is fit/scalar's result within the contract above, else what differs.
+std::string compare_with_scalar(const FitResult& want, const FitResult& got) {
+  if (want.valid != got.valid) return "validity differs from fit/scalar";
+  if (want.inliers_u != got.inliers_u || want.inliers_v != got.inliers_v)
+    return "inlier counts differ from fit/scalar";
+  if (!(std::abs(want.eps - got.eps) <= 1e-4)) return "eps differs from fit/scalar by > 1e-4 px";
+  for (std::size_t k = 0; k < 5; ++k)
+    for (auto [a, b] : {std::pair{want.pu[k], got.pu[k]}, std::pair{want.pv[k], got.pv[k]}})
+      if (!(std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(a))))
+        return "parameters differ from fit/scalar";
+  return {};
+}
+
 void fit_backend(benchmark::State& state, Backend backend, int w, int h, FlowModel model,
                  int max_points) {
   const FramePair& pair = frame_pair(w, h);
@@ -69,8 +86,8 @@ void fit_backend(benchmark::State& state, Backend backend, int w, int h, FlowMod
   }
   auto fit = make_fit(backend);
   fit->configure(Intrinsics{}.resolved(w, h), params);
-  if (!same_result(fit->run(flow, 1), a)) {
-    state.SkipWithError("fit result differs from fit/scalar");
+  if (const std::string why = compare_with_scalar(a, fit->run(flow, 1)); !why.empty()) {
+    state.SkipWithError(why.c_str());
     return;
   }
   for (auto _ : state) {
@@ -89,17 +106,18 @@ void register_fit_benchmarks() {
     for (auto [w, h] : kResolutions) {
       const std::string size = std::to_string(w) + "x" + std::to_string(h);
       for (FlowModel m : {FlowModel::quadratic, FlowModel::linear}) {
-        benchmark::RegisterBenchmark(
+        auto* bm = benchmark::RegisterBenchmark(
             (name + size + "/" + std::string(flow_model_name(m))).c_str(),
-            [b, w = w, h = h, m](benchmark::State& s) { fit_backend(s, b, w, h, m, 0); })
-            ->Unit(benchmark::kMicrosecond);
+            [b, w = w, h = h, m](benchmark::State& s) { fit_backend(s, b, w, h, m, 0); });
+        bm->Unit(benchmark::kMicrosecond);
+        if (b == Backend::opencl) bm->UseRealTime();
       }
     }
-    benchmark::RegisterBenchmark((name + "640x480/quadratic/500points").c_str(),
-                                 [b](benchmark::State& s) {
-                                   fit_backend(s, b, 640, 480, FlowModel::quadratic, 500);
-                                 })
-        ->Unit(benchmark::kMicrosecond);
+    auto* many = benchmark::RegisterBenchmark(
+        (name + "640x480/quadratic/500points").c_str(),
+        [b](benchmark::State& s) { fit_backend(s, b, 640, 480, FlowModel::quadratic, 500); });
+    many->Unit(benchmark::kMicrosecond);
+    if (b == Backend::opencl) many->UseRealTime();
   }
 }
 

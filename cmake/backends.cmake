@@ -76,6 +76,8 @@ function(landsight_add_backends target)
     target_sources(${target} PRIVATE
       backends/opencl/opencl_runtime.cpp
       backends/opencl/fast_opencl.cpp
+      backends/opencl/lk_opencl.cpp
+      backends/opencl/fit_opencl.cpp
       backends/opencl/texton_opencl.cpp
       backends/opencl/segment_opencl.cpp)
     target_compile_definitions(${target} PRIVATE

@@ -114,9 +114,8 @@ TEST_P(LkNoAlloc, RunAllocatesNothing) {
   EXPECT_GT(tracked, 20) << lk->name();
 }
 
-// The backends with an lk stage (OpenCL has none yet).
-INSTANTIATE_TEST_SUITE_P(Backends, LkNoAlloc,
-                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+// The backends with an lk stage.
+INSTANTIATE_TEST_SUITE_P(Backends, LkNoAlloc, ::testing::ValuesIn(stage_ports("lk")),
                          test::BackendName());
 
 class FitNoAlloc : public ::testing::TestWithParam<Backend> {};
@@ -140,14 +139,13 @@ TEST_P(FitNoAlloc, RunAllocatesNothing) {
     fit->configure(cam, params);
     const long before = allocations();
     const FitResult r = fit->run(flow, 42);
+    fit->run(flow, 43);
     EXPECT_EQ(allocations() - before, 0) << fit->name() << " " << flow_model_name(model);
     EXPECT_TRUE(r.valid);
   }
 }
 
-// The backends with a fit stage (OpenCL has none yet).
-INSTANTIATE_TEST_SUITE_P(Backends, FitNoAlloc,
-                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon),
+INSTANTIATE_TEST_SUITE_P(Backends, FitNoAlloc, ::testing::ValuesIn(stage_ports("fit")),
                          test::BackendName());
 
 TEST(FlowPipelineNoAlloc, ProcessAllocatesNothing) {

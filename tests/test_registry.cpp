@@ -4,6 +4,7 @@
 
 #include <cstdlib>
 #include <sstream>
+#include <string>
 
 #include "landsight/config.h"
 #include "landsight/error.h"
@@ -65,42 +66,31 @@ TEST(Registry, UnavailableBackendFailsClearlyNeverFallsBack) {
   }
 }
 
-TEST(Registry, StageWithoutThatBackendSaysSo) {
-  // fit and texton have every CPU port but no OpenCL one (yet): asking for it says so.
-  for (Backend b : test::non_scalar_backends()) {
-    if (!backend_status(b).available) continue;
-    for (const std::string stage : {"fit", "texton"}) {
-      if (stage_has_port(stage, b)) continue;
-      try {
-        if (stage == "fit") make_fit(b);
-        if (stage == "texton") make_texton(b);
-        ADD_FAILURE() << "make_" << stage << "(" << backend_name(b) << ") returned a stage";
-      } catch (const Error& e) {
-        EXPECT_NE(std::string(e.what()).find("stage '" + stage + "' has no"), std::string::npos)
-            << e.what();
-      }
-    }
+// The matrix is full: every stage has a port to every backend compiled into this build.
+TEST(Registry, EveryStageHasEveryCompiledBackend) {
+  std::vector<Backend> compiled;
+  for (Backend b : kAllBackends) {
+    if (backend_status(b).compiled) compiled.push_back(b);
+  }
+  for (const std::string stage : {"fast", "lk", "fit", "texton", "segment"}) {
+    EXPECT_EQ(stage_ports(stage), compiled) << stage;
   }
 }
 
-// lk runs on every CPU backend; OpenCL has no lk yet and says so (never a silent fallback).
-TEST(Registry, LkOnEveryAvailableCpuBackend) {
+// lk runs on every available backend, and each says which it is.
+TEST(Registry, LkOnEveryAvailableBackend) {
   for (Backend b : kAllBackends) {
     const BackendStatus s = backend_status(b);
-    try {
-      const auto lk = make_lk(b);
-      EXPECT_TRUE(s.available) << backend_name(b);
-      EXPECT_NE(b, Backend::opencl);
-      EXPECT_EQ(lk->name(), "lk/" + std::string(backend_name(b)));
-    } catch (const Error& e) {
-      const std::string msg = e.what();
-      if (!s.available) {
-        EXPECT_NE(msg.find("unavailable"), std::string::npos) << msg;
-      } else {
-        EXPECT_EQ(b, Backend::opencl) << msg;
-        EXPECT_NE(msg.find("stage 'lk' has no 'opencl'"), std::string::npos) << msg;
+    if (!s.available) {
+      try {
+        make_lk(b);
+        FAIL() << "make_lk(" << backend_name(b) << ") returned a stage";
+      } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("unavailable"), std::string::npos) << e.what();
       }
+      continue;
     }
+    EXPECT_EQ(make_lk(b)->name(), "lk/" + std::string(backend_name(b)));
   }
 }
 

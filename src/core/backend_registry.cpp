@@ -138,23 +138,14 @@ std::vector<Backend> stage_ports(std::string_view stage) {
   const auto add = [&out](bool compiled, Backend b) {
     if (compiled) out.push_back(b);
   };
-  if (stage == "fast") {
-    add(kSse41, Backend::sse41);
-    add(kAvx2, Backend::avx2);
-    add(kNeon, Backend::neon);
-    add(kOpenCl, Backend::opencl);
-  } else if (stage == "segment" || stage == "texton") {
-    add(kSse41, Backend::sse41);
-    add(kAvx2, Backend::avx2);
-    add(kNeon, Backend::neon);
-    add(kOpenCl, Backend::opencl);
-  } else if (stage == "lk" || stage == "fit") {
-    add(kSse41, Backend::sse41);
-    add(kAvx2, Backend::avx2);
-    add(kNeon, Backend::neon);
-  } else {
+  // Every stage has a port to every backend compiled in; the names are checked all the same.
+  if (stage != "fast" && stage != "lk" && stage != "fit" && stage != "texton" && stage != "segment") {
     throw Error("unknown stage '" + std::string(stage) + "' (fast, lk, fit, texton, segment)");
   }
+  add(kSse41, Backend::sse41);
+  add(kAvx2, Backend::avx2);
+  add(kNeon, Backend::neon);
+  add(kOpenCl, Backend::opencl);
   return out;
 }
 
@@ -221,6 +212,9 @@ std::unique_ptr<LkStage> make_lk(Backend backend) {
 #if LANDSIGHT_HAVE_NEON
     case Backend::neon: return lk_driver::make_cpu_lk_stage(neon::lk_kernels());
 #endif
+#if LANDSIGHT_HAVE_OPENCL
+    case Backend::opencl: return opencl::make_lk_stage();
+#endif
     default: break;
   }
   not_implemented(backend, "lk");
@@ -238,6 +232,9 @@ std::unique_ptr<FitStage> make_fit(Backend backend) {
 #endif
 #if LANDSIGHT_HAVE_NEON
     case Backend::neon: return fit_driver::make_cpu_fit_stage(neon::fit_kernels());
+#endif
+#if LANDSIGHT_HAVE_OPENCL
+    case Backend::opencl: return opencl::make_fit_stage();
 #endif
     default: break;
   }
