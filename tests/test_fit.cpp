@@ -374,10 +374,12 @@ TEST(RansacSamples, DistinctInRangeAndReproducible) {
 
 // ---- Every fit port against fit/scalar. ----
 
+// The CPU ports (the driver with SIMD kernels); fit/opencl has its own suite
+// (test_fit_equivalence.cpp), which every port also runs.
 std::vector<Backend> fit_ports() {
   std::vector<Backend> out;
   for (Backend b : stage_ports("fit"))
-    if (b != Backend::scalar) out.push_back(b);
+    if (b != Backend::scalar && b != Backend::opencl) out.push_back(b);
   return out;
 }
 
@@ -471,15 +473,15 @@ void report(Backend b, const char* what, const FitTally& t) {
               std::string(backend_name(b)).c_str(), what, t.runs, t.valid, t.differing, t.worst);
 }
 
-class FitEquivalence : public ::testing::TestWithParam<Backend> {};
+class FitCpuEquivalence : public ::testing::TestWithParam<Backend> {};
 
-TEST_P(FitEquivalence, NameIsSelfReported) {
+TEST_P(FitCpuEquivalence, NameIsSelfReported) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   EXPECT_EQ(make_fit(b)->name(), "fit/" + std::string(backend_name(b)));
 }
 
-TEST_P(FitEquivalence, NoisyFieldsWithOutliersManySizes) {
+TEST_P(FitCpuEquivalence, NoisyFieldsWithOutliersManySizes) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   FitTally tally;
@@ -498,7 +500,7 @@ TEST_P(FitEquivalence, NoisyFieldsWithOutliersManySizes) {
   EXPECT_GT(tally.valid, 0);
 }
 
-TEST_P(FitEquivalence, TiesInTheInlierCount) {
+TEST_P(FitCpuEquivalence, TiesInTheInlierCount) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   // Exact fields: every clean sample has every point as an inlier, so the winner is decided by
@@ -521,7 +523,7 @@ TEST_P(FitEquivalence, TiesInTheInlierCount) {
   report(b, "ties", tally);
 }
 
-TEST_P(FitEquivalence, DegenerateInputsAndManyHypotheses) {
+TEST_P(FitCpuEquivalence, DegenerateInputsAndManyHypotheses) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   FitTally tally;
@@ -555,7 +557,7 @@ const fit_driver::FitKernels* kernels_of(Backend b) {
   }
 }
 
-TEST_P(FitEquivalence, KernelsMatchTheScalarResidualsAndCount) {
+TEST_P(FitCpuEquivalence, KernelsMatchTheScalarResidualsAndCount) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   const fit_driver::FitKernels* k = kernels_of(b);
@@ -601,9 +603,9 @@ TEST_P(FitEquivalence, KernelsMatchTheScalarResidualsAndCount) {
               std::string(backend_name(b)).c_str(), worst_sum);
 }
 
-INSTANTIATE_TEST_SUITE_P(Ports, FitEquivalence, ::testing::ValuesIn(fit_ports()),
+INSTANTIATE_TEST_SUITE_P(Ports, FitCpuEquivalence, ::testing::ValuesIn(fit_ports()),
                          test::BackendName());
-GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FitEquivalence);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FitCpuEquivalence);
 
 }  // namespace
 }  // namespace landsight
