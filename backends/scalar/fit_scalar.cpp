@@ -37,22 +37,18 @@
 #include "core/backend_factories.h"
 #include "core/ransac_samples.h"
 #include "landsight/error.h"
+#include "scalar/fit_common.h"
 #include "simd/fit_driver.h"
 
 namespace landsight::fit_driver {
 namespace {
 
-// A pivot below kRankTolerance times the matrix's scale (largest |entry| for a sample, largest
-// pivot for the refit) counts as zero. Exactly collinear or repeated points leave pivots at
-// rounding level (~1e-16 relative); a sample of well-spread points in normalised coordinates
-// has its smallest pivot around 1e-3..1e-1 of the scale, so 1e-9 separates the two with a
-// wide margin either side.
-constexpr double kRankTolerance = 1e-9;
-
-template <int K>
-using Matrix = Eigen::Matrix<double, K, K>;
-template <int K>
-using Vector = Eigen::Matrix<double, K, 1>;
+// The sample solve, the rank rule and the refit are fit_common.h's, shared with fit/opencl, so
+// every backend solves and refits with the very same code.
+using fit_common::ComponentFit;
+using fit_common::Matrix;
+using fit_common::solve_sample;
+using fit_common::Vector;
 
 static_assert(kMaxTerms == kMaxFitTerms);
 
@@ -92,57 +88,6 @@ Score sequential_score(const double* residual, int n, double threshold) {
   }
   return s;
 }
-
-// Solves the K x K sample system by Gaussian elimination with partial (row) pivoting on a
-// fixed-size Eigen matrix. Rank rule: the sample is rank-deficient when a pivot is not larger
-// than kRankTolerance times the largest |entry| of the matrix (>= 1: the constant column). A
-// singular matrix always yields a zero pivot in exact arithmetic, so exact degeneracies
-// (repeated or collinear points) give pivots at rounding level and are caught; full pivoting
-// or a generic Eigen decomposition would cost several times more per sample (measured: the
-// sample solves would dominate the fit) for no difference on such cases. Returns false for a
-// rank-deficient (or non-finite) sample.
-template <int K>
-bool solve_sample(Matrix<K>& a, Vector<K>& b, Vector<K>& x) {
-  double scale = 0.0;
-  for (int j = 0; j < K; ++j)
-    for (int i = 0; i < K; ++i) scale = std::max(scale, std::abs(a(i, j)));
-  const double tiny = kRankTolerance * scale;
-  for (int k = 0; k < K; ++k) {
-    int pi = k;
-    double best = std::abs(a(k, k));
-    for (int i = k + 1; i < K; ++i) {
-      const double m = std::abs(a(i, k));
-      pi = m > best ? i : pi;
-      best = m > best ? m : best;
-    }
-    // Written so that a NaN pivot fails too.
-    if (!(best > tiny)) return false;
-    if (pi != k) {
-      for (int j = k; j < K; ++j) std::swap(a(k, j), a(pi, j));
-      std::swap(b[k], b[pi]);
-    }
-    const double inv = 1.0 / a(k, k);
-    for (int i = k + 1; i < K; ++i) {
-      const double f = a(i, k) * inv;
-      for (int j = k + 1; j < K; ++j) a(i, j) -= f * a(k, j);
-      b[i] -= f * b[k];
-    }
-  }
-  for (int k = K - 1; k >= 0; --k) {
-    double sum = b[k];
-    for (int j = k + 1; j < K; ++j) sum -= a(k, j) * x[j];
-    x[k] = sum / a(k, k);
-  }
-  return true;
-}
-
-template <int K>
-struct ComponentFit {
-  bool valid = false;
-  int inliers = 0;
-  double abs_residual_sum = 0.0;  // over all N points, after the refit
-  Vector<K> params = Vector<K>::Zero();
-};
 
 // One component (u or v): RANSAC over the shared samples, then the refit on the winner's inliers.
 // `residual` is scratch of n doubles.
@@ -220,56 +165,10 @@ ComponentFit<K> fit_component(const FitKernels& kernels, const Points& cols,
   }
   if (!found) return out;
 
-  // Refit: the inlier set is recomputed from `best` with the very same residual code, so it is
-  // exactly the set that was counted.
-  kernels.residuals(cols, K, best.data(), residual);
-  Matrix<K> r = Matrix<K>::Zero();
-  Vector<K> qtb = Vector<K>::Zero();
-  int used = 0;
-  for (int i = 0; i < n; ++i) {
-    if (!(residual[i] < threshold)) continue;
-    ++used;
-    std::array<double, K> row{};
-    row[0] = 1.0;
-    for (int k = 1; k < K; ++k)
-      row[static_cast<std::size_t>(k)] = cols.column[k][i];
-    double t = target[i];
-    for (int k = 0; k < K; ++k) {
-      const auto uk = static_cast<std::size_t>(k);
-      if (row[uk] == 0.0) continue;
-      const double diag = r(k, k);
-      // Entries are O(1) in normalised coordinates, so the plain sqrt cannot overflow and is
-      // much cheaper than std::hypot.
-      const double len = std::sqrt(diag * diag + row[uk] * row[uk]);
-      const double c = diag / len;
-      const double s = row[uk] / len;
-      r(k, k) = len;
-      for (int j = k + 1; j < K; ++j) {
-        const auto uj = static_cast<std::size_t>(j);
-        const double rj = r(k, j);
-        r(k, j) = c * rj + s * row[uj];
-        row[uj] = c * row[uj] - s * rj;
-      }
-      const double qb = qtb[k];
-      qtb[k] = c * qb + s * t;
-      t = c * t - s * qb;
-    }
-  }
-  if (used < K) return out;
-
-  Eigen::ColPivHouseholderQR<Matrix<K>> qr;
-  qr.setThreshold(kRankTolerance);
-  qr.compute(r);
-  if (qr.rank() < K) return out;  // rank-deficient refit: invalid
-  out.params = qr.solve(qtb);
-
-  kernels.residuals(cols, K, out.params.data(), residual);
-  double sum = 0.0;
-  for (int i = 0; i < n; ++i) sum += residual[i];
-  out.valid = true;
-  out.inliers = used;
-  out.abs_residual_sum = sum;
-  return out;
+  // The kernels' residuals are bit-identical to the scalar ones (fit_driver.h), so the refit's
+  // inlier set, recomputed from `best` by fit_common, is exactly the set that was counted.
+  const fit_common::Columns columns{{cols.column[0], cols.column[1], cols.column[2], cols.column[3], cols.column[4]}};
+  return fit_common::refit_component<K>(columns, cols.target, n, best, threshold, residual);
 }
 
 class FitCpu final : public FitStage {
