@@ -152,13 +152,15 @@ std::vector<Backend> stage_ports(std::string_view stage) {
 std::vector<Backend> auto_preference(std::string_view stage) {
   (void)stage_ports(stage);  // rejects an unknown stage name
   std::vector<Backend> order;
+  order.reserve(kAllBackends.size());
 #if LANDSIGHT_HAVE_OPENCL
   // Only a GPU, and only for the stage with a frame's worth of work per call (backend.h).
   if (stage == "segment" && opencl::device_is_gpu()) order.push_back(Backend::opencl);
 #endif
   // Measured order of the CPU ports (results/<board>/table.md): AVX2's wider lanes beat
   // SSE4.1 in every stage that has both; either beats the scalar reference.
-  order.insert(order.end(), {Backend::avx2, Backend::sse41, Backend::neon, Backend::scalar});
+  // push_back rather than insert of a list: GCC 12 warns falsely (-Wstringop-overflow) on that.
+  for (Backend b : {Backend::avx2, Backend::sse41, Backend::neon, Backend::scalar}) order.push_back(b);
   return order;
 }
 
