@@ -21,6 +21,8 @@
 //    the singular values of the full design matrix, and a fixed-size column-pivoting QR of it
 //    gives the rank check and the solution.
 // No tails or borders: every point is visited by the same scalar loop.
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -40,10 +42,12 @@
 namespace landsight::fit_driver {
 namespace {
 
-using fit_common::Columns;
-using fit_common::ComponentFit;
-using fit_common::Matrix;
-using fit_common::Vector;
+// A pivot below kRankTolerance times the matrix's scale (largest |entry| for a sample, largest
+// pivot for the refit) counts as zero. Exactly collinear or repeated points leave pivots at
+// rounding level (~1e-16 relative); a sample of well-spread points in normalised coordinates
+// has its smallest pivot around 1e-3..1e-1 of the scale, so 1e-9 separates the two with a
+// wide margin either side.
+constexpr double kRankTolerance = 1e-9;
 
 template <int K>
 using Matrix = Eigen::Matrix<double, K, K>;
@@ -165,6 +169,7 @@ ComponentFit<K> fit_component(const FitKernels& kernels, const Points& cols,
   const double order_margin = static_cast<double>(n) * 0x1p-50;
 
   for (int h = 0; h < hypotheses; ++h) {
+    const std::int32_t* sample = samples + static_cast<std::ptrdiff_t>(h) * K;
     Matrix<K> a;
     Vector<K> b;
     for (int j = 0; j < K; ++j) {
@@ -174,7 +179,7 @@ ComponentFit<K> fit_component(const FitKernels& kernels, const Points& cols,
       b[j] = target[idx];
     }
     Vector<K> p;
-    if (!fit_common::solve_sample<K>(a, b, p)) continue;  // degenerate sample: skipped (fit.h)
+    if (!solve_sample<K>(a, b, p)) continue;  // degenerate sample: skipped, as fit.h says
 
     Score score;
     if (kernels.score == nullptr) {
@@ -319,9 +324,19 @@ class FitCpu final : public FitStage {
   FitResult run_model(std::span<const FlowVector> flow, std::uint64_t seed) {
     const int n = static_cast<int>(flow.size());
     if (n < K) return {};
-    const fit_common::PointColumns pc{x_.data(),  y_.data(),        xx_.data(),       yy_.data(),
-                                      xy_.data(), target_u_.data(), target_v_.data()};
-    fit_common::fill_columns(flow, camera_, pc);
+    for (int i = 0; i < n; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      const FlowVector& f = flow[ui];
+      const double x = (f.x - camera_.cx) / camera_.fx;
+      const double y = (f.y - camera_.cy) / camera_.fy;
+      x_[ui] = x;
+      y_[ui] = y;
+      xx_[ui] = x * x;
+      yy_[ui] = y * y;
+      xy_[ui] = x * y;
+      target_u_[ui] = f.u;
+      target_v_[ui] = f.v;
+    }
     draw_ransac_samples(seed, n, K, params_.hypotheses, samples_);
 
     // Term order of fit.h: u = [1, x, y, x^2, xy], v = [1, x, y, y^2, xy].
