@@ -471,15 +471,15 @@ void report(Backend b, const char* what, const FitTally& t) {
               std::string(backend_name(b)).c_str(), what, t.runs, t.valid, t.differing, t.worst);
 }
 
-class FitEquivalence : public ::testing::TestWithParam<Backend> {};
+class FitCpuPortEquivalence : public ::testing::TestWithParam<Backend> {};
 
-TEST_P(FitEquivalence, NameIsSelfReported) {
+TEST_P(FitCpuPortEquivalence, NameIsSelfReported) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   EXPECT_EQ(make_fit(b)->name(), "fit/" + std::string(backend_name(b)));
 }
 
-TEST_P(FitEquivalence, NoisyFieldsWithOutliersManySizes) {
+TEST_P(FitCpuPortEquivalence, NoisyFieldsWithOutliersManySizes) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   FitTally tally;
@@ -498,7 +498,7 @@ TEST_P(FitEquivalence, NoisyFieldsWithOutliersManySizes) {
   EXPECT_GT(tally.valid, 0);
 }
 
-TEST_P(FitEquivalence, TiesInTheInlierCount) {
+TEST_P(FitCpuPortEquivalence, TiesInTheInlierCount) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   // Exact fields: every clean sample has every point as an inlier, so the winner is decided by
@@ -521,7 +521,7 @@ TEST_P(FitEquivalence, TiesInTheInlierCount) {
   report(b, "ties", tally);
 }
 
-TEST_P(FitEquivalence, DegenerateInputsAndManyHypotheses) {
+TEST_P(FitCpuPortEquivalence, DegenerateInputsAndManyHypotheses) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   FitTally tally;
@@ -555,7 +555,7 @@ const fit_driver::FitKernels* kernels_of(Backend b) {
   }
 }
 
-TEST_P(FitEquivalence, KernelsMatchTheScalarResidualsAndCount) {
+TEST_P(FitCpuPortEquivalence, KernelsMatchTheScalarResidualsAndCount) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   const fit_driver::FitKernels* k = kernels_of(b);
@@ -601,9 +601,9 @@ TEST_P(FitEquivalence, KernelsMatchTheScalarResidualsAndCount) {
               std::string(backend_name(b)).c_str(), worst_sum);
 }
 
-INSTANTIATE_TEST_SUITE_P(Ports, FitEquivalence, ::testing::ValuesIn(fit_ports()),
+INSTANTIATE_TEST_SUITE_P(Ports, FitCpuPortEquivalence, ::testing::ValuesIn(fit_ports()),
                          test::BackendName());
-GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FitEquivalence);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(FitCpuPortEquivalence);
 
 }  // namespace
 }  // namespace landsight
