@@ -78,6 +78,7 @@ function(landsight_add_backends target)
       backends/opencl/fast_opencl.cpp
       backends/opencl/lk_opencl.cpp
       backends/opencl/fit_opencl.cpp
+      backends/opencl/flow_resident.cpp
       backends/opencl/texton_opencl.cpp
       backends/opencl/segment_opencl.cpp)
     target_compile_definitions(${target} PRIVATE

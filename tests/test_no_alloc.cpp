@@ -162,6 +162,30 @@ TEST(FlowPipelineNoAlloc, ProcessAllocatesNothing) {
   EXPECT_GT(r2.tracked, 10);
 }
 
+// Device-resident mode (fast, lk, fit on opencl): a discontinuity (the first call), the steady
+// state and a pair that goes back.
+TEST(FlowPipelineNoAlloc, DeviceResidentProcessAllocatesNothing) {
+  if (test::skip_unless_available(Backend::opencl)) GTEST_SKIP() << backend_status(Backend::opencl).detail;
+  const Image big = test::textured_image(340, 260, 11);
+  const Image a = Image::copy_of(big.view().sub(10, 10, 320, 240));
+  const Image b = Image::copy_of(big.view().sub(13, 12, 320, 240));
+  FlowConfig config;
+  config.fast_backend = config.lk_backend = config.fit_backend = Backend::opencl;
+  FlowPipeline pipeline;
+  pipeline.configure(a.shape(), config);
+  ASSERT_TRUE(pipeline.device_resident());
+  const long before = allocations();
+  const FramePairFlow r1 = pipeline.process(a.view(), b.view(), 1.0 / 60, GyroRates{0.1, 0, 0}, 0);
+  const int t1 = r1.tracked;
+  const FramePairFlow r2 = pipeline.process(b.view(), a.view(), 1.0 / 60, std::nullopt, 1);
+  const int t2 = r2.tracked;
+  const FramePairFlow r3 = pipeline.process(b.view(), a.view(), 1.0 / 60, std::nullopt, 2);
+  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_GT(t1, 10);
+  EXPECT_GT(t2, 10);
+  EXPECT_GT(r3.tracked, 10);
+}
+
 // A 3-channel image and an integer 30-texton 6x6x3 dictionary drawn from it.
 struct AppearanceFixture {
   Image image{160, 120, 3};

@@ -39,6 +39,7 @@
 
 #include "core/backend_factories.h"
 #include "landsight/error.h"
+#include "opencl/flow_resident.h"
 #include "opencl/opencl_runtime.h"
 
 namespace landsight::opencl {
@@ -51,7 +52,7 @@ constexpr int kChunk = 32;   // pixels per work-item in the chunk kernels; divid
 
 int round_up(int value, int multiple) { return (value + multiple - 1) / multiple * multiple; }
 
-class FastOpenCl final : public FastStage {
+class FastOpenCl final : public FastDevice {
  public:
   std::string name() const override { return "fast/opencl"; }
 
@@ -144,7 +145,6 @@ class FastOpenCl final : public FastStage {
                   std::to_string(shape_.width) + "x" + std::to_string(shape_.height));
     }
     const cl::CommandQueue& queue = *queue_;
-    std::size_t total = 0;
     checked("fast/opencl run", [&] {
       const cl::array<cl::size_type, 3> origin{0, 0, 0};
       const cl::array<cl::size_type, 3> region{static_cast<cl::size_type>(shape_.width),
@@ -153,18 +153,49 @@ class FastOpenCl final : public FastStage {
                                    static_cast<cl::size_type>(image.stride), 0, image.data);
       enqueue_kernels(queue);
       // The one wait: header and the first read_cap_ corners together.
-      queue.enqueueReadBuffer(out_, CL_TRUE, 0, (1 + read_cap_) * sizeof(Corner), host_.data());
-      total = static_cast<std::size_t>(host_[0].x);
-      if (total > read_cap_) {
-        queue.enqueueReadBuffer(out_, CL_TRUE, (1 + read_cap_) * sizeof(Corner),
-                                (total - read_cap_) * sizeof(Corner), host_.data() + 1 + read_cap_);
-        read_cap_ = std::min(max_corners_, total + total / 2);
-      }
+      enqueue_read(queue, CL_TRUE);
     });
+    bool extra_wait = false;
+    return finish_detect(extra_wait);
+  }
+
+  void enqueue_detect(const cl::Buffer& src, std::size_t x, std::size_t y, std::size_t pitch,
+                      bool blocking) override {
+    if (!configured_) throw Error("fast/opencl: enqueue_detect() before configure()");
+    const cl::CommandQueue& queue = *queue_;
+    checked("fast/opencl enqueue_detect", [&] {
+      const cl::array<cl::size_type, 3> src_origin{x, y, 0};
+      const cl::array<cl::size_type, 3> dst_origin{0, 0, 0};
+      const cl::array<cl::size_type, 3> region{static_cast<cl::size_type>(shape_.width),
+                                               static_cast<cl::size_type>(shape_.height), 1};
+      queue.enqueueCopyBufferRect(src, image_, src_origin, dst_origin, region, pitch, 0,
+                                  static_cast<cl::size_type>(pitch_), 0);
+      enqueue_kernels(queue);
+      enqueue_read(queue, blocking ? CL_TRUE : CL_FALSE);
+    });
+  }
+
+  std::span<const Corner> finish_detect(bool& extra_wait) override {
+    extra_wait = false;
+    const auto total = static_cast<std::size_t>(host_[0].x);
+    if (total > read_cap_) {
+      checked("fast/opencl read", [&] {
+        queue_->enqueueReadBuffer(out_, CL_TRUE, (1 + read_cap_) * sizeof(Corner),
+                                  (total - read_cap_) * sizeof(Corner),
+                                  host_.data() + 1 + read_cap_);
+      });
+      extra_wait = true;
+      read_cap_ = std::min(max_corners_, total + total / 2);
+    }
     return {host_.data() + 1, total};
   }
 
  private:
+  // The header and the first read_cap_ corners, straight into host_.
+  void enqueue_read(const cl::CommandQueue& queue, cl_bool blocking) {
+    queue.enqueueReadBuffer(out_, blocking, 0, (1 + read_cap_) * sizeof(Corner), host_.data());
+  }
+
   void enqueue_kernels(const cl::CommandQueue& queue) {
     const cl::NDRange chunk_global(chunks_per_row_, rows_);
     queue.enqueueNDRangeKernel(score_kernel_, cl::NullRange, cl::NDRange(padded_width_, rows_),
@@ -196,5 +227,6 @@ class FastOpenCl final : public FastStage {
 }  // namespace
 
 std::unique_ptr<FastStage> make_fast_stage() { return std::make_unique<FastOpenCl>(); }
+std::unique_ptr<FastDevice> make_fast_device() { return std::make_unique<FastOpenCl>(); }
 
 }  // namespace landsight::opencl

@@ -51,6 +51,7 @@
 #include "core/backend_factories.h"
 #include "core/pyramid.h"
 #include "landsight/error.h"
+#include "opencl/flow_resident.h"
 #include "opencl/opencl_runtime.h"
 
 namespace landsight::opencl {
@@ -73,7 +74,7 @@ struct Level {
   int padded_height = 0;
 };
 
-class LkOpenCl final : public LkStage {
+class LkOpenCl final : public LkDevice {
  public:
   std::string name() const override { return "lk/opencl"; }
 
@@ -199,7 +200,7 @@ class LkOpenCl final : public LkStage {
       }
       // Warm-up (see the file header): both pyramids of the zeroed images, one point.
       for (int slot = 0; slot < 2; ++slot) enqueue_build(slot);
-      enqueue_track(0, 1);
+      enqueue_track_kernel(0, 1);
       queue_->finish();
     });
     configured_ = true;
@@ -222,15 +223,53 @@ class LkOpenCl final : public LkStage {
                   " elements, expected " + std::to_string(points.size()));
     if (points.empty()) return;
     checked("lk/opencl run", [&] {
-      enqueue_pyramid(0, prev);
-      enqueue_pyramid(1, next);
+      enqueue_pyramid_unchecked(0, prev);
+      enqueue_pyramid_unchecked(1, next);
       const std::size_t n = points.size();
       queue_->enqueueWriteBuffer(points_, CL_FALSE, 0, n * sizeof(Point2f), points.data());
-      enqueue_track(0, n);
+      enqueue_track_kernel(0, n);
       queue_->enqueueReadBuffer(tracked_, CL_FALSE, 0, n * sizeof(Point2f), tracked.data());
       // The one wait: the in-order queue has finished everything before it.
       queue_->enqueueReadBuffer(status_, CL_TRUE, 0, n, status.data());
     });
+  }
+
+  void enqueue_pyramid(int slot, const GreyView& image) override {
+    if (!configured_) throw Error("lk/opencl: enqueue_pyramid() before configure()");
+    check_image(image, "image");
+    checked("lk/opencl enqueue_pyramid", [&] { enqueue_pyramid_unchecked(slot, image); });
+  }
+
+  void enqueue_points(std::span<const Point2f> points) override {
+    if (points.size() > static_cast<std::size_t>(params_.max_points))
+      throw Error("lk/opencl: " + std::to_string(points.size()) + " points exceed max_points = " +
+                  std::to_string(params_.max_points));
+    if (points.empty()) return;
+    checked("lk/opencl enqueue_points", [&] {
+      queue_->enqueueWriteBuffer(points_, CL_FALSE, 0, points.size() * sizeof(Point2f),
+                                 points.data());
+    });
+  }
+
+  void enqueue_track(int prev_slot, std::span<Point2f> tracked,
+                     std::span<std::uint8_t> status) override {
+    const std::size_t n = tracked.size();
+    if (status.size() != n || n > static_cast<std::size_t>(params_.max_points))
+      throw Error("lk/opencl: enqueue_track with " + std::to_string(n) + " positions and " +
+                  std::to_string(status.size()) + " status entries (max_points " +
+                  std::to_string(params_.max_points) + ")");
+    if (n == 0) return;
+    checked("lk/opencl enqueue_track", [&] {
+      enqueue_track_kernel(prev_slot, n);
+      queue_->enqueueReadBuffer(tracked_, CL_FALSE, 0, n * sizeof(Point2f), tracked.data());
+      queue_->enqueueReadBuffer(status_, CL_FALSE, 0, n, status.data());
+    });
+  }
+
+  const cl::Buffer& pyramid(int slot) const override { return pyramid_[slot]; }
+  std::size_t base_origin() const override { return static_cast<std::size_t>(border_); }
+  std::size_t base_pitch() const override {
+    return static_cast<std::size_t>(levels_info_[0].pitch);
   }
 
  private:
@@ -249,7 +288,7 @@ class LkOpenCl final : public LkStage {
 
   // Uploads `image` into the interior of level 0 of pyramid slot `slot` and builds the rest of
   // the pyramid (no wait).
-  void enqueue_pyramid(int slot, const GreyView& image) {
+  void enqueue_pyramid_unchecked(int slot, const GreyView& image) {
     const auto b = static_cast<cl::size_type>(border_);
     const cl::array<cl::size_type, 3> buffer_origin{b, b, 0};
     const cl::array<cl::size_type, 3> host_origin{0, 0, 0};
@@ -283,7 +322,7 @@ class LkOpenCl final : public LkStage {
   }
 
   // Tracks the n points already in points_ from the pyramid in `prev_slot` to the other one.
-  void enqueue_track(int prev_slot, std::size_t n) {
+  void enqueue_track_kernel(int prev_slot, std::size_t n) {
     cl::Kernel& t = track_[prev_slot];
     t.setArg(9, static_cast<cl_int>(n));
     queue_->enqueueNDRangeKernel(
@@ -312,5 +351,6 @@ class LkOpenCl final : public LkStage {
 }  // namespace
 
 std::unique_ptr<LkStage> make_lk_stage() { return std::make_unique<LkOpenCl>(); }
+std::unique_ptr<LkDevice> make_lk_device() { return std::make_unique<LkOpenCl>(); }
 
 }  // namespace landsight::opencl

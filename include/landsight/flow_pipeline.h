@@ -1,6 +1,13 @@
 // The optical-flow half of the pipeline for one frame pair: FAST -> selection -> LK ->
 // (de-rotation) -> fit. Each stage runs on its own backend; buffers are allocated once in
 // configure(), process() allocates nothing.
+//
+// Device-resident mode: when fast, lk and fit are all opencl, FAST and LK run on frames kept on
+// the device. process() stays stateless to its caller (any prev, next), but when `prev` has the
+// very pixels of the last call's `next` (the usual call over a sequence), prev's pyramid and its
+// selected corners are already on the device (computed during that call), so a frame pair
+// costs one upload, one pyramid and at most two host waits (device_waits()). Results are those
+// of the same stages run one by one.
 #pragma once
 
 #include <memory>
@@ -39,16 +46,36 @@ struct FramePairFlow {
   std::span<const FlowVector> flow;     // tracked flow vectors (after de-rotation)
 };
 
+class DeviceFlow;  // core/backend_factories.h
+
 class FlowPipeline {
  public:
+  FlowPipeline();
+  ~FlowPipeline();
+  FlowPipeline(FlowPipeline&&) noexcept;
+  FlowPipeline& operator=(FlowPipeline&&) noexcept;
+
   void configure(Shape shape, const FlowConfig& config);
   // dt: seconds between the frames (> 0). gyro: rates for de-rotation, if known.
   FramePairFlow process(const GreyView& prev, const GreyView& next, double dt,
                         const std::optional<GyroRates>& gyro, std::uint64_t frame_index);
   // Time per stage over every process() since configure() (flow half only).
   const StageTimes& times() const { return times_; }
+  // Whether process() runs device-resident (see the top of this file).
+  bool device_resident() const { return device_ != nullptr; }
+  // Host waits for the device since configure() in device-resident mode (0 otherwise): per
+  // frame pair one for LK + FAST of `next`, one for the fit's scores (counted for every fit run,
+  // an upper bound), and one more when `prev` is not the last call's `next` or a frame has more
+  // FAST corners than any before it had room for.
+  std::uint64_t device_waits() const;
 
  private:
+  FramePairFlow process_resident(const GreyView& prev, const GreyView& next, double dt,
+                                 const std::optional<GyroRates>& gyro, std::uint64_t frame_index);
+  // Selection of `corners` into resident slot `slot` and its points onto the device.
+  void keep_selection(std::span<const Corner> corners, int slot);
+
+  Shape shape_{};
   FlowConfig config_;
   Intrinsics camera_;
   std::unique_ptr<FastStage> fast_;
@@ -60,6 +87,16 @@ class FlowPipeline {
   std::vector<std::uint8_t> status_;
   std::vector<FlowVector> flow_;
   StageTimes times_;
+  // Device-resident mode. The host arrays come before device_, so that device_ (whose
+  // destructor waits for a pending write from them) is destroyed first.
+  std::vector<std::uint8_t> last_next_;        // pixels of the last call's next, packed
+  std::vector<Corner> resident_selected_[2];   // selected corners per slot
+  std::vector<Point2f> resident_points_[2];    // the same as LK points
+  std::size_t resident_count_[2] = {0, 0};
+  int resident_slot_ = 0;       // the slot of the frame on the device (last call's next)
+  bool continuous_ = false;     // last_next_ and that slot are valid
+  std::uint64_t fit_waits_ = 0;
+  std::unique_ptr<DeviceFlow> device_;
 };
 
 }  // namespace landsight

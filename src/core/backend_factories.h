@@ -2,7 +2,9 @@
 // Only the registry calls these; users call make_<stage>(Backend).
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "landsight/config.h"
@@ -13,6 +15,30 @@
 #include "landsight/texton.h"
 
 namespace landsight {
+
+// The device half of FlowPipeline when FAST and LK run on one device (opencl): frames stay on the
+// device between calls. Slot "current" holds the last frame given (its pyramid and, once
+// set_points() was called, the points to track from it); FlowPipeline keeps selection, the flow
+// vectors and the fit on the host, as the stage contracts have them. Every wait is counted.
+class DeviceFlow {
+ public:
+  virtual ~DeviceFlow() = default;
+  virtual void configure(Shape shape, const FastParams& fast, const LkParams& lk) = 0;
+  // Makes `image` the current frame: upload, pyramid, FAST. One wait (two when its corners
+  // outgrow the first read). Forgets the points set before.
+  virtual std::span<const Corner> start(const GreyView& image) = 0;
+  // The points to track from the current frame (non-blocking write: `points` must stay
+  // unchanged until the next start(), advance() or destruction, each of which waits for it).
+  virtual void set_points(std::span<const Point2f> points) = 0;
+  // Upload of `next` into the other slot, its pyramid, LK of the set points from the current
+  // frame to it (tracked and status: as many as were set), FAST on it; then `next` is the
+  // current frame, with no points set. One wait (two when its corners outgrow the first read).
+  virtual std::span<const Corner> advance(const GreyView& next, std::span<Point2f> tracked,
+                                          std::span<std::uint8_t> status) = 0;
+  // Host waits since configure().
+  virtual std::uint64_t waits() const = 0;
+};
+
 namespace lk_driver {
 struct LkKernels;  // simd/lk_driver.h
 }
@@ -54,6 +80,7 @@ std::unique_ptr<SegmentStage> make_segment_stage();
 bool device_available(std::string& detail);
 // Whether that device is a GPU (CL_DEVICE_TYPE_GPU); false when there is no device.
 bool device_is_gpu();
+std::unique_ptr<DeviceFlow> make_device_flow();
 }  // namespace opencl
 #endif
 }  // namespace landsight
