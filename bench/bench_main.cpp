@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   bench::register_texton_benchmarks();
   bench::register_segment_benchmarks();
   bench::register_ssl_benchmarks();
+  bench::register_pipeline_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

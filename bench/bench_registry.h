@@ -14,5 +14,6 @@ void register_fit_benchmarks();
 void register_texton_benchmarks();
 void register_segment_benchmarks();
 void register_ssl_benchmarks();
+void register_pipeline_benchmarks();
 
 }  // namespace landsight::bench
