@@ -26,10 +26,11 @@ namespace {
 class DeviceFlowOpenCl final : public DeviceFlow {
  public:
   ~DeviceFlowOpenCl() override {
-    // A non-blocking points write may still read the caller's host array.
+    // A non-blocking points write may still read the caller's host array: wait for that write
+    // only (other users of the shared queue are not ours to wait for).
     if (pending_) {
       try {
-        Runtime::get().queue().finish();
+        written_.wait();
       } catch (...) {  // nothing to report from a destructor
       }
     }
@@ -37,6 +38,7 @@ class DeviceFlowOpenCl final : public DeviceFlow {
 
   void configure(Shape shape, const FastParams& fast, const LkParams& lk) override {
     configured_ = false;
+    if (pending_) checked("flow/opencl configure", [&] { written_.wait(); });
     fast_ = make_fast_device();
     fast_->configure(shape, fast);
     lk_ = make_lk_device();
@@ -58,7 +60,8 @@ class DeviceFlowOpenCl final : public DeviceFlow {
   void set_points(std::span<const Point2f> points) override {
     if (!configured_) throw Error("flow/opencl: set_points() before configure()");
     points_ = 0;
-    lk_->enqueue_points(points);
+    pending_ = false;
+    lk_->enqueue_points(points, &written_);
     points_ = points.size();
     pending_ = points_ > 0;
   }
@@ -101,7 +104,8 @@ class DeviceFlowOpenCl final : public DeviceFlow {
   int slot_ = 0;             // the current frame's pyramid slot
   std::size_t points_ = 0;   // points set to track from it
   std::uint64_t waits_ = 0;
-  bool pending_ = false;     // a points write may not have run yet
+  bool pending_ = false;     // written_ may not have completed yet
+  cl::Event written_;        // the last points write
 };
 
 }  // namespace

@@ -34,8 +34,9 @@ class LkDevice : public LkStage {
   // that pyramid.
   virtual void enqueue_pyramid(int slot, const GreyView& image) = 0;
   // Writes the points to track (non-blocking: `points` must stay unchanged until the queue has
-  // passed this command). At most max_points.
-  virtual void enqueue_points(std::span<const Point2f> points) = 0;
+  // passed this command, which `done` then tells, when given and points is not empty). At most
+  // max_points.
+  virtual void enqueue_points(std::span<const Point2f> points, cl::Event* done) = 0;
   // Tracks the first tracked.size() written points from slot `prev_slot` to the other slot and
   // enqueues non-blocking reads of the positions and status into the spans.
   virtual void enqueue_track(int prev_slot, std::span<Point2f> tracked,

@@ -240,14 +240,14 @@ class LkOpenCl final : public LkDevice {
     checked("lk/opencl enqueue_pyramid", [&] { enqueue_pyramid_unchecked(slot, image); });
   }
 
-  void enqueue_points(std::span<const Point2f> points) override {
+  void enqueue_points(std::span<const Point2f> points, cl::Event* done) override {
     if (points.size() > static_cast<std::size_t>(params_.max_points))
       throw Error("lk/opencl: " + std::to_string(points.size()) + " points exceed max_points = " +
                   std::to_string(params_.max_points));
     if (points.empty()) return;
     checked("lk/opencl enqueue_points", [&] {
       queue_->enqueueWriteBuffer(points_, CL_FALSE, 0, points.size() * sizeof(Point2f),
-                                 points.data());
+                                 points.data(), nullptr, done);
     });
   }
 
