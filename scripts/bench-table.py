@@ -12,10 +12,14 @@ PAPER_MS = {  # AR.Drone 2 / Bebop, 320x240, 25 corners, 25 samples
 }
 
 
+counters = {}  # benchmark name -> waits_per_frame (the frame pipeline rows)
+
+
 def load(path):
     with open(path) as f:
         data = json.load(f)
     times, plain = {}, {}
+    counters.clear()
     # UseRealTime() (the OpenCL cases) appends "/real_time" to a benchmark's name.
     def base(name):
         return name[: -len("/real_time")] if name.endswith("/real_time") else name
@@ -29,6 +33,8 @@ def load(path):
         if b.get("run_type") == "aggregate":
             if b.get("aggregate_name") == "median":
                 times[b["run_name"]] = ms
+                if "waits_per_frame" in b:
+                    counters[b["run_name"]] = b["waits_per_frame"]
         else:
             plain.setdefault(b["run_name"], []).append(ms)
     for name, values in plain.items():
@@ -84,6 +90,26 @@ def matrix(t):
     return out
 
 
+def pipeline(t):
+    """The whole flow half per frame pair (FlowPipeline::process over consecutive real frames)."""
+    rows = [(b, t[f"pipeline/{b}/320x240"]) for b in ALL_BACKENDS if f"pipeline/{b}/320x240" in t]
+    if not rows:
+        return []
+    ref = t.get("pipeline/scalar/320x240")
+    out = ["## The flow pipeline per frame pair, 320x240 (FAST, selection, LK, fit; consecutive real frames)\n",
+           "| backend | ms per frame | scalar / this | device waits per frame |", "|---|---|---|---|"]
+    for b, v in rows:
+        waits = counters.get(f"pipeline/{b}/320x240")
+        ratio = f"{ref / v:.1f}x" if ref and v else "n/a"
+        out.append(f"| {b} | {fmt(v)} | {ratio} | {'-' if not waits else f'{waits:g}'} |")
+    out.append("")
+    out.append("With every flow stage on opencl the pipeline keeps the frame and its pyramid on the device "
+               "between frame pairs: one wait for the tracked points and the next frame's corners "
+               "together, one for the fit's scores.")
+    out.append("")
+    return out
+
+
 def main():
     ctx, t = load(sys.argv[1])
     backends = sorted({n.split("/")[1] for n in t if n.startswith("fast/")})
@@ -97,6 +123,7 @@ def main():
         out.append(f"- {key[8:]}: {ctx[key]}")
     out.append("")
     out += matrix(t)
+    out += pipeline(t)
     for size in ("320x240", "640x480"):
         out.append(f"## Optical-flow stages, {size} (paper settings: FAST t=20 + NMS, 25 corners, LK 21x21, 3 levels)\n")
         out.append("| stage | paper (ARM, 320x240) | " + " | ".join(f"fast/{b}" for b in backends) + " |")
