@@ -247,22 +247,7 @@ class FitCpu final : public FitStage {
     const ComponentFit<K> v =
         fit_component<K>(*kernels_, cols_v, samples_.data(), params_.hypotheses,
                          params_.inlier_threshold, residual_.data());
-    FitResult result;
-    if (!u.valid || !v.valid) return result;
-    result.valid = true;
-    result.points = n;
-    result.inliers_u = u.inliers;
-    result.inliers_v = v.inliers;
-    result.eps_u = u.abs_residual_sum / n;
-    result.eps_v = v.abs_residual_sum / n;
-    result.eps = result.eps_u + result.eps_v;
-    for (int k = 0; k < K; ++k) {
-      result.pu[static_cast<std::size_t>(k)] = u.params[k];
-      result.pv[static_cast<std::size_t>(k)] = v.params[k];
-    }
-    // The x-term of u and the y-term of v are fx and fy times V_z dt / h: average the two.
-    result.divergence_per_frame = (result.pu[1] / camera_.fx + result.pv[2] / camera_.fy) / 2.0;
-    return result;
+    return fit_common::make_result<K>(u, v, n, camera_);
   }
 
   const FitKernels* kernels_;
