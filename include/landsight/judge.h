@@ -1,0 +1,103 @@
+// Judging one still image with a model (the hovering case, `landsight predict`): the texton
+// histogram of the whole image and, optionally, of each cell of a grid; eps-hat, the Naive Bayes
+// entropy and the obstacle flag of each; the landing cell.
+//
+// Every histogram of a call comes from one texton run: the positions of the whole image and of
+// every cell are labelled together (on OpenCL one upload of positions and one wait), and each
+// group's histogram is counted from its labels with the stage's own formula, so the result is
+// bit-identical to judging each group with its own run, on every backend.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "landsight/backend.h"
+#include "landsight/camera.h"
+#include "landsight/image.h"
+#include "landsight/landing.h"
+#include "landsight/model.h"
+#include "landsight/texton.h"
+
+namespace landsight {
+
+// ---------------------------------------------------------------------------------------------
+// Several groups of patch positions labelled in one texton run.
+class TextonBatch {
+ public:
+  explicit TextonBatch(Backend backend);
+  ~TextonBatch();
+  TextonBatch(TextonBatch&&) noexcept;
+  TextonBatch& operator=(TextonBatch&&) noexcept;
+
+  // Images of `shape`; up to max_patches positions per run, all groups together.
+  void configure(Shape shape, const TextonDictionary& dictionary, int max_patches);
+  // positions: the groups back to back; group_sizes: the number of positions of each group
+  // (their sum == positions.size()); histograms: group_sizes.size() x textons, group-major,
+  // each group's normalised histogram (all 0 for an empty group). Allocates nothing.
+  void run(const ImageView& image, std::span<const PatchPosition> positions,
+           std::span<const std::size_t> group_sizes, std::span<float> histograms);
+  std::string name() const;  // the stage's, e.g. "texton/avx2"
+
+ private:
+  std::unique_ptr<TextonStage> stage_;
+  int textons_ = 0;
+  std::vector<std::uint16_t> labels_;
+  std::vector<float> scratch_;     // the stage's whole-run histogram (unused)
+  std::vector<std::uint32_t> counts_;
+};
+
+// ---------------------------------------------------------------------------------------------
+// judge_frame: what `landsight predict` computes.
+
+struct JudgeParams {
+  // Patches per image and per cell: unset = the model's K (ModelParams::patches_per_image);
+  // ignored when every_position is set (every position, stride 1: deterministic).
+  std::optional<int> patches;
+  bool every_position = false;
+  // The whole image draws its positions from `seed`, cell i from seed + 1 + i.
+  std::uint64_t seed = 1;
+  // A grid of rows x cols cells (0 x 0 = no grid); each cell must hold one patch.
+  int grid_rows = 0;
+  int grid_cols = 0;
+  // Obstacle threshold on eps-hat: unset = the model's roughness threshold; without either the
+  // obstacle flags are unknown and every cell counts as safe for the landing choice.
+  std::optional<double> threshold;
+  // Height above the ground in m (> 0): adds the metric move to the landing cell.
+  std::optional<double> height_m;
+  // Focal lengths and principal point of the camera (negative cx/cy = image centre), for the
+  // landing offsets.
+  Intrinsics camera;
+  Backend backend = Backend::scalar;  // of the texton stage; every backend gives the same result
+
+  void validate() const;  // throws Error naming the field
+};
+
+struct Judgement {
+  std::vector<float> histogram;  // textons values, sum 1 (0 for no patches)
+  double eps_hat = 0.0;          // regression
+  double entropy = 0.0;          // bits; 0 without a classifier
+  std::size_t patches = 0;
+  std::optional<bool> obstacle;  // eps_hat > threshold; unknown without a threshold
+};
+
+struct CellJudgement {
+  int row = 0, col = 0;
+  CellRect rect;
+  Judgement judgement;
+};
+
+struct FrameJudgement {
+  Judgement whole;
+  std::optional<double> threshold;  // the one applied
+  std::vector<CellJudgement> cells; // row-major; empty without a grid
+  std::optional<GridChoice> landing;  // with a grid
+};
+
+// Throws Error (naming the problem) for an image of the wrong channel count, smaller than one
+// patch, a cell smaller than one patch, or invalid parameters.
+FrameJudgement judge_frame(const Model& model, const ImageView& image, const JudgeParams& params);
+
+}  // namespace landsight
