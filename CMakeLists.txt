@@ -113,19 +113,27 @@ target_compile_options(landsight_core PRIVATE -ffp-contract=off)
 landsight_add_backends(landsight_core)
 
 # ---------------------------------------------------------------------------------------------
-# I/O library and CLI (OpenCV for image/video files; toml++ for presets; CLI11).
+# Presets (toml++, header-only): no OpenCV, so the bindings and the C API can read them on a board.
+if(tomlplusplus_FOUND)
+  add_library(landsight_presets STATIC src/io/preset_file.cpp)
+  target_include_directories(landsight_presets PUBLIC src)
+  target_link_libraries(landsight_presets PUBLIC landsight_core PRIVATE tomlplusplus::tomlplusplus)
+  landsight_set_warnings(landsight_presets)
+endif()
+
+# ---------------------------------------------------------------------------------------------
+# I/O library and CLI (OpenCV for image/video files; CLI11).
 if(LANDSIGHT_HAVE_OPENCV)
   add_library(landsight_io STATIC
     src/io/image_io.cpp
     src/io/sequence.cpp
     src/io/flight_log.cpp
-    src/io/preset_file.cpp
     src/io/sample_sequence.cpp
     src/io/raw_frame.cpp
     src/io/segment_map.cpp
   )
   target_include_directories(landsight_io PUBLIC src)
-  target_link_libraries(landsight_io PUBLIC landsight_core ${OpenCV_LIBS} tomlplusplus::tomlplusplus)
+  target_link_libraries(landsight_io PUBLIC landsight_presets ${OpenCV_LIBS} tomlplusplus::tomlplusplus)
   target_include_directories(landsight_io SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
   landsight_set_warnings(landsight_io)
 

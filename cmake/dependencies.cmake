@@ -1,6 +1,10 @@
 # Finds the dependencies. The core needs only Eigen (and OpenCL for its backend); everything
 # OpenCV-based is optional so that a board build needs nothing else.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# toml++ (header-only) reads presets: the presets library, the CLI, the bindings and the C API.
+if(NOT CMAKE_CROSSCOMPILING)
+  find_package(tomlplusplus QUIET)
+endif()
 
 # OpenCV: CLI, reference tests, benchmark peers. Not searched in cross builds (boards build
 # and test the core alone).
@@ -8,7 +12,6 @@ set(LANDSIGHT_HAVE_OPENCV OFF)
 if(NOT LANDSIGHT_WITH_OPENCV STREQUAL "OFF" AND NOT CMAKE_CROSSCOMPILING)
   find_package(OpenCV QUIET COMPONENTS core imgproc imgcodecs videoio video features2d)
   find_package(CLI11 QUIET CONFIG)
-  find_package(tomlplusplus QUIET)
   if(OpenCV_FOUND AND CLI11_FOUND AND tomlplusplus_FOUND)
     set(LANDSIGHT_HAVE_OPENCV ON)
   endif()
