@@ -122,6 +122,18 @@ if(tomlplusplus_FOUND)
 endif()
 
 # ---------------------------------------------------------------------------------------------
+# C API (include/landsight/landsight.h, C99; C++ inside): what an autopilot module links.
+if(TARGET landsight_presets)
+  add_library(landsight_c STATIC
+    src/capi/capi_common.cpp
+    src/capi/capi_flow.cpp
+  )
+  target_include_directories(landsight_c PUBLIC include PRIVATE src)
+  target_link_libraries(landsight_c PUBLIC landsight_core landsight_presets)
+  landsight_set_warnings(landsight_c)
+endif()
+
+# ---------------------------------------------------------------------------------------------
 # I/O library and CLI (OpenCV for image/video files; CLI11).
 if(LANDSIGHT_HAVE_OPENCV)
   add_library(landsight_io STATIC

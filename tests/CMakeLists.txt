@@ -65,6 +65,11 @@ if(LANDSIGHT_HAVE_OPENCV)
   )
   target_link_libraries(landsight_reference_tests PRIVATE landsight_test_support landsight_io
                         GTest::gtest_main)
+  # The C API against the library it wraps (frames read with OpenCV, hence this binary).
+  if(TARGET landsight_c)
+    target_sources(landsight_reference_tests PRIVATE test_capi.cpp)
+    target_link_libraries(landsight_reference_tests PRIVATE landsight_c)
+  endif()
   landsight_set_warnings(landsight_reference_tests)
   gtest_discover_tests(landsight_reference_tests DISCOVERY_TIMEOUT 120)
 

@@ -180,14 +180,33 @@ void write_sample_flight(const std::filesystem::path& outdir, const SampleFlight
   const std::vector<Image> frames = render_sample_flight(p);
   for (int i = 0; i < p.frames; ++i) {
     const Image& img = frames[static_cast<std::size_t>(i)];
-    const cv::Mat mat(img.height(), img.width(), CV_8UC1, const_cast<std::uint8_t*>(img.data()),
-                      static_cast<std::size_t>(img.stride()));
-    std::vector<unsigned char> png;
-    if (!cv::imencode(".png", mat, png)) throw Error("cannot encode frame " + std::to_string(i) + " as PNG");
+    std::vector<unsigned char> bytes;
+    const char* ext = "png";
+    if (p.frame_format == SampleFrameFormat::uyvy) {
+      ext = "uyvy";
+      bytes.resize(static_cast<std::size_t>(img.width()) * img.height() * 2);
+      unsigned char* d = bytes.data();
+      for (int y = 0; y < img.height(); ++y) {
+        const std::uint8_t* s = img.row(y);
+        for (int x = 0; x < img.width(); ++x, d += 2) {
+          d[0] = 128;  // U on even columns, V on odd: no colour
+          d[1] = s[x];
+        }
+      }
+    } else {
+      const cv::Mat mat(img.height(), img.width(), CV_8UC1, const_cast<std::uint8_t*>(img.data()),
+                        static_cast<std::size_t>(img.stride()));
+      const bool pgm = p.frame_format == SampleFrameFormat::pgm;
+      ext = pgm ? "pgm" : "png";
+      const std::vector<int> flags = pgm ? std::vector<int>{cv::IMWRITE_PXM_BINARY, 1} : std::vector<int>{};
+      if (!cv::imencode(pgm ? ".pgm" : ".png", mat, bytes, flags)) {
+        throw Error("cannot encode frame " + std::to_string(i) + " as " + ext);
+      }
+    }
     char name[32];
-    std::snprintf(name, sizeof name, "%05d.png", i);
+    std::snprintf(name, sizeof name, "%05d.%s", i, ext);
     write_file_atomic(outdir / "frames" / name,
-                      std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+                      std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
   }
 
   std::ostringstream log;

@@ -27,6 +27,11 @@
 
 namespace landsight::io {
 
+// How write_sample_flight stores the frames: PNG; binary PGM (P5, for readers without an image
+// library, e.g. the C example); raw UYVY (*.uyvy, as an AR.Drone 2 camera delivers frames: luma =
+// the grey frame, chroma 128, i.e. no colour).
+enum class SampleFrameFormat { png, pgm, uyvy };
+
 struct SampleFlightParams {
   int frames = 120;
   int width = 320;
@@ -39,6 +44,7 @@ struct SampleFlightParams {
   double vy = 0.15;           // m/s, world
   double vz_mean = -0.15;     // m/s: descending slowly on average
   double vz_amplitude = 0.45; // m/s
+  SampleFrameFormat frame_format = SampleFrameFormat::png;  // of the written files only
   void validate() const;      // throws Error naming the bad field
 };
 
@@ -58,7 +64,7 @@ Image sample_texture(int width, int height, std::uint64_t seed);
 // Renders every frame (grey, width x height) in memory.
 std::vector<Image> render_sample_flight(const SampleFlightParams& params);
 
-// Writes OUTDIR/frames/00000.png ... and OUTDIR/log.csv (columns time, gyro_x, gyro_y, gyro_z,
+// Writes OUTDIR/frames/00000.png (or .pgm, .uyvy: params.frame_format) ... and OUTDIR/log.csv (columns time, gyro_x, gyro_y, gyro_z,
 // height, vx, vy, vz, frame, x, y, z), each file atomically. Creates OUTDIR and OUTDIR/frames.
 void write_sample_flight(const std::filesystem::path& outdir, const SampleFlightParams& params);
 

@@ -1,0 +1,454 @@
+// The C API (include/landsight/landsight.h) against the C++ library it wraps: the flow handle
+// gives FlowPipeline's numbers, configured as `landsight flow` configures it, on real frames
+// (shared/data/ris-downward: skipped when absent) and on rendered ones, from grey and from UYVY
+// buffers with odd strides; the model handle gives judge_frame's. Every bad input returns its
+// documented status with a message naming the problem.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <optional>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "io/image_io.h"
+#include "io/preset_file.h"
+#include "io/sequence.h"
+#include "landsight/flow_pipeline.h"
+#include "landsight/landsight.h"
+#include "test_support.h"
+
+namespace landsight {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// Up to `count` ris-downward frames (grey, 320x240); empty when the data is absent.
+std::vector<Image> ris_frames(int count) {
+  std::vector<Image> out;
+  const std::string dir = test::shared_data("ris-downward");
+  if (dir.empty()) return out;
+  io::Sequence seq = io::Sequence::open(fs::path(dir) / "frames");
+  io::Frame f;
+  while (static_cast<int>(out.size()) < count && seq.next(f)) out.push_back(Image::copy_of(io::grey_view(f.grey)));
+  return out;
+}
+
+// Frames of a textured image shifting and zooming a little: plenty of trackable corners, and no
+// data needed.
+std::vector<Image> moving_frames(int count, int w, int h) {
+  const Image big = test::textured_image(w + 64, h + 64, 11);
+  std::vector<Image> out;
+  for (int i = 0; i < count; ++i) {
+    out.push_back(Image::copy_of(big.view().sub(32 + i % 5, 32 + (i * 2) % 7, w, h)));
+  }
+  return out;
+}
+
+ls_frame grey_frame(const Image& img) {
+  return {img.data(), img.width(), img.height(), static_cast<std::size_t>(img.stride()), LS_PIXEL_GREY};
+}
+
+// The frame as UYVY inside a wider buffer (stride = 2 w + pad): luma = the grey pixels, chroma
+// noise, padding noise. Its luma plane is the grey frame.
+struct UyvyBuffer {
+  std::vector<std::uint8_t> bytes;
+  ls_frame frame{};
+};
+UyvyBuffer to_uyvy(const Image& grey, std::size_t pad, std::uint32_t seed) {
+  UyvyBuffer b;
+  const std::size_t stride = 2 * static_cast<std::size_t>(grey.width()) + pad;
+  b.bytes.resize(stride * static_cast<std::size_t>(grey.height()));
+  std::mt19937 rng(seed);
+  for (auto& v : b.bytes) v = static_cast<std::uint8_t>(rng());
+  for (int y = 0; y < grey.height(); ++y)
+    for (int x = 0; x < grey.width(); ++x) b.bytes[y * stride + 2 * x + 1] = grey.at(x, y);
+  b.frame = {b.bytes.data(), grey.width(), grey.height(), stride, LS_PIXEL_UYVY};
+  return b;
+}
+
+// The frame inside a larger grey buffer (stride > width).
+struct GreyBuffer {
+  test::PaddedImage padded;
+  ls_frame frame{};
+};
+GreyBuffer padded_grey(const Image& img, std::uint32_t seed) {
+  GreyBuffer b{test::embed_in_larger(img.view(), 9, seed), {}};
+  b.frame = {b.padded.view.data, b.padded.view.width, b.padded.view.height,
+             static_cast<std::size_t>(b.padded.view.stride), LS_PIXEL_GREY};
+  return b;
+}
+
+// What `landsight flow` computes for a pair (src/cli/cmd_flow.cpp), computed directly.
+struct Direct {
+  FlowPipeline pipeline;
+  Direct(const std::string& preset_name, Shape shape, double fx, double fy, Backend backend) {
+    io::Preset preset = io::load_preset(preset_name);
+    if (fx != 0) preset.camera.fx = fx;
+    if (fy != 0) preset.camera.fy = fy;
+    FlowConfig config;
+    config.fast_backend = config.lk_backend = config.fit_backend = backend;
+    config.fast = preset.fast;
+    config.select = preset.select;
+    config.lk = preset.lk;
+    config.fit = preset.fit;
+    config.seed = 1;
+    config.camera = preset.camera.resolved(shape.width, shape.height);
+    pipeline.configure(shape, config);
+  }
+};
+
+void expect_same(const ls_flow_result& c, const FramePairFlow& d, std::uint64_t frame, double dt) {
+  ASSERT_EQ(c.has_result, 1);
+  EXPECT_EQ(c.frame, frame);
+  EXPECT_EQ(c.valid, d.fit.valid ? 1 : 0) << "frame " << frame;
+  EXPECT_EQ(c.corners, d.corners) << "frame " << frame;
+  EXPECT_EQ(c.tracked, d.tracked) << "frame " << frame;
+  EXPECT_EQ(c.inliers_u, d.fit.inliers_u) << "frame " << frame;
+  EXPECT_EQ(c.inliers_v, d.fit.inliers_v) << "frame " << frame;
+  // The same code on the same inputs: bit-identical, not merely close.
+  EXPECT_EQ(c.eps_u, d.fit.eps_u) << "frame " << frame;
+  EXPECT_EQ(c.eps_v, d.fit.eps_v) << "frame " << frame;
+  EXPECT_EQ(c.eps, d.fit.eps) << "frame " << frame;
+  EXPECT_EQ(c.divergence, d.fit.valid ? d.divergence : 0.0) << "frame " << frame;
+  EXPECT_EQ(c.dt, dt) << "frame " << frame;
+}
+
+struct FlowHandle {
+  ls_flow* flow = nullptr;
+  ~FlowHandle() { ls_flow_destroy(flow); }
+};
+
+ls_camera camera_of(int w, int h, double fx = 0, double fy = 0) {
+  ls_camera c{};
+  c.width = w;
+  c.height = h;
+  c.fx = fx;
+  c.fy = fy;
+  return c;
+}
+
+// Per-frame timestamps with jitter and gyro rates, as an autopilot would pass them.
+double time_of(int i) { return 10.0 + i / 60.0 + (i % 3) * 0.0007; }
+std::array<double, 3> gyro_of(int i) { return {0.3 * std::sin(i * 0.2), -0.2 * std::cos(i * 0.3), 0.1 * std::sin(i * 0.5)}; }
+
+// Feeds `frames` through the C API (with timestamps, gyro and height) and through FlowPipeline
+// directly, and compares every pair. `as_uyvy`: the C API gets UYVY buffers.
+void compare_with_pipeline(const std::vector<Image>& frames, const char* backend, Backend direct_backend,
+                           double fx, bool as_uyvy) {
+  ASSERT_GE(frames.size(), 2u);
+  const Shape shape = frames[0].shape();
+  Direct direct("paper", shape, fx, fx, direct_backend);
+  FlowHandle h;
+  const ls_camera cam = camera_of(shape.width, shape.height, fx, fx);
+  ASSERT_EQ(ls_flow_create("paper", &cam, backend, &h.flow), LS_OK) << ls_last_error();
+  int valid = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const int n = static_cast<int>(i);
+    const auto g = gyro_of(n);
+    ls_flow_result r{};
+    ls_status st;
+    if (as_uyvy) {
+      const UyvyBuffer u = to_uyvy(frames[i], 2 * (i % 3) + 6, static_cast<std::uint32_t>(i));
+      st = ls_flow_feed(h.flow, &u.frame, time_of(n), g.data(), 1.5, &r);
+    } else {
+      const GreyBuffer b = padded_grey(frames[i], static_cast<std::uint32_t>(i));
+      st = ls_flow_feed(h.flow, &b.frame, time_of(n), g.data(), 1.5, &r);
+    }
+    ASSERT_EQ(st, LS_OK) << ls_flow_last_error(h.flow);
+    EXPECT_STREQ(ls_flow_last_error(h.flow), "");
+    if (i == 0) {
+      EXPECT_EQ(r.has_result, 0) << "the first frame makes no pair";
+      continue;
+    }
+    const double dt = time_of(n) - time_of(n - 1);
+    const auto g0 = gyro_of(n - 1);
+    const GyroRates mean{(g0[0] + g[0]) / 2, (g0[1] + g[1]) / 2, (g0[2] + g[2]) / 2};
+    const FramePairFlow d = direct.pipeline.process(frames[i - 1].view(), frames[i].view(), dt, mean, i - 1);
+    expect_same(r, d, i - 1, dt);
+    if (d.fit.valid) {
+      ++valid;
+      EXPECT_EQ(r.approach_speed, r.divergence * 1.5);
+    } else {
+      EXPECT_TRUE(std::isnan(r.approach_speed));
+    }
+    ls_flow_result again{};
+    ASSERT_EQ(ls_flow_get_result(h.flow, &again), LS_OK);
+    EXPECT_EQ(std::memcmp(&again, &r, sizeof r), 0);
+  }
+  EXPECT_GT(valid, static_cast<int>(frames.size()) / 2) << "too few valid pairs for the comparison to mean much";
+}
+
+TEST(CApiFlow, RisFramesEqualFlowPipeline) {
+  const auto frames = ris_frames(60);
+  if (frames.empty()) GTEST_SKIP() << "shared/data/ris-downward is absent";
+  compare_with_pipeline(frames, "scalar", Backend::scalar, 235.5, false);
+}
+
+TEST(CApiFlow, RisUyvyFramesEqualTheirLumaPlane) {
+  const auto frames = ris_frames(60);
+  if (frames.empty()) GTEST_SKIP() << "shared/data/ris-downward is absent";
+  compare_with_pipeline(frames, "scalar", Backend::scalar, 235.5, true);
+}
+
+TEST(CApiFlow, AutoBackendEqualsThePipelineOnAutoBackends) {
+  const auto frames = moving_frames(20, 160, 120);
+  // auto, as the command without --backend (LANDSIGHT_BACKEND unset in the tests' environment
+  // or not: both sides ask the library for the same default).
+  const BackendRequest req = default_backend_request();
+  FlowHandle h;
+  const ls_camera cam = camera_of(160, 120);
+  ASSERT_EQ(ls_flow_create(nullptr, &cam, nullptr, &h.flow), LS_OK) << ls_last_error();
+  // Per stage what the command's stage_backend gives.
+  FlowPipeline auto_pipe;
+  {
+    io::Preset preset = io::load_preset("paper");
+    FlowConfig config;
+    auto pick = [&](const char* stage) {
+      if (req.is_auto()) return auto_backend(stage);
+      return stage_has_port(stage, *req.backend) ? *req.backend : Backend::scalar;
+    };
+    config.fast_backend = pick("fast");
+    config.lk_backend = pick("lk");
+    config.fit_backend = pick("fit");
+    config.fast = preset.fast;
+    config.select = preset.select;
+    config.lk = preset.lk;
+    config.fit = preset.fit;
+    config.camera = preset.camera.resolved(160, 120);
+    auto_pipe.configure({160, 120}, config);
+  }
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const ls_frame f = grey_frame(frames[i]);
+    ls_flow_result r{};
+    ASSERT_EQ(ls_flow_feed_dt(h.flow, &f, kNaN, nullptr, kNaN, &r), LS_OK) << ls_flow_last_error(h.flow);
+    if (i == 0) continue;
+    const FramePairFlow d = auto_pipe.process(frames[i - 1].view(), frames[i].view(), 1.0 / 60, std::nullopt, i - 1);
+    expect_same(r, d, i - 1, 1.0 / 60);
+    EXPECT_TRUE(std::isnan(r.approach_speed)) << "height unknown";
+  }
+}
+
+TEST(CApiFlow, RenderedFramesEqualFlowPipelineGreyAndUyvy) {
+  const auto frames = moving_frames(16, 128, 96);
+  compare_with_pipeline(frames, "scalar", Backend::scalar, 0, false);
+  compare_with_pipeline(frames, "scalar", Backend::scalar, 0, true);
+}
+
+TEST(CApiFlow, DtAndPresetFrameRate) {
+  const auto frames = moving_frames(6, 128, 96);
+  Direct direct("ardrone2", frames[0].shape(), 0, 0, Backend::scalar);
+  const io::Preset preset = io::load_preset("ardrone2");
+  FlowHandle h;
+  const ls_camera cam = camera_of(128, 96);
+  ASSERT_EQ(ls_flow_create("ardrone2", &cam, "scalar", &h.flow), LS_OK) << ls_last_error();
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const ls_frame f = grey_frame(frames[i]);
+    // Odd frames give dt, even ones NaN (= 1 / fps of the preset); a timestamp of NaN too.
+    const double dt = i % 2 ? 0.02 + 0.001 * static_cast<double>(i) : kNaN;
+    ls_flow_result r{};
+    const ls_status st = i == 4 ? ls_flow_feed(h.flow, &f, kNaN, nullptr, kNaN, &r)
+                                : ls_flow_feed_dt(h.flow, &f, dt, nullptr, kNaN, &r);
+    ASSERT_EQ(st, LS_OK) << ls_flow_last_error(h.flow);
+    if (i == 0) continue;
+    const double used = std::isnan(dt) || i == 4 ? 1.0 / preset.fps : dt;
+    expect_same(r, direct.pipeline.process(frames[i - 1].view(), frames[i].view(), used, std::nullopt, i - 1), i - 1,
+                used);
+  }
+}
+
+TEST(CApiFlow, ResetStartsANewPairAndNumberingGoesOn) {
+  const auto frames = moving_frames(5, 128, 96);
+  Direct direct("paper", frames[0].shape(), 0, 0, Backend::scalar);
+  FlowHandle h;
+  const ls_camera cam = camera_of(128, 96);
+  ASSERT_EQ(ls_flow_create("paper", &cam, "scalar", &h.flow), LS_OK);
+  ls_flow_result r{};
+  for (int i = 0; i < 2; ++i) {
+    const ls_frame f = grey_frame(frames[i]);
+    ASSERT_EQ(ls_flow_feed_dt(h.flow, &f, kNaN, nullptr, kNaN, &r), LS_OK);
+  }
+  EXPECT_EQ(r.has_result, 1);
+  ASSERT_EQ(ls_flow_reset(h.flow), LS_OK);
+  ASSERT_EQ(ls_flow_get_result(h.flow, &r), LS_OK);
+  EXPECT_EQ(r.has_result, 0);
+  const ls_frame f2 = grey_frame(frames[2]);
+  ASSERT_EQ(ls_flow_feed_dt(h.flow, &f2, kNaN, nullptr, kNaN, &r), LS_OK);
+  EXPECT_EQ(r.has_result, 0) << "the first frame after a reset makes no pair";
+  const ls_frame f3 = grey_frame(frames[3]);
+  ASSERT_EQ(ls_flow_feed_dt(h.flow, &f3, kNaN, nullptr, kNaN, &r), LS_OK);
+  // Frame index 2 (the third frame fed): its seed is 1 + 2, as in the command.
+  expect_same(r, direct.pipeline.process(frames[2].view(), frames[3].view(), 1.0 / 60, std::nullopt, 2), 2, 1.0 / 60);
+}
+
+TEST(CApiFlow, SeparateHandlesInSeparateThreadsAreIndependent) {
+  const auto frames = moving_frames(12, 128, 96);
+  auto run = [&](std::vector<ls_flow_result>& out) {
+    ls_flow* flow = nullptr;
+    const ls_camera cam = camera_of(128, 96);
+    if (ls_flow_create("paper", &cam, "scalar", &flow) != LS_OK) return;
+    for (const Image& img : frames) {
+      const ls_frame f = grey_frame(img);
+      ls_flow_result r{};
+      if (ls_flow_feed_dt(flow, &f, kNaN, nullptr, kNaN, &r) != LS_OK) break;
+      out.push_back(r);
+    }
+    ls_flow_destroy(flow);
+  };
+  std::vector<ls_flow_result> serial, a, b;
+  run(serial);
+  ASSERT_EQ(serial.size(), frames.size());
+  std::thread ta([&] { run(a); });
+  std::thread tb([&] { run(b); });
+  ta.join();
+  tb.join();
+  ASSERT_EQ(a.size(), serial.size());
+  ASSERT_EQ(b.size(), serial.size());
+  for (std::size_t i = 0; i < serial.size(); ++i) {
+    EXPECT_EQ(std::memcmp(&a[i], &serial[i], sizeof serial[i]), 0) << "frame " << i;
+    EXPECT_EQ(std::memcmp(&b[i], &serial[i], sizeof serial[i]), 0) << "frame " << i;
+  }
+}
+
+TEST(CApiFlow, ThreadLocalErrorIsPerThread) {
+  ls_flow* flow = nullptr;
+  ASSERT_EQ(ls_flow_create("paper", nullptr, nullptr, &flow), LS_INVALID_ARGUMENT);
+  std::string other;
+  std::thread t([&] { other = ls_last_error(); });
+  t.join();
+  EXPECT_EQ(other, "") << "another thread sees its own (empty) message";
+  EXPECT_NE(std::string(ls_last_error()).find("camera is NULL"), std::string::npos) << ls_last_error();
+}
+
+// ---------------------------------------------------------------------------------------------
+// Bad input to the flow half: the documented status and a message naming the problem.
+
+#define EXPECT_STATUS(call, status, fragment)                                                       \
+  do {                                                                                              \
+    const ls_status st_ = (call);                                                                   \
+    EXPECT_EQ(st_, status) << #call << " gave " << ls_status_name(st_) << ": " << ls_last_error(); \
+    EXPECT_NE(std::string(ls_last_error()).find(fragment), std::string::npos)                       \
+        << #call << ": message '" << ls_last_error() << "' does not name '" << fragment << "'";    \
+  } while (0)
+
+TEST(CApiFlowBadInput, Create) {
+  ls_flow* flow = nullptr;
+  const ls_camera ok = camera_of(64, 48);
+  EXPECT_STATUS(ls_flow_create("paper", &ok, nullptr, nullptr), LS_INVALID_ARGUMENT, "out is NULL");
+  EXPECT_STATUS(ls_flow_create("paper", nullptr, nullptr, &flow), LS_INVALID_ARGUMENT, "camera is NULL");
+  ls_camera c = camera_of(0, 48);
+  EXPECT_STATUS(ls_flow_create("paper", &c, nullptr, &flow), LS_INVALID_ARGUMENT, "camera size 0x48");
+  c = camera_of(64, 10);  // below the paper preset's LK window (21 px)
+  EXPECT_STATUS(ls_flow_create("paper", &c, nullptr, &flow), LS_INVALID_ARGUMENT, "at least 21x21");
+  c = camera_of(64, 48, kNaN);
+  EXPECT_STATUS(ls_flow_create("paper", &c, nullptr, &flow), LS_INVALID_ARGUMENT, "camera->fx is nan");
+  c = camera_of(64, 48, -5);
+  EXPECT_STATUS(ls_flow_create("paper", &c, nullptr, &flow), LS_INVALID_ARGUMENT, "camera.fx");
+  c = camera_of(64, 48);
+  c.cy = INFINITY;
+  EXPECT_STATUS(ls_flow_create("paper", &c, nullptr, &flow), LS_INVALID_ARGUMENT, "camera->cy is inf");
+  EXPECT_STATUS(ls_flow_create("paper", &ok, "quantum", &flow), LS_INVALID_ARGUMENT, "quantum");
+  EXPECT_STATUS(ls_flow_create("paprika", &ok, nullptr, &flow), LS_BAD_PRESET, "unknown preset 'paprika'");
+  EXPECT_STATUS(ls_flow_create("", &ok, nullptr, &flow), LS_BAD_PRESET, "preset name is empty");
+  EXPECT_STATUS(ls_flow_create("/no/such/dir/p.toml", &ok, nullptr, &flow), LS_IO_ERROR, "/no/such/dir/p.toml");
+  test::TempDir tmp;
+  test::write_text(tmp.path() / "typo.toml", "[fast]\nthreshhold = 20\n");
+  EXPECT_STATUS(ls_flow_create((tmp / "typo.toml").c_str(), &ok, nullptr, &flow), LS_BAD_PRESET, "threshhold");
+  test::write_text(tmp.path() / "syntax.toml", "[fast\n");
+  EXPECT_STATUS(ls_flow_create((tmp / "syntax.toml").c_str(), &ok, nullptr, &flow), LS_BAD_PRESET, "syntax.toml");
+  // A backend that is not here: one not compiled in, or compiled but unusable.
+  for (Backend b : kAllBackends) {
+    const BackendStatus s = backend_status(b);
+    if (s.compiled && s.available) continue;
+    const std::string name(backend_name(b));
+    EXPECT_STATUS(ls_flow_create("paper", &ok, name.c_str(), &flow), LS_BACKEND_UNAVAILABLE, "'" + name + "'");
+  }
+  EXPECT_EQ(flow, nullptr) << "no failed create hands out a handle";
+  // A good preset file works.
+  test::write_text(tmp.path() / "good.toml", "[fast]\nthreshold = 25\n");
+  ASSERT_EQ(ls_flow_create((tmp / "good.toml").c_str(), &ok, "scalar", &flow), LS_OK) << ls_last_error();
+  EXPECT_STREQ(ls_last_error(), "");
+  ls_flow_destroy(flow);
+  ls_flow_destroy(nullptr);  // a no-op
+}
+
+TEST(CApiFlowBadInput, Feed) {
+  const auto frames = moving_frames(3, 64, 48);
+  FlowHandle h;
+  const ls_camera cam = camera_of(64, 48);
+  ASSERT_EQ(ls_flow_create("paper", &cam, "scalar", &h.flow), LS_OK);
+  const ls_frame good = grey_frame(frames[0]);
+  ls_flow_result r{};
+  ASSERT_EQ(ls_flow_feed(h.flow, &good, 1.0, nullptr, kNaN, &r), LS_OK);
+
+  auto feed = [&](const ls_frame& f) { return ls_flow_feed(h.flow, &f, 2.0, nullptr, kNaN, &r); };
+  EXPECT_STATUS(ls_flow_feed(nullptr, &good, 2.0, nullptr, kNaN, &r), LS_INVALID_ARGUMENT, "flow is NULL");
+  EXPECT_STREQ(ls_flow_last_error(nullptr), ls_last_error());
+  EXPECT_STATUS(ls_flow_feed(h.flow, nullptr, 2.0, nullptr, kNaN, &r), LS_INVALID_ARGUMENT, "frame is NULL");
+  EXPECT_NE(std::string(ls_flow_last_error(h.flow)).find("frame is NULL"), std::string::npos)
+      << "the handle keeps the message too";
+  ls_frame f = good;
+  f.data = nullptr;
+  EXPECT_STATUS(feed(f), LS_INVALID_ARGUMENT, "frame->data is NULL");
+  f = good;
+  f.width = 0;
+  EXPECT_STATUS(feed(f), LS_INVALID_ARGUMENT, "size 0x48");
+  f = good;
+  f.height = -3;
+  EXPECT_STATUS(feed(f), LS_INVALID_ARGUMENT, "size 64x-3");
+  f = good;
+  f.stride = 63;
+  EXPECT_STATUS(feed(f), LS_INVALID_ARGUMENT, "stride 63 bytes is less than a row of 64 px");
+  f = good;
+  f.format = static_cast<ls_pixel_format>(7);
+  EXPECT_STATUS(feed(f), LS_INVALID_ARGUMENT, "format 7 is unknown");
+  f = good;
+  f.format = LS_PIXEL_UYVY;  // 64 bytes per row cannot hold 64 UYVY pixels
+  EXPECT_STATUS(feed(f), LS_INVALID_ARGUMENT, "stride 64 bytes is less than a row of 64 px (128 bytes)");
+  f = good;
+  f.width = 32;
+  EXPECT_STATUS(feed(f), LS_BAD_FRAME, "frame is 32x48 px but the flow handle was created for 64x48");
+  const UyvyBuffer odd = to_uyvy(moving_frames(1, 63, 48)[0], 2, 1);
+  EXPECT_STATUS(feed(odd.frame), LS_BAD_FRAME, "width 63 is odd");
+
+  const ls_frame next = grey_frame(frames[1]);
+  const double nan_gyro[3] = {0.1, kNaN, 0.0};
+  EXPECT_STATUS(ls_flow_feed(h.flow, &next, 2.0, nan_gyro, kNaN, &r), LS_INVALID_ARGUMENT, "gyro[1] is nan");
+  const double inf_gyro[3] = {0.1, 0.0, -INFINITY};
+  EXPECT_STATUS(ls_flow_feed(h.flow, &next, 2.0, inf_gyro, kNaN, &r), LS_INVALID_ARGUMENT, "gyro[2] is -inf");
+  EXPECT_STATUS(ls_flow_feed(h.flow, &next, 1.0, nullptr, kNaN, &r), LS_INVALID_ARGUMENT,
+                "time_s 1 is not after the previous frame's 1 s");
+  EXPECT_STATUS(ls_flow_feed(h.flow, &next, 0.5, nullptr, kNaN, &r), LS_INVALID_ARGUMENT, "time_s 0.5");
+  EXPECT_STATUS(ls_flow_feed(h.flow, &next, INFINITY, nullptr, kNaN, &r), LS_INVALID_ARGUMENT, "time_s is inf");
+  EXPECT_STATUS(ls_flow_feed_dt(h.flow, &next, 0.0, nullptr, kNaN, &r), LS_INVALID_ARGUMENT, "dt_s 0 is invalid");
+  EXPECT_STATUS(ls_flow_feed_dt(h.flow, &next, -0.1, nullptr, kNaN, &r), LS_INVALID_ARGUMENT, "dt_s -0.1");
+  EXPECT_STATUS(ls_flow_feed(h.flow, &next, 2.0, nullptr, 0.0, &r), LS_INVALID_ARGUMENT, "height_m 0 is invalid");
+  EXPECT_STATUS(ls_flow_feed(h.flow, &next, 2.0, nullptr, -INFINITY, &r), LS_INVALID_ARGUMENT, "height_m -inf");
+  EXPECT_STATUS(ls_flow_get_result(h.flow, nullptr), LS_INVALID_ARGUMENT, "result is NULL");
+  EXPECT_STATUS(ls_flow_get_result(nullptr, &r), LS_INVALID_ARGUMENT, "flow is NULL");
+  EXPECT_STATUS(ls_flow_reset(nullptr), LS_INVALID_ARGUMENT, "flow is NULL");
+
+  // None of the failures moved the handle on: the next good frame pairs with frame 0, at the
+  // interval from frame 0's time.
+  EXPECT_EQ(r.has_result, 0) << "failed calls write no result";
+  ASSERT_EQ(ls_flow_feed(h.flow, &next, 1.02, nullptr, kNaN, &r), LS_OK) << ls_flow_last_error(h.flow);
+  EXPECT_STREQ(ls_flow_last_error(h.flow), "");
+  Direct direct("paper", {64, 48}, 0, 0, Backend::scalar);
+  expect_same(r, direct.pipeline.process(frames[0].view(), frames[1].view(), 1.02 - 1.0, std::nullopt, 0), 0,
+              1.02 - 1.0);
+}
+
+TEST(CApiStatus, NamesEveryStatus) {
+  EXPECT_STREQ(ls_status_name(LS_OK), "LS_OK");
+  EXPECT_STREQ(ls_status_name(LS_BAD_FRAME), "LS_BAD_FRAME");
+  EXPECT_STREQ(ls_status_name(LS_INTERNAL), "LS_INTERNAL");
+  EXPECT_STREQ(ls_status_name(static_cast<ls_status>(99)), "LS_UNKNOWN_STATUS");
+}
+
+}  // namespace
+}  // namespace landsight
