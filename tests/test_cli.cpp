@@ -367,6 +367,34 @@ TEST(Cli, FlowHonoursFpsAndPresetAndBackendFlags) {
   EXPECT_EQ(parse_csv(linear.out, nullptr).size(), 5u);
 }
 
+TEST(Cli, SampleWritesPgmAndUyvyFramesThatFlowReadsAlike) {
+  TempDir dir;
+  ASSERT_EQ(run_cli({"sample", dir / "png", "--frames", "4", "--size", "96x72"}, dir).code, 0);
+  const CliResult pgm = run_cli({"sample", dir / "pgm", "--frames", "4", "--size", "96x72", "--format", "pgm"}, dir);
+  ASSERT_EQ(pgm.code, 0) << pgm.err;
+  ASSERT_EQ(run_cli({"sample", dir / "uyvy", "--frames", "4", "--size", "96x72", "--format", "uyvy"}, dir).code, 0);
+  // Binary PGM with its header; raw UYVY of exactly 96 * 72 * 2 bytes, chroma 128.
+  const std::string p = read_text(dir.path() / "pgm/frames/00000.pgm");
+  EXPECT_EQ(p.rfind("P5\n96 72\n255\n", 0), 0u) << p.substr(0, 16);
+  EXPECT_EQ(p.size(), std::string("P5\n96 72\n255\n").size() + 96u * 72u);
+  const std::string u = read_text(dir.path() / "uyvy/frames/00000.uyvy");
+  ASSERT_EQ(u.size(), 96u * 72u * 2u);
+  for (std::size_t i = 0; i < 96u * 72u; ++i) {
+    ASSERT_EQ(static_cast<unsigned char>(u[2 * i]), 128u) << "chroma of pixel " << i;
+    ASSERT_EQ(u[2 * i + 1], p[p.size() - 96u * 72u + i]) << "luma of pixel " << i << " is not the PGM's";
+  }
+  const CliResult a = run_cli({"flow", dir / "png/frames"}, dir);
+  const CliResult b = run_cli({"flow", dir / "pgm/frames"}, dir);
+  const CliResult c = run_cli({"flow", dir / "uyvy/frames", "--size", "96x72"}, dir);
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  ASSERT_EQ(c.code, 0) << c.err;
+  EXPECT_EQ(parse_csv(a.out, nullptr).size(), 3u);
+  EXPECT_EQ(a.out, b.out);
+  EXPECT_EQ(a.out, c.out);
+  expect_clean_failure(run_cli({"sample", dir / "t", "--format", "jpg"}, dir), "--format 'jpg'", dir);
+}
+
 TEST(Cli, ProgressOnlyWhenAsked) {
   TempDir dir;
   ASSERT_EQ(run_cli({"sample", dir / "s", "--frames", "3", "--size", "96x72"}, dir).code, 0);
