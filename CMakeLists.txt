@@ -87,6 +87,7 @@ add_library(landsight_core STATIC
   src/pipeline/flow_geometry.cpp
   src/pipeline/flow_pipeline.cpp
   src/pipeline/landing.cpp
+  src/pipeline/judge.cpp
   src/pipeline/ssl_loop.cpp
   src/learn/regression.cpp
   src/learn/naive_bayes.cpp

@@ -32,6 +32,7 @@ add_executable(landsight_core_tests
   test_model_file.cpp
   test_paparazzi_format.cpp
   test_ssl_loop.cpp
+  test_judge.cpp
 )
 target_link_libraries(landsight_core_tests PRIVATE landsight_test_support GTest::gtest_main)
 target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -93,7 +93,7 @@ struct FrameJudgement {
   Judgement whole;
   std::optional<double> threshold;  // the one applied
   std::vector<CellJudgement> cells; // row-major; empty without a grid
-  std::optional<GridChoice> landing;  // with a grid
+  std::optional<GridChoice> landing;  // with a grid; move_x_m/move_y_m are 0 without height_m
 };
 
 // Throws Error (naming the problem) for an image of the wrong channel count, smaller than one

@@ -63,6 +63,7 @@
 #include "landsight/landing.h"
 #include "landsight/model.h"
 #include "landsight/naive_bayes.h"
+#include "landsight/judge.h"
 #include "landsight/regression.h"
 #include "landsight/stage_times.h"
 #include "landsight/texton.h"
@@ -164,9 +165,14 @@ class SelfSupervisedLoop {
  private:
   void freeze_dictionary(const TextonDictionary& dictionary);
   double frame_threshold(const SslFrame& frame) const;
-  // Fills histogram_ from K patches drawn inside (x0, y0, width, height).
-  void texton_histogram(const ImageView& image, int x0, int y0, int width, int height,
-                        std::uint64_t seed);
+  // One texton run: the frame's K patches (histogram_) and, with `cells`, every grid cell's K
+  // patches (cell_histograms_).
+  // Returns the number of patches labelled.
+  long texton_histograms(const SslFrame& frame, bool cells);
+  // The frame's histogram (the first of histograms_all_).
+  std::span<const float> frame_histogram() const {
+    return std::span<const float>(histograms_all_).first(static_cast<std::size_t>(dictionary_->textons));
+  }
   double holdout_nrmse() const;
   bool attempt_training();
   Model build_model(bool require_classifier) const;
@@ -177,7 +183,7 @@ class SelfSupervisedLoop {
   SslParams params_;
   FlowPipeline flow_;
   std::unique_ptr<DictionaryLearner> learner_;
-  std::unique_ptr<TextonStage> texton_;
+  std::unique_ptr<TextonBatch> texton_;
   std::optional<TextonDictionary> dictionary_;
   std::optional<Model> model_;
   ModelParams dictionary_origin_;     // dictionary-learning params recorded in trained models
@@ -186,9 +192,9 @@ class SelfSupervisedLoop {
   std::vector<std::vector<float>> histograms_;
   std::vector<double> targets_;
   std::vector<double> thresholds_;
-  std::vector<PatchPosition> positions_;
-  std::vector<std::uint16_t> labels_;
-  std::vector<float> histogram_;
+  std::vector<PatchPosition> positions_;   // K for the frame, then K per cell
+  std::vector<std::size_t> group_sizes_;
+  std::vector<float> histograms_all_;      // frame, then cells: textons values each
   std::vector<CellRect> cells_;
   std::vector<double> cell_values_;
   SafeRunTracker safe_runs_;

@@ -136,6 +136,9 @@ int run_demo(const DemoOptions& o) {
   last_frame = previous;
 
   const StageTimes t = loop.times();
+  // Frames that judge the grid label K patches per cell besides the frame's K (one texton run).
+  const long patches_per_frame =
+      t.appearance_frames > 0 ? std::lround(static_cast<double>(t.texton_patches) / static_cast<double>(t.appearance_frames)) : 0;
   std::cout << "\nPer-stage processing time on this machine (ms per frame; paper: AR.Drone 2, ARM "
                "Cortex-A8):\n\n"
             << "| stage | backend | landsight | paper |\n|---|---|---|---|\n"
@@ -147,7 +150,7 @@ int run_demo(const DemoOptions& o) {
             << ms(t.flow_fitting, t.flow_frames, 3) << " | 2.01 |\n"
             << "| optical flow total | | "
             << ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames) << " | 20.06 |\n"
-            << "| texton distribution (" << params.texton_patches << " patches) | "
+            << "| texton distribution (" << patches_per_frame << " patches per frame, grid cells included) | "
             << backend_name(params.texton_backend) << " | "
             << ms(t.texton_distribution, t.appearance_frames, 3) << " | 15.13 |\n"
             << "| regression | host | " << ms(t.regression, t.appearance_frames, 4) << " | 0.01 |\n"

@@ -15,6 +15,7 @@
 #include "cli/appearance_common.h"
 #include "cli/cli_common.h"
 #include "landsight/error.h"
+#include "landsight/judge.h"
 #include "landsight/landing.h"
 #include "landsight/model.h"
 #include "landsight/naive_bayes.h"
@@ -32,22 +33,6 @@ struct PredictOptions {
   RawInputOptions raw;
   PresetOptions preset;
 };
-
-struct Judgement {
-  std::vector<float> histogram;
-  double eps_hat = 0, entropy = 0;
-  std::size_t patches = 0;
-};
-
-Judgement judge(const Model& model, const ImageView& image, std::span<const PatchPosition> positions,
-                Backend backend) {
-  Judgement j;
-  j.histogram = texton_histogram(image, model.dictionary, positions, backend);
-  j.eps_hat = model.regression.predict(j.histogram);
-  if (model.naive_bayes) j.entropy = entropy(model.naive_bayes->posterior(j.histogram));
-  j.patches = positions.size();
-  return j;
-}
 
 // "all" -> nullopt (every position); a number >= 1 -> K.
 std::optional<int> parse_patches(const std::string& text, int model_k) {
@@ -75,14 +60,6 @@ std::pair<int, int> parse_grid(const std::string& text) {
   }
 }
 
-std::vector<PatchPosition> draw_or_all(int x0, int y0, int w, int h, int p, std::optional<int> k,
-                                       std::uint64_t seed) {
-  if (!k) return positions_in(x0, y0, w, h, p);
-  std::vector<PatchPosition> out(static_cast<std::size_t>(*k));
-  draw_patch_positions(x0, y0, w, h, p, seed, out);
-  return out;
-}
-
 int run_predict(const PredictOptions& o) {
   io::Preset preset = resolve_preset(o.preset);
   preset.validate();
@@ -107,44 +84,22 @@ int run_predict(const PredictOptions& o) {
     throw Error("--height " + number_text(o.height) + " is invalid: must be > 0 m");
   }
 
-  const Judgement whole = judge(model, image, draw_or_all(0, 0, shape.width, shape.height, p, k, o.seed), backend);
-  auto obstacle_of = [&](double eps) -> std::optional<bool> {
-    if (!threshold) return std::nullopt;
-    return eps > *threshold;
-  };
-
-  struct Cell {
-    int row, col;
-    Judgement j;
-  };
-  std::vector<Cell> cells;
-  std::optional<GridChoice> choice;
-  int rows = 0, cols = 0;
-  if (!o.grid.empty()) {
-    std::tie(rows, cols) = parse_grid(o.grid);
-    const std::vector<CellRect> rects = grid_cells(shape.width, shape.height, rows, cols);
-    std::vector<double> values;
-    for (std::size_t i = 0; i < rects.size(); ++i) {
-      const CellRect& r = rects[i];
-      if (r.width < p || r.height < p) {
-        throw Error("--grid " + o.grid + ": cells of " + std::to_string(r.width) + "x" +
-                    std::to_string(r.height) + " px are smaller than the model's " +
-                    std::to_string(p) + "x" + std::to_string(p) + " px patch");
-      }
-      // Cell i draws from seed + 1 + i: independent of the whole image's draw (seed).
-      cells.push_back({static_cast<int>(i) / cols, static_cast<int>(i) % cols,
-                       judge(model, image, draw_or_all(r.x, r.y, r.width, r.height, p, k, o.seed + 1 + i), backend)});
-      values.push_back(cells.back().j.eps_hat);
-    }
-    GridLandingParams lp;
-    lp.rows = rows;
-    lp.cols = cols;
-    // No threshold: every cell counts as safe, so the lowest one is still reported.
-    lp.threshold = threshold ? *threshold : std::numeric_limits<double>::infinity();
-    const Intrinsics camera = preset.camera.resolved(shape.width, shape.height);
-    choice = choose_landing_cell(values, lp, shape.width, shape.height, camera,
-                                 o.height_opt->count() > 0 ? o.height : 1.0);
+  JudgeParams jp;
+  if (k) {
+    jp.patches = *k;
+  } else {
+    jp.every_position = true;
   }
+  jp.seed = o.seed;
+  if (!o.grid.empty()) std::tie(jp.grid_rows, jp.grid_cols) = parse_grid(o.grid);
+  jp.threshold = threshold;
+  if (o.height_opt->count() > 0) jp.height_m = o.height;
+  jp.camera = preset.camera;
+  jp.backend = backend;
+  const FrameJudgement judged = judge_frame(model, image, jp);
+  const Judgement& whole = judged.whole;
+  const std::optional<GridChoice>& choice = judged.landing;
+  const int rows = jp.grid_rows, cols = jp.grid_cols;
   const bool have_height = o.height_opt->count() > 0;
 
   std::ostringstream out;
@@ -159,9 +114,10 @@ int run_predict(const PredictOptions& o) {
     j["histogram"] = whole.histogram;
     if (choice) {
       nlohmann::json arr = nlohmann::json::array();
-      for (const Cell& c : cells) {
-        const auto ob = obstacle_of(c.j.eps_hat);
-        arr.push_back({{"row", c.row}, {"col", c.col}, {"eps_hat", c.j.eps_hat}, {"entropy", c.j.entropy},
+      for (const CellJudgement& c : judged.cells) {
+        const std::optional<bool>& ob = c.judgement.obstacle;
+        arr.push_back({{"row", c.row}, {"col", c.col}, {"eps_hat", c.judgement.eps_hat},
+                       {"entropy", c.judgement.entropy},
                        {"obstacle", ob ? nlohmann::json(*ob) : nlohmann::json(nullptr)}});
       }
       j["cells"] = arr;
@@ -197,7 +153,7 @@ int run_predict(const PredictOptions& o) {
       out << "grid " << rows << "x" << cols << " eps_hat:\n";
       for (int r = 0; r < rows; ++r) {
         out << " ";
-        for (int c = 0; c < cols; ++c) out << ' ' << fixed(cells[static_cast<std::size_t>(r * cols + c)].j.eps_hat, 4);
+        for (int c = 0; c < cols; ++c) out << ' ' << fixed(judged.cells[static_cast<std::size_t>(r * cols + c)].judgement.eps_hat, 4);
         out << '\n';
       }
       out << "landing cell row " << choice->row << " col " << choice->col << " (eps_hat " << fixed(choice->value, 4) << ")";

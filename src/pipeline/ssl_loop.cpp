@@ -117,8 +117,8 @@ void SelfSupervisedLoop::configure(Shape shape, const FlowConfig& flow, const Ss
   have_previous_ = false;
 
   const auto k = static_cast<std::size_t>(params.texton_patches);
-  positions_.assign(k, PatchPosition{});
-  labels_.assign(k, 0);
+  positions_.assign(k * (1 + cells_.size()), PatchPosition{});
+  group_sizes_.reserve(1 + cells_.size());
   cell_values_.assign(cells_.size(), 0.0);
 
   histograms_.clear();
@@ -161,9 +161,10 @@ void SelfSupervisedLoop::configure(Shape shape, const FlowConfig& flow, const Ss
 
 void SelfSupervisedLoop::freeze_dictionary(const TextonDictionary& dictionary) {
   dictionary_ = dictionary;
-  texton_ = make_texton(params_.texton_backend);
-  texton_->configure(shape_, *dictionary_, params_.texton_patches);
-  histogram_.assign(static_cast<std::size_t>(dictionary_->textons), 0.0f);
+  texton_ = std::make_unique<TextonBatch>(params_.texton_backend);
+  texton_->configure(shape_, *dictionary_, static_cast<int>(positions_.size()));
+  const auto textons = static_cast<std::size_t>(dictionary_->textons);
+  histograms_all_.assign(textons * (1 + cells_.size()), 0.0f);
   learner_.reset();
 }
 
@@ -176,10 +177,27 @@ double SelfSupervisedLoop::frame_threshold(const SslFrame& frame) const {
   return std::max(params_.min_threshold, params_.fixed_threshold);
 }
 
-void SelfSupervisedLoop::texton_histogram(const ImageView& image, int x0, int y0, int width,
-                                          int height, std::uint64_t seed) {
-  draw_patch_positions(x0, y0, width, height, dictionary_->patch_size, seed, positions_);
-  texton_->run(image, positions_, labels_, histogram_);
+long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
+  const int p = dictionary_->patch_size;
+  const auto k = static_cast<std::size_t>(params_.texton_patches);
+  const std::span<PatchPosition> all(positions_);
+  draw_patch_positions(0, 0, shape_.width, shape_.height, p,
+                       params_.seed + static_cast<std::uint64_t>(frame.number), all.first(k));
+  group_sizes_.assign(1, k);
+  if (cells) {
+    for (std::size_t c = 0; c < cells_.size(); ++c) {
+      const CellRect& r = cells_[c];
+      draw_patch_positions(r.x, r.y, r.width, r.height, p,
+                           grid_cell_seed(params_.seed, frame.number, static_cast<int>(c)),
+                           all.subspan((1 + c) * k, k));
+    }
+    group_sizes_.resize(1 + cells_.size(), k);
+  }
+  const std::size_t groups = group_sizes_.size();
+  const auto textons = static_cast<std::size_t>(dictionary_->textons);
+  texton_->run(frame.appearance, all.first(groups * k), group_sizes_,
+               std::span<float>(histograms_all_).first(groups * textons));
+  return static_cast<long>(groups * k);
 }
 
 SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
@@ -230,26 +248,28 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
   const bool have_histogram = dictionary_.has_value() && !dictionary_frame;
   using Clock = std::chrono::steady_clock;
   const Clock::time_point t0 = Clock::now();
-  if (have_histogram) {
-    texton_histogram(frame.appearance, 0, 0, shape_.width, shape_.height,
-                     params_.seed + static_cast<std::uint64_t>(frame.number));
-  }
+  // While hovering at a known height the grid cells are judged too: their patches join the
+  // frame's in one texton run.
+  const bool hover_grid = have_histogram && model_ && phase_ == SslPhase::appearance &&
+                          frame.height && std::isfinite(*frame.height) && *frame.height > 0;
+  const long patches = have_histogram ? texton_histograms(frame, hover_grid) : 0;
   if (have_histogram && model_) {
     d.have_model = true;
     const Clock::time_point t1 = Clock::now();
-    d.eps_hat = model_->regression.predict(histogram_);
+    d.eps_hat = model_->regression.predict(frame_histogram());
     const Clock::time_point t2 = Clock::now();
     times_.texton_distribution += std::chrono::duration<double>(t1 - t0).count();
     times_.regression += std::chrono::duration<double>(t2 - t1).count();
     ++times_.appearance_frames;
-    d.entropy = model_->naive_bayes ? entropy(model_->naive_bayes->posterior(histogram_)) : 0.0;
+    times_.texton_patches += patches;
+    d.entropy = model_->naive_bayes ? entropy(model_->naive_bayes->posterior(frame_histogram())) : 0.0;
   }
 
   if (phase_ == SslPhase::learning) {
     d.obstacle = d.flow_valid && d.eps_star > d.threshold;
     const bool moving = !frame.speed || *frame.speed >= params_.min_speed;
     if (have_histogram && d.flow_valid && moving) {
-      histograms_.push_back(histogram_);
+      histograms_.emplace_back(frame_histogram().begin(), frame_histogram().end());
       targets_.push_back(d.eps_star);
       thresholds_.push_back(d.threshold);
       ++since_attempt_;
@@ -268,12 +288,11 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
     // (which is 0 while hovering).
     d.threshold = appearance_threshold_;
     d.obstacle = d.eps_hat > d.threshold;
-    if (frame.height && std::isfinite(*frame.height) && *frame.height > 0) {
+    if (hover_grid) {
+      const auto textons = static_cast<std::size_t>(dictionary_->textons);
       for (std::size_t c = 0; c < cells_.size(); ++c) {
-        const CellRect& r = cells_[c];
-        texton_histogram(frame.appearance, r.x, r.y, r.width, r.height,
-                         grid_cell_seed(params_.seed, frame.number, static_cast<int>(c)));
-        cell_values_[c] = model_->regression.predict(histogram_);
+        cell_values_[c] = model_->regression.predict(
+            std::span<const float>(histograms_all_).subspan((1 + c) * textons, textons));
       }
       d.grid = choose_landing_cell(
           cell_values_, GridLandingParams{params_.grid_rows, params_.grid_cols, d.threshold},
@@ -376,6 +395,7 @@ StageTimes SelfSupervisedLoop::times() const {
   t.texton_distribution = times_.texton_distribution;
   t.regression = times_.regression;
   t.appearance_frames = times_.appearance_frames;
+  t.texton_patches = times_.texton_patches;
   return t;
 }
 

@@ -1,0 +1,200 @@
+#include "landsight/judge.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+
+#include "landsight/error.h"
+
+namespace landsight {
+
+// ---------------------------------------------------------------------------------------------
+// TextonBatch
+
+TextonBatch::TextonBatch(Backend backend) : stage_(make_texton(backend)) {}
+TextonBatch::~TextonBatch() = default;
+TextonBatch::TextonBatch(TextonBatch&&) noexcept = default;
+TextonBatch& TextonBatch::operator=(TextonBatch&&) noexcept = default;
+
+std::string TextonBatch::name() const { return stage_->name(); }
+
+void TextonBatch::configure(Shape shape, const TextonDictionary& dictionary, int max_patches) {
+  if (max_patches < 1) throw Error("texton batch: max_patches must be >= 1");
+  stage_->configure(shape, dictionary, max_patches);
+  textons_ = dictionary.textons;
+  labels_.assign(static_cast<std::size_t>(max_patches), 0);
+  scratch_.assign(static_cast<std::size_t>(textons_), 0.0f);
+  counts_.assign(static_cast<std::size_t>(textons_), 0);
+}
+
+void TextonBatch::run(const ImageView& image, std::span<const PatchPosition> positions,
+                      std::span<const std::size_t> group_sizes, std::span<float> histograms) {
+  if (textons_ == 0) throw Error("texton batch: run() before configure()");
+  const std::size_t textons = static_cast<std::size_t>(textons_);
+  if (histograms.size() != group_sizes.size() * textons) {
+    throw Error("texton batch: " + std::to_string(histograms.size()) + " histogram values for " +
+                std::to_string(group_sizes.size()) + " groups of " + std::to_string(textons) +
+                " textons");
+  }
+  const std::size_t total = std::accumulate(group_sizes.begin(), group_sizes.end(), std::size_t{0});
+  if (total != positions.size()) {
+    throw Error("texton batch: the groups hold " + std::to_string(total) + " positions, " +
+                std::to_string(positions.size()) + " given");
+  }
+  if (positions.size() > labels_.size()) {
+    throw Error("texton batch: " + std::to_string(positions.size()) +
+                " positions, configured for at most " + std::to_string(labels_.size()));
+  }
+  const std::span<std::uint16_t> labels(labels_.data(), positions.size());
+  if (!positions.empty()) stage_->run(image, positions, labels, scratch_);
+
+  // Each group's histogram with the stage's formula (counts as float / count as float), so it
+  // is bit-identical to a run of the stage on that group alone.
+  std::size_t begin = 0;
+  for (std::size_t g = 0; g < group_sizes.size(); ++g) {
+    const std::size_t n = group_sizes[g];
+    std::fill(counts_.begin(), counts_.end(), 0);
+    for (std::size_t i = begin; i < begin + n; ++i) ++counts_[labels[i]];
+    const float nf = static_cast<float>(n);
+    float* h = histograms.data() + g * textons;
+    for (std::size_t k = 0; k < textons; ++k) {
+      h[k] = n == 0 ? 0.0f : static_cast<float>(counts_[k]) / nf;
+    }
+    begin += n;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// judge_frame
+
+void JudgeParams::validate() const {
+  if (patches && *patches < 1) {
+    throw Error("judge: patches = " + std::to_string(*patches) + " (must be >= 1)");
+  }
+  if ((grid_rows == 0) != (grid_cols == 0) || grid_rows < 0 || grid_cols < 0) {
+    throw Error("judge: grid " + std::to_string(grid_rows) + "x" + std::to_string(grid_cols) +
+                " (both >= 1, or 0x0 for no grid)");
+  }
+  if (threshold && !std::isfinite(*threshold)) throw Error("judge: threshold must be finite");
+  if (height_m && !(std::isfinite(*height_m) && *height_m > 0)) {
+    throw Error("judge: height " + std::to_string(*height_m) + " m (must be > 0)");
+  }
+  camera.validate();
+}
+
+namespace {
+
+// Positions of one group appended to `out`: k drawn ones, or every position (raster order)
+// for k == 0.
+void append_positions(int x0, int y0, int w, int h, int p, int k, std::uint64_t seed,
+                      std::vector<PatchPosition>& out) {
+  if (k == 0) {
+    for (int y = y0; y + p <= y0 + h; ++y) {
+      for (int x = x0; x + p <= x0 + w; ++x) out.push_back({x, y});
+    }
+    return;
+  }
+  const std::size_t begin = out.size();
+  out.resize(begin + static_cast<std::size_t>(k));
+  draw_patch_positions(x0, y0, w, h, p, seed, std::span<PatchPosition>(out).subspan(begin));
+}
+
+Judgement judgement_of(const Model& model, std::span<const float> histogram, std::size_t patches,
+                       const std::optional<double>& threshold) {
+  Judgement j;
+  j.histogram.assign(histogram.begin(), histogram.end());
+  j.eps_hat = model.regression.predict(j.histogram);
+  if (model.naive_bayes) j.entropy = entropy(model.naive_bayes->posterior(j.histogram));
+  j.patches = patches;
+  if (threshold) j.obstacle = j.eps_hat > *threshold;
+  return j;
+}
+
+}  // namespace
+
+FrameJudgement judge_frame(const Model& model, const ImageView& image, const JudgeParams& params) {
+  params.validate();
+  const int p = model.dictionary.patch_size;
+  const int channels = model.dictionary.channels();
+  if (image.empty() || image.width < 1 || image.height < 1) {
+    throw Error("judge: empty image");
+  }
+  if (image.channels != channels) {
+    throw Error("judge: image has " + std::to_string(image.channels) + " channel(s); the model's " +
+                std::string(pixel_format_name(model.dictionary.format)) + " textons need " +
+                std::to_string(channels));
+  }
+  if (image.width < p || image.height < p) {
+    throw Error("judge: image of " + std::to_string(image.width) + "x" +
+                std::to_string(image.height) + " px is smaller than the model's " +
+                std::to_string(p) + "x" + std::to_string(p) + " px patch");
+  }
+  // 0: every position.
+  const int k = params.every_position ? 0 : params.patches.value_or(model.params.patches_per_image);
+
+  FrameJudgement out;
+  out.threshold = params.threshold ? params.threshold : model.params.roughness_threshold;
+
+  std::vector<CellRect> rects;
+  if (params.grid_rows > 0) {
+    rects = grid_cells(image.width, image.height, params.grid_rows, params.grid_cols);
+    for (const CellRect& r : rects) {
+      if (r.width < p || r.height < p) {
+        throw Error("judge: grid " + std::to_string(params.grid_rows) + "x" +
+                    std::to_string(params.grid_cols) + ": cells of " + std::to_string(r.width) +
+                    "x" + std::to_string(r.height) + " px are smaller than the model's " +
+                    std::to_string(p) + "x" + std::to_string(p) + " px patch");
+      }
+    }
+  }
+
+  // Group 0: the whole image (seed); group 1 + i: cell i (seed + 1 + i).
+  std::vector<PatchPosition> positions;
+  std::vector<std::size_t> sizes;
+  append_positions(0, 0, image.width, image.height, p, k, params.seed, positions);
+  sizes.push_back(positions.size());
+  for (std::size_t i = 0; i < rects.size(); ++i) {
+    const std::size_t before = positions.size();
+    append_positions(rects[i].x, rects[i].y, rects[i].width, rects[i].height, p, k,
+                     params.seed + 1 + i, positions);
+    sizes.push_back(positions.size() - before);
+  }
+  if (positions.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    throw Error("judge: " + std::to_string(positions.size()) + " patch positions are too many");
+  }
+
+  const std::size_t textons = static_cast<std::size_t>(model.dictionary.textons);
+  std::vector<float> histograms(sizes.size() * textons);
+  TextonBatch batch(params.backend);
+  batch.configure({image.width, image.height}, model.dictionary, static_cast<int>(std::max<std::size_t>(positions.size(), 1)));
+  batch.run(image, positions, sizes, histograms);
+
+  const std::span<const float> all(histograms);
+  out.whole = judgement_of(model, all.subspan(0, textons), sizes[0], out.threshold);
+  if (rects.empty()) return out;
+
+  std::vector<double> values;
+  for (std::size_t i = 0; i < rects.size(); ++i) {
+    CellJudgement c;
+    c.row = static_cast<int>(i) / params.grid_cols;
+    c.col = static_cast<int>(i) % params.grid_cols;
+    c.rect = rects[i];
+    c.judgement = judgement_of(model, all.subspan((1 + i) * textons, textons), sizes[1 + i], out.threshold);
+    values.push_back(c.judgement.eps_hat);
+    out.cells.push_back(std::move(c));
+  }
+  GridLandingParams lp;
+  lp.rows = params.grid_rows;
+  lp.cols = params.grid_cols;
+  // No threshold: every cell counts as safe, so the lowest one is still reported.
+  lp.threshold = out.threshold ? *out.threshold : std::numeric_limits<double>::infinity();
+  const Intrinsics camera = params.camera.resolved(image.width, image.height);
+  out.landing = choose_landing_cell(values, lp, image.width, image.height, camera,
+                                    params.height_m.value_or(1.0));
+  if (!params.height_m) out.landing->move_x_m = out.landing->move_y_m = 0.0;
+  return out;
+}
+
+}  // namespace landsight
