@@ -6,5 +6,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
 cmake --preset default >/dev/null
-cmake --build --preset default
+# Only the command itself: the tests and the benchmark are built by scripts/test.sh.
+cmake --build --preset default --target landsight
 build/landsight demo -o "${LANDSIGHT_DEMO_DIR:-build/demo}"
