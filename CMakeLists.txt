@@ -124,14 +124,19 @@ endif()
 
 # ---------------------------------------------------------------------------------------------
 # C API (include/landsight/landsight.h, C99; C++ inside): what an autopilot module links.
+option(LANDSIGHT_BUILD_EXAMPLES "Build the C example (examples/c)" ON)
 if(TARGET landsight_presets)
   add_library(landsight_c STATIC
     src/capi/capi_common.cpp
     src/capi/capi_flow.cpp
+    src/capi/capi_judge.cpp
   )
   target_include_directories(landsight_c PUBLIC include PRIVATE src)
   target_link_libraries(landsight_c PUBLIC landsight_core landsight_presets)
   landsight_set_warnings(landsight_c)
+  if(LANDSIGHT_BUILD_EXAMPLES)
+    add_subdirectory(examples/c)
+  endif()
 endif()
 
 # ---------------------------------------------------------------------------------------------

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <iostream>
 #include <optional>
 #include <random>
 #include <string>
@@ -16,9 +17,13 @@
 
 #include "io/image_io.h"
 #include "io/preset_file.h"
+#include "io/raw_frame.h"
 #include "io/sequence.h"
 #include "landsight/flow_pipeline.h"
+#include "landsight/judge.h"
 #include "landsight/landsight.h"
+#include "landsight/model.h"
+#include "learn/paparazzi_format.h"
 #include "test_support.h"
 
 namespace landsight {
@@ -240,6 +245,17 @@ TEST(CApiFlow, RenderedFramesEqualFlowPipelineGreyAndUyvy) {
   compare_with_pipeline(frames, "scalar", Backend::scalar, 0, true);
 }
 
+TEST(CApiFlow, NamedBackendsEqualThePipelineOnThem) {
+  // Every available backend by name, OpenCL included (device-resident when all three stages are
+  // opencl): the handle runs the pipeline on it, so it gives that pipeline's numbers.
+  const auto frames = moving_frames(10, 128, 96);
+  for (Backend b : kAllBackends) {
+    if (test::skip_unless_available(b)) continue;
+    SCOPED_TRACE(std::string(backend_name(b)));
+    compare_with_pipeline(frames, std::string(backend_name(b)).c_str(), b, 0, b == Backend::opencl);
+  }
+}
+
 TEST(CApiFlow, DtAndPresetFrameRate) {
   const auto frames = moving_frames(6, 128, 96);
   Direct direct("ardrone2", frames[0].shape(), 0, 0, Backend::scalar);
@@ -448,6 +464,343 @@ TEST(CApiStatus, NamesEveryStatus) {
   EXPECT_STREQ(ls_status_name(LS_BAD_FRAME), "LS_BAD_FRAME");
   EXPECT_STREQ(ls_status_name(LS_INTERNAL), "LS_INTERNAL");
   EXPECT_STREQ(ls_status_name(static_cast<ls_status>(99)), "LS_UNKNOWN_STATUS");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Appearance: the model handle against judge_frame.
+
+// A model of `format` with textons spread over the byte range, a regression, and (optionally)
+// a Naive Bayes classifier with the roughness threshold.
+Model make_model(PixelFormat format, int textons, int patch, bool with_nb) {
+  Model m;
+  m.dictionary.format = format;
+  m.dictionary.textons = textons;
+  m.dictionary.patch_size = patch;
+  m.dictionary.values.resize(m.dictionary.texton_length() * static_cast<std::size_t>(textons));
+  std::mt19937 rng(5);
+  for (float& v : m.dictionary.values) v = static_cast<float>(rng() % 256);
+  for (int k = 0; k < textons; ++k) m.regression.weights.push_back(0.05 * (k % 7) + 0.01 * k);
+  m.regression.intercept = 0.02;
+  m.params.format = format;
+  m.params.patches_per_image = 30;
+  if (with_nb) {
+    std::vector<std::vector<float>> h;
+    std::vector<bool> obstacle;
+    for (int r = 0; r < 40; ++r) {
+      std::vector<float> row(static_cast<std::size_t>(textons));
+      float sum = 0;
+      for (float& v : row) v = static_cast<float>(rng() % 100) + 1.0f;
+      if (r % 2 == 0) row[0] += 150.0f;  // obstacles: more of texton 0
+      for (float v : row) sum += v;
+      for (float& v : row) v /= sum;
+      h.push_back(row);
+      obstacle.push_back(r % 2 == 0);
+    }
+    m.naive_bayes = NaiveBayes::train(h, obstacle);
+    m.params.roughness_threshold = 0.2;
+  }
+  m.validate();
+  return m;
+}
+
+struct ModelHandle {
+  ls_model* model = nullptr;
+  ~ModelHandle() { ls_model_destroy(model); }
+};
+
+// A test frame: a ris-downward frame when the data is there, else a rendered texture.
+Image still_frame() {
+  auto frames = ris_frames(1);
+  if (!frames.empty()) return std::move(frames[0]);
+  return test::textured_image(320, 240, 3);
+}
+
+// UYVY of `grey` with chroma that varies (U with x, V with y), in a buffer of stride 2 w + pad.
+UyvyBuffer colour_uyvy(const Image& grey, std::size_t pad) {
+  UyvyBuffer b = to_uyvy(grey, pad, 9);
+  const std::size_t stride = b.frame.stride;
+  for (int y = 0; y < grey.height(); ++y)
+    for (int x = 0; x < grey.width(); ++x)
+      b.bytes[y * stride + 2 * x] = static_cast<std::uint8_t>(x % 2 == 0 ? 64 + (x * 3) % 128 : 96 + (y * 5) % 128);
+  return b;
+}
+
+ls_judge_options options_3x3(double height = 2.0) {
+  ls_judge_options o;
+  EXPECT_EQ(ls_judge_options_init(&o), LS_OK);
+  o.grid_rows = 3;
+  o.grid_cols = 3;
+  o.height_m = height;
+  return o;
+}
+
+JudgeParams params_3x3(double height = 2.0) {
+  JudgeParams p;
+  p.grid_rows = 3;
+  p.grid_cols = 3;
+  p.height_m = height;
+  p.camera = io::load_preset("paper").camera;  // what landsight predict uses
+  return p;
+}
+
+int tri(const std::optional<bool>& b) { return b ? (*b ? 1 : 0) : LS_UNKNOWN; }
+
+void expect_same_judgement(const ls_judgement& c, const Judgement& d, const char* what) {
+  EXPECT_EQ(c.eps_hat, d.eps_hat) << what;
+  EXPECT_EQ(c.entropy, d.entropy) << what;
+  EXPECT_EQ(c.patches, static_cast<int>(d.patches)) << what;
+  EXPECT_EQ(c.obstacle, tri(d.obstacle)) << what;
+}
+
+// Every field of the C result against the library's, cells included.
+void expect_same(ls_model* model, const ls_frame_judgement& c, const FrameJudgement& d, const JudgeParams& p) {
+  expect_same_judgement(c.whole, d.whole, "whole frame");
+  if (d.threshold) {
+    EXPECT_EQ(c.threshold, *d.threshold);
+  } else {
+    EXPECT_TRUE(std::isnan(c.threshold));
+  }
+  EXPECT_EQ(c.grid_rows, p.grid_rows);
+  EXPECT_EQ(c.grid_cols, p.grid_cols);
+  ASSERT_EQ(c.has_landing, d.landing ? 1 : 0);
+  if (d.landing) {
+    const GridChoice& g = *d.landing;
+    EXPECT_EQ(c.landing.row, g.row);
+    EXPECT_EQ(c.landing.col, g.col);
+    EXPECT_EQ(c.landing.index, g.index);
+    EXPECT_EQ(c.landing.safe, d.threshold ? (g.no_safe_cell ? 0 : 1) : LS_UNKNOWN);
+    EXPECT_EQ(c.landing.eps_hat, g.value);
+    EXPECT_EQ(c.landing.offset_x_px, g.offset_x_px);
+    EXPECT_EQ(c.landing.offset_y_px, g.offset_y_px);
+    if (p.height_m) {
+      EXPECT_EQ(c.landing.move_x_m, g.move_x_m);
+      EXPECT_EQ(c.landing.move_y_m, g.move_y_m);
+    } else {
+      EXPECT_TRUE(std::isnan(c.landing.move_x_m));
+      EXPECT_TRUE(std::isnan(c.landing.move_y_m));
+    }
+  }
+  for (const CellJudgement& cell : d.cells) {
+    ls_judgement cj{};
+    ASSERT_EQ(ls_judge_cell(model, cell.row, cell.col, &cj), LS_OK) << ls_model_last_error(model);
+    expect_same_judgement(cj, cell.judgement, "cell");
+  }
+}
+
+ls_model* load(const Model& m, const test::TempDir& tmp, const char* backend = "scalar") {
+  const fs::path path = tmp.path() / "m.lsm";
+  save_model(m, path);
+  ls_model* h = nullptr;
+  EXPECT_EQ(ls_model_load(path.c_str(), backend, &h), LS_OK) << ls_last_error();
+  return h;
+}
+
+TEST(CApiJudge, GreyModelEqualsJudgeFrameOnGreyAndOnUyvyLuma) {
+  const Image img = still_frame();
+  const Model m = make_model(PixelFormat::grey, 12, 5, true);
+  test::TempDir tmp;
+  ModelHandle h{load(m, tmp)};
+  ASSERT_NE(h.model, nullptr);
+  ls_model_info info{};
+  ASSERT_EQ(ls_model_get_info(h.model, &info), LS_OK);
+  EXPECT_EQ(info.format, LS_MODEL_GREY);
+  EXPECT_EQ(info.textons, 12);
+  EXPECT_EQ(info.patch_size, 5);
+  EXPECT_EQ(info.patches_per_image, 30);
+  EXPECT_EQ(info.has_classifier, 1);
+  EXPECT_EQ(info.has_threshold, 1);
+  EXPECT_EQ(info.threshold, 0.2);
+
+  const FrameJudgement d = judge_frame(m, img.view(), params_3x3());
+  EXPECT_GT(d.whole.entropy, 0.0) << "the classifier is used";
+  const GreyBuffer g = padded_grey(img, 4);
+  ls_frame_judgement c{};
+  const ls_judge_options o = options_3x3();
+  ASSERT_EQ(ls_judge(h.model, &g.frame, &o, &c), LS_OK) << ls_model_last_error(h.model);
+  EXPECT_STREQ(ls_model_last_error(h.model), "");
+  expect_same(h.model, c, d, params_3x3());
+
+  const UyvyBuffer u = colour_uyvy(img, 10);
+  ls_frame_judgement cu{};
+  ASSERT_EQ(ls_judge(h.model, &u.frame, &o, &cu), LS_OK) << ls_model_last_error(h.model);
+  expect_same(h.model, cu, d, params_3x3());
+}
+
+TEST(CApiJudge, UyvyModelTakesUyvyFramesAsTheyAre) {
+  const Image img = still_frame();
+  const Model m = make_model(PixelFormat::uyvy, 10, 6, true);
+  test::TempDir tmp;
+  ModelHandle h{load(m, tmp, nullptr)};
+  ASSERT_NE(h.model, nullptr);
+  const UyvyBuffer u = colour_uyvy(img, 6);
+  const ImageView view{u.frame.data, u.frame.width, u.frame.height, 2, static_cast<std::ptrdiff_t>(u.frame.stride)};
+  // Options beside the defaults: every position, another threshold, no height.
+  JudgeParams p = params_3x3();
+  p.every_position = true;
+  p.threshold = 0.3;
+  p.height_m.reset();
+  ls_judge_options o = options_3x3(kNaN);
+  o.patches = LS_EVERY_POSITION;
+  o.threshold = 0.3;
+  ls_frame_judgement c{};
+  ASSERT_EQ(ls_judge(h.model, &u.frame, &o, &c), LS_OK) << ls_model_last_error(h.model);
+  expect_same(h.model, c, judge_frame(m, view, p), p);
+  EXPECT_EQ(c.threshold, 0.3);
+  // K patches with another seed.
+  p = params_3x3();
+  p.patches = 7;
+  p.seed = 42;
+  o = options_3x3();
+  o.patches = 7;
+  o.seed = 42;
+  ASSERT_EQ(ls_judge(h.model, &u.frame, &o, &c), LS_OK) << ls_model_last_error(h.model);
+  expect_same(h.model, c, judge_frame(m, view, p), p);
+  EXPECT_EQ(c.whole.patches, 7);
+}
+
+TEST(CApiJudge, YuvModelFromUyvyEqualsJudgeFrameOnTheConvertedFrame) {
+  const Image img = still_frame();
+  const Model m = make_model(PixelFormat::yuv, 8, 4, false);
+  test::TempDir tmp;
+  ModelHandle h{load(m, tmp)};
+  ASSERT_NE(h.model, nullptr);
+  const UyvyBuffer u = colour_uyvy(img, 2);
+  const Image yuv = io::uyvy_to_yuv({u.frame.data, u.frame.width, u.frame.height, 2,
+                                     static_cast<std::ptrdiff_t>(u.frame.stride)});
+  ls_frame_judgement c{};
+  // No grid, defaults (options NULL); no threshold in the model: obstacle unknown.
+  ASSERT_EQ(ls_judge(h.model, &u.frame, nullptr, &c), LS_OK) << ls_model_last_error(h.model);
+  JudgeParams p;
+  p.camera = io::load_preset("paper").camera;
+  const FrameJudgement d = judge_frame(m, yuv.view(), p);
+  expect_same(h.model, c, d, p);
+  EXPECT_EQ(c.whole.obstacle, LS_UNKNOWN);
+  EXPECT_EQ(c.whole.entropy, 0.0) << "no classifier";
+  EXPECT_EQ(c.has_landing, 0);
+  ls_judgement cell{};
+  EXPECT_EQ(ls_judge_cell(h.model, 0, 0, &cell), LS_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(ls_model_last_error(h.model)).find("had no grid"), std::string::npos);
+  // A grid without a threshold: the lowest cell, its safety unknown.
+  const ls_judge_options o = options_3x3();
+  ASSERT_EQ(ls_judge(h.model, &u.frame, &o, &c), LS_OK) << ls_model_last_error(h.model);
+  expect_same(h.model, c, judge_frame(m, yuv.view(), params_3x3()), params_3x3());
+  EXPECT_EQ(c.landing.safe, LS_UNKNOWN);
+}
+
+TEST(CApiJudge, FlownOnBoardModelOnRealFrame) {
+  const std::string ssl = test::shared_data("paparazzi-ssl");
+  const auto frames = ris_frames(1);
+  if (ssl.empty() || frames.empty()) GTEST_SKIP() << "shared/data/paparazzi-ssl or ris-downward is absent";
+  const Model m = import_paparazzi(fs::path(ssl) / "Dictionary_00000.dat", fs::path(ssl) / "LinearMap_00000.dat");
+  test::TempDir tmp;
+  ModelHandle h{load(m, tmp, "auto")};
+  ASSERT_NE(h.model, nullptr);
+  const UyvyBuffer u = to_uyvy(frames[0], 0, 1);
+  const ImageView view{u.frame.data, u.frame.width, u.frame.height, 2, static_cast<std::ptrdiff_t>(u.frame.stride)};
+  ls_judge_options o = options_3x3(1.0);
+  o.threshold = 0.5;
+  JudgeParams p = params_3x3(1.0);
+  p.threshold = 0.5;
+  ls_frame_judgement c{};
+  ASSERT_EQ(ls_judge(h.model, &u.frame, &o, &c), LS_OK) << ls_model_last_error(h.model);
+  expect_same(h.model, c, judge_frame(m, view, p), p);
+  std::cout << "on-board model, ris frame 600: eps_hat " << c.whole.eps_hat << ", landing cell (" << c.landing.row
+            << ", " << c.landing.col << ")\n";
+}
+
+TEST(CApiJudgeBadInput, Load) {
+  test::TempDir tmp;
+  ls_model* model = nullptr;
+  EXPECT_STATUS(ls_model_load(nullptr, nullptr, &model), LS_INVALID_ARGUMENT, "path is NULL");
+  EXPECT_STATUS(ls_model_load("m.lsm", nullptr, nullptr), LS_INVALID_ARGUMENT, "out is NULL");
+  EXPECT_STATUS(ls_model_load("", nullptr, &model), LS_INVALID_ARGUMENT, "path is empty");
+  const std::string missing = tmp / "missing.lsm";
+  EXPECT_STATUS(ls_model_load(missing.c_str(), nullptr, &model), LS_IO_ERROR, "cannot read model '" + missing + "'");
+  test::write_text(tmp.path() / "text.lsm", "hello, not a model\n");
+  EXPECT_STATUS(ls_model_load((tmp / "text.lsm").c_str(), nullptr, &model), LS_BAD_MODEL, "not a landsight model");
+  const std::string bytes = serialize_model(make_model(PixelFormat::grey, 4, 3, false));
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] = static_cast<char>(flipped[bytes.size() / 2] ^ 0x40);
+  test::write_text(tmp.path() / "flipped.lsm", flipped);
+  EXPECT_STATUS(ls_model_load((tmp / "flipped.lsm").c_str(), nullptr, &model), LS_BAD_MODEL, "checksum");
+  test::write_text(tmp.path() / "short.lsm", bytes.substr(0, bytes.size() - 9));
+  EXPECT_STATUS(ls_model_load((tmp / "short.lsm").c_str(), nullptr, &model), LS_BAD_MODEL, "truncated");
+  test::write_text(tmp.path() / "good.lsm", bytes);
+  EXPECT_STATUS(ls_model_load((tmp / "good.lsm").c_str(), "warp9", &model), LS_INVALID_ARGUMENT, "warp9");
+  EXPECT_EQ(model, nullptr) << "no failed load hands out a handle";
+  EXPECT_STATUS(ls_model_get_info(nullptr, nullptr), LS_INVALID_ARGUMENT, "model is NULL");
+  EXPECT_STATUS(ls_judge_options_init(nullptr), LS_INVALID_ARGUMENT, "options is NULL");
+  ls_model_destroy(nullptr);  // a no-op
+}
+
+TEST(CApiJudgeBadInput, Judge) {
+  test::TempDir tmp;
+  const Image img = test::textured_image(64, 48, 2);
+  ModelHandle uyvy{load(make_model(PixelFormat::uyvy, 6, 6, false), tmp)};
+  ModelHandle bgr{load(make_model(PixelFormat::bgr, 6, 6, false), tmp)};
+  ModelHandle grey{load(make_model(PixelFormat::grey, 6, 6, true), tmp)};
+  ASSERT_TRUE(uyvy.model && bgr.model && grey.model);
+  const ls_frame g = grey_frame(img);
+  const UyvyBuffer u = to_uyvy(img, 0, 3);
+  ls_frame_judgement out{};
+  ls_judge_options o = options_3x3();
+
+  EXPECT_STATUS(ls_judge(nullptr, &g, &o, &out), LS_INVALID_ARGUMENT, "model is NULL");
+  EXPECT_STATUS(ls_judge(grey.model, nullptr, &o, &out), LS_INVALID_ARGUMENT, "frame is NULL");
+  EXPECT_STATUS(ls_judge(grey.model, &g, &o, nullptr), LS_INVALID_ARGUMENT, "out is NULL");
+  ls_frame f = g;
+  f.stride = 10;
+  EXPECT_STATUS(ls_judge(grey.model, &f, &o, &out), LS_INVALID_ARGUMENT, "stride 10 bytes");
+  EXPECT_STATUS(ls_judge(uyvy.model, &g, &o, &out), LS_BAD_FRAME, "uyvy model: a grey frame has no colour");
+  EXPECT_STATUS(ls_judge(bgr.model, &g, &o, &out), LS_BAD_FRAME, "bgr model");
+  EXPECT_STATUS(ls_judge(bgr.model, &u.frame, &o, &out), LS_BAD_FRAME, "a UYVY frame cannot feed it");
+  EXPECT_NE(std::string(ls_model_last_error(bgr.model)).find("cannot feed"), std::string::npos);
+  f = g;
+  f.width = 4;  // below the 6 px patch
+  EXPECT_STATUS(ls_judge(grey.model, &f, nullptr, &out), LS_BAD_FRAME, "smaller than the model's 6x6 px patch");
+  f = g;
+  f.width = 16;  // 3 columns of 5 px < 6 px
+  EXPECT_STATUS(ls_judge(grey.model, &f, &o, &out), LS_BAD_FRAME, "cells of 5x16 px are smaller");
+
+  // Good call first: failures after it leave its judgement readable.
+  ASSERT_EQ(ls_judge(grey.model, &g, &o, &out), LS_OK) << ls_model_last_error(grey.model);
+  ls_judgement cell{};
+  ASSERT_EQ(ls_judge_cell(grey.model, 2, 1, &cell), LS_OK);
+  const ls_judgement before = cell;
+
+  auto bad_option = [&](ls_judge_options opt, const std::string& fragment) {
+    ls_frame_judgement untouched{};
+    untouched.whole.patches = -7;
+    EXPECT_STATUS(ls_judge(grey.model, &g, &opt, &untouched), LS_INVALID_ARGUMENT, fragment);
+    EXPECT_EQ(untouched.whole.patches, -7) << "a failed call writes no result";
+  };
+  ls_judge_options b = o;
+  b.grid_cols = 0;
+  bad_option(b, "grid 3x0 is invalid");
+  b = o;
+  b.grid_rows = -1;
+  bad_option(b, "grid -1x3");
+  b = o;
+  b.patches = -2;
+  bad_option(b, "patches -2 is invalid");
+  b = o;
+  b.threshold = INFINITY;
+  bad_option(b, "threshold inf is invalid");
+  b = o;
+  b.height_m = -1;
+  bad_option(b, "height_m -1 is invalid");
+  b = o;
+  b.fx = 0;
+  bad_option(b, "camera.fx");
+  b = o;
+  b.cy = kNaN;
+  bad_option(b, "camera.cy");
+
+  ASSERT_EQ(ls_judge_cell(grey.model, 2, 1, &cell), LS_OK);
+  EXPECT_EQ(std::memcmp(&cell, &before, sizeof cell), 0) << "the last good judgement is kept";
+  EXPECT_STATUS(ls_judge_cell(grey.model, 3, 0, &cell), LS_INVALID_ARGUMENT, "cell (3, 0) is outside the last judgement's 3x3 grid");
+  EXPECT_STATUS(ls_judge_cell(grey.model, 0, 0, nullptr), LS_INVALID_ARGUMENT, "out is NULL");
+  EXPECT_STATUS(ls_judge_cell(uyvy.model, 0, 0, &cell), LS_INVALID_ARGUMENT, "no judgement yet");
 }
 
 }  // namespace
