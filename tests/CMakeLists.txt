@@ -47,6 +47,10 @@ gtest_discover_tests(landsight_core_tests DISCOVERY_TIMEOUT 120)
 
 add_executable(landsight_alloc_tests test_no_alloc.cpp)
 target_link_libraries(landsight_alloc_tests PRIVATE landsight_test_support)
+if(TARGET landsight_c)
+  target_link_libraries(landsight_alloc_tests PRIVATE landsight_c)
+  target_compile_definitions(landsight_alloc_tests PRIVATE LANDSIGHT_HAVE_CAPI=1)
+endif()
 landsight_set_warnings(landsight_alloc_tests)
 # This binary replaces the global operator new/delete (with malloc/free). Libraries that pair
 # their own allocation with it (PoCL's compiler) then look mismatched to AddressSanitizer,

@@ -1,7 +1,7 @@
 // run() of every stage allocates nothing after configure(): the global operator new is
 // replaced by one that counts, and each stage's run() (the first one included) must leave the
 // count unchanged. Covers every available backend of `fast`, `lk`, `fit`, `texton` and
-// `segment`, the selector and the whole FlowPipeline::process().
+// `segment`, the selector, the whole FlowPipeline::process() and the C API's ls_flow_feed.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -15,6 +15,12 @@
 #include "landsight/segment.h"
 #include "landsight/texton.h"
 #include "test_support.h"
+#if LANDSIGHT_HAVE_CAPI
+#include <cmath>
+#include <vector>
+
+#include "landsight/landsight.h"
+#endif
 
 // GCC warns about free() on memory from the replaced operator new; here both sides are ours.
 #pragma GCC diagnostic ignored "-Wmismatched-new-delete"
@@ -185,6 +191,45 @@ TEST(FlowPipelineNoAlloc, DeviceResidentProcessAllocatesNothing) {
   EXPECT_GT(t2, 10);
   EXPECT_GT(r3.tracked, 10);
 }
+
+#if LANDSIGHT_HAVE_CAPI
+// The C API's flow handle copies each frame into buffers made at create: feeding grey and UYVY
+// frames (the first one, which makes no pair, included) allocates nothing, so an autopilot's
+// video thread never waits on the heap.
+TEST(CApiNoAlloc, FlowFeedAllocatesNothing) {
+  const Image big = test::textured_image(340, 260, 11);
+  const Image a = Image::copy_of(big.view().sub(10, 10, 320, 240));
+  const Image b = Image::copy_of(big.view().sub(13, 12, 320, 240));
+  std::vector<std::uint8_t> uyvy(320u * 240u * 2u, 128);
+  for (int y = 0; y < 240; ++y)
+    for (int x = 0; x < 320; ++x) uyvy[(y * 320u + x) * 2u + 1u] = a.at(x, y);
+  ls_camera cam{};
+  cam.width = 320;
+  cam.height = 240;
+  ls_flow* flow = nullptr;
+  ASSERT_EQ(ls_flow_create("paper", &cam, "scalar", &flow), LS_OK) << ls_last_error();
+  const ls_frame fa{a.data(), 320, 240, 320, LS_PIXEL_GREY};
+  const ls_frame fb{b.data(), 320, 240, 320, LS_PIXEL_GREY};
+  const ls_frame fu{uyvy.data(), 320, 240, 640, LS_PIXEL_UYVY};
+  const double gyro[3] = {0.1, 0.0, -0.05};
+  ls_flow_result r1{}, r2{}, r3{}, r4{};
+  const long before = allocations();
+  const ls_status s1 = ls_flow_feed(flow, &fa, 0.0, gyro, 1.0, &r1);
+  const ls_status s2 = ls_flow_feed(flow, &fb, 1.0 / 60, gyro, 1.0, &r2);
+  const ls_status s3 = ls_flow_feed_dt(flow, &fu, NAN, nullptr, NAN, &r3);
+  const ls_status s4 = ls_flow_feed_dt(flow, &fb, 1.0 / 60, nullptr, NAN, &r4);
+  EXPECT_EQ(allocations() - before, 0);
+  EXPECT_EQ(s1, LS_OK);
+  EXPECT_EQ(s2, LS_OK);
+  EXPECT_EQ(s3, LS_OK);
+  EXPECT_EQ(s4, LS_OK);
+  EXPECT_EQ(r1.has_result, 0);
+  EXPECT_GT(r2.tracked, 10);
+  EXPECT_GT(r3.tracked, 10);
+  EXPECT_GT(r4.tracked, 10);
+  ls_flow_destroy(flow);
+}
+#endif
 
 // A 3-channel image and an integer 30-texton 6x6x3 dictionary drawn from it.
 struct AppearanceFixture {

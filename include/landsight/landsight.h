@@ -265,8 +265,9 @@ typedef struct ls_frame_judgement {
 } ls_frame_judgement;
 
 /* Judges one frame (options NULL = ls_judge_options_init's defaults). The frame is converted to
- * what the model needs (see ls_model_format; BT.601 chroma as the camera delivers it); a frame
- * the model cannot be fed from is LS_BAD_FRAME.
+ * what the model needs (see ls_model_format; the camera's own Y, U and V bytes are rearranged,
+ * never colour-converted), as `landsight predict` converts a raw UYVY frame; a frame the model
+ * cannot be fed from is LS_BAD_FRAME.
  * Statuses: LS_INVALID_ARGUMENT (NULL model/frame/data/out, bad options), LS_BAD_FRAME. */
 ls_status ls_judge(ls_model* model, const ls_frame* frame, const ls_judge_options* options,
                    ls_frame_judgement* out);
