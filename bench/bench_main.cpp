@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
   bench::register_segment_benchmarks();
   bench::register_ssl_benchmarks();
   bench::register_pipeline_benchmarks();
+  bench::register_judge_benchmarks();
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -15,5 +15,6 @@ void register_texton_benchmarks();
 void register_segment_benchmarks();
 void register_ssl_benchmarks();
 void register_pipeline_benchmarks();
+void register_judge_benchmarks();
 
 }  // namespace landsight::bench
