@@ -43,6 +43,7 @@ if(GIT_FOUND)
 endif()
 set(LANDSIGHT_CXX_FLAGS_SUMMARY "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${CMAKE_BUILD_TYPE} ${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${_build_type_upper}}")
 string(STRIP "${LANDSIGHT_CXX_FLAGS_SUMMARY}" LANDSIGHT_CXX_FLAGS_SUMMARY)
+string(REGEX REPLACE "  +" " " LANDSIGHT_CXX_FLAGS_SUMMARY "${LANDSIGHT_CXX_FLAGS_SUMMARY}")
 set(LANDSIGHT_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
 configure_file(cmake/config.h.in ${LANDSIGHT_GENERATED_DIR}/landsight/config.h @ONLY)
 
@@ -104,8 +105,13 @@ add_library(landsight_core STATIC
   ${LANDSIGHT_GENERATED_DIR}/embedded_presets.cpp
 )
 target_include_directories(landsight_core
-  PUBLIC include ${LANDSIGHT_GENERATED_DIR}
+  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+         $<BUILD_INTERFACE:${LANDSIGHT_GENERATED_DIR}>
   PRIVATE src backends)
+# Installed as liblandsight.a (-llandsight), imported as landsight::landsight (cmake/install.cmake).
+set_target_properties(landsight_core PROPERTIES OUTPUT_NAME landsight)
+# The public headers need C++20 (std::span, defaulted comparisons): consumers get it with the target.
+target_compile_features(landsight_core PUBLIC cxx_std_20)
 target_link_libraries(landsight_core PUBLIC Eigen3::Eigen)
 landsight_set_warnings(landsight_core)
 # The scalar reference must give the same floating-point results on x86 and ARM.
@@ -199,3 +205,6 @@ endif()
 if(LANDSIGHT_BUILD_BENCH AND LANDSIGHT_HAVE_BENCHMARK)
   add_subdirectory(bench)
 endif()
+
+# Install rules (library, headers, CMake package, pkg-config file), after every target exists.
+include(cmake/install.cmake)
