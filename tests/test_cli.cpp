@@ -24,6 +24,7 @@
 #include "io/flight_log.h"
 #include "cli_runner.h"
 #include "landsight/backend.h"
+#include "landsight/config.h"
 #include "landsight/metrics.h"
 #include "test_support.h"
 
@@ -154,6 +155,37 @@ TEST(Cli, BackendsTable) {
   const CliResult env = run_cli({"backends"}, dir, "LANDSIGHT_BACKEND=scalar");
   ASSERT_EQ(env.code, 0) << env.err;
   EXPECT_NE(env.out.find("default: scalar (from LANDSIGHT_BACKEND)"), std::string::npos) << env.out;
+}
+
+// --version: the project version and revision of config.h, the compiler and flags, and exactly the
+// backends compiled in, each with whether it is usable here (the test binary links the same
+// library, so its registry is the oracle).
+TEST(Cli, Version) {
+  TempDir dir;
+  const CliResult r = run_cli({"--version"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(r.out.rfind(std::string("landsight ") + LANDSIGHT_VERSION + " (git " + LANDSIGHT_GIT_REVISION + ")\n", 0), 0u)
+      << r.out;
+  // The compiler and its version, then the build type and flags.
+  EXPECT_NE(r.out.find(std::string("build: ") + LANDSIGHT_COMPILER + " "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::string("build: ") + LANDSIGHT_BUILD_FLAGS + "\n"), std::string::npos) << r.out;
+  int compiled = 0;
+  for (Backend b : kAllBackends) {
+    const BackendStatus s = backend_status(b);
+    const std::string entry = "\n  " + std::string(backend_name(b)) + ": ";
+    if (!s.compiled) {
+      EXPECT_EQ(r.out.find(entry), std::string::npos) << backend_name(b) << " is not compiled in\n" << r.out;
+      continue;
+    }
+    ++compiled;
+    EXPECT_NE(r.out.find(entry + (s.available ? "available (" : "unavailable (")), std::string::npos)
+        << backend_name(b) << "\n" << r.out;
+  }
+  EXPECT_EQ(compiled, 1 + LANDSIGHT_HAVE_SSE41 + LANDSIGHT_HAVE_AVX2 + LANDSIGHT_HAVE_NEON + LANDSIGHT_HAVE_OPENCL);
+  // A flag of the top-level command: no subcommand needed, and --help lists it.
+  const CliResult help = run_cli({"--help"}, dir);
+  EXPECT_NE(help.out.find("--version"), std::string::npos) << help.out;
 }
 
 // --- corners --------------------------------------------------------------------------------

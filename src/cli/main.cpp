@@ -5,6 +5,7 @@
 // for errors while running, 2 for command-line usage errors; nothing is left half-written.
 #include <exception>
 #include <iostream>
+#include <sstream>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -12,6 +13,8 @@
 #include <opencv2/core/utils/logger.hpp>
 
 #include "cli/cli_common.h"
+#include "landsight/backend.h"
+#include "landsight/config.h"
 #include "landsight/error.h"
 
 namespace {
@@ -29,6 +32,25 @@ int fail(const std::string& message, int code) {
   return code;
 }
 
+// `landsight --version`: what this binary is and was built with, so that a bug report or a
+// benchmark table can say exactly which build produced it. The git revision and the flags are
+// those of the last CMake configure.
+std::string version_text() {
+  std::ostringstream out;
+  out << "landsight " << LANDSIGHT_VERSION << " (git " << LANDSIGHT_GIT_REVISION << ")\n"
+      << "build: " << LANDSIGHT_BUILD_FLAGS << "\n"  // compiler, version, build type, flags
+      << "target: " << LANDSIGHT_TARGET_PROCESSOR << "\n"
+      << "default backend: " << LANDSIGHT_DEFAULT_BACKEND << "\n"
+      << "backends compiled in:";
+  for (landsight::Backend b : landsight::kAllBackends) {
+    const landsight::BackendStatus s = landsight::backend_status(b);
+    if (!s.compiled) continue;
+    out << "\n  " << landsight::backend_name(b) << ": "
+        << (s.available ? "available" : "unavailable") << " (" << s.detail << ")";
+  }
+  return out.str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,6 +65,8 @@ int main(int argc, char** argv) {
         "from it (textons, regression, Naive Bayes, segmentation, landing).\nRun 'landsight COMMAND --help' for a command's "
         "options.",
         "landsight"};
+    app.set_version_flag("--version", version_text,
+                         "Print the version, git revision, compiler, flags and backends, then exit");
     app.require_subcommand(1, 1);
     app.fallthrough(false);
     cli::Action action;
