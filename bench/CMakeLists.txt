@@ -16,3 +16,20 @@ target_link_libraries(landsight_bench PRIVATE landsight_io benchmark::benchmark)
 target_include_directories(landsight_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(landsight_bench PRIVATE LANDSIGHT_SHARED_DATA="${LANDSIGHT_SHARED_DATA}")
 landsight_set_warnings(landsight_bench)
+
+# --frames: a missing folder is a clear error; real frames given by folder run and are named in
+# the context (Google Benchmark prints it on stderr).
+if(BUILD_TESTING OR LANDSIGHT_BUILD_TESTS)
+  add_test(NAME bench.frames_missing_folder
+           COMMAND landsight_bench --frames ${CMAKE_CURRENT_BINARY_DIR}/no-such-folder)
+  set_tests_properties(bench.frames_missing_folder PROPERTIES
+                       PASS_REGULAR_EXPRESSION "no-such-folder': no such folder")
+  if(EXISTS ${LANDSIGHT_SHARED_DATA}/ris-downward/frames)
+    add_test(NAME bench.frames_from_folder
+             COMMAND landsight_bench --frames ${LANDSIGHT_SHARED_DATA}/ris-downward/frames
+                     --benchmark_filter=^fast/scalar/320x240$ --benchmark_min_time=0.01
+                     --benchmark_format=json)
+    set_tests_properties(bench.frames_from_folder PROPERTIES
+                         PASS_REGULAR_EXPRESSION "frames: 00600.png, 00601.png \\(320x240\\)\".*fast/scalar/320x240")
+  endif()
+endif()

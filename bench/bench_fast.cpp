@@ -69,7 +69,7 @@ void opencv_fast(benchmark::State& state, int w, int h) {
 }  // namespace
 
 void register_fast_benchmarks() {
-  for (auto [w, h] : kResolutions) {
+  for (auto [w, h] : resolutions()) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     for (Backend b : kAllBackends) {
       if (!backend_status(b).available) continue;

@@ -103,7 +103,7 @@ void register_fit_benchmarks() {
   for (Backend b : stage_ports("fit")) {
     if (!backend_status(b).available) continue;
     const std::string name = "fit/" + std::string(backend_name(b)) + "/";
-    for (auto [w, h] : kResolutions) {
+    for (auto [w, h] : resolutions()) {
       const std::string size = std::to_string(w) + "x" + std::to_string(h);
       for (FlowModel m : {FlowModel::quadratic, FlowModel::linear}) {
         auto* bm = benchmark::RegisterBenchmark(

@@ -1,11 +1,16 @@
 // landsight_bench: registers every stage x backend x resolution and the OpenCV peers, and
 // records the context a board comparison needs (board, compiler, flags, revision, devices).
+// `--frames DIR` (or --frames=DIR) benchmarks on the first two images of DIR instead of the
+// built-in frames: at their own size and resized to 320x240 and 640x480.
 // OpenCV runs single-threaded (cv::setNumThreads(0)) so that peers and landsight, both
 // single-threaded per call, are compared like for like.
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
+#include <cstring>
+#include <iostream>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -13,10 +18,38 @@
 #include "bench_registry.h"
 #include "landsight/backend.h"
 #include "landsight/config.h"
+#include "landsight/error.h"
 
 int main(int argc, char** argv) {
   using namespace landsight;
   cv::setNumThreads(0);
+  // --frames is ours; every other argument goes on to Google Benchmark.
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    const char* a = argv[i];
+    std::string dir;
+    if (std::strcmp(a, "--frames") == 0) {
+      if (i + 1 >= argc) {
+        std::cerr << "landsight_bench: --frames needs a folder\n";
+        return 2;
+      }
+      dir = argv[++i];
+    } else if (std::strncmp(a, "--frames=", 9) == 0) {
+      dir = a + 9;
+    } else {
+      args.push_back(argv[i]);
+      continue;
+    }
+    try {
+      bench::use_frames_from(dir);
+    } catch (const Error& e) {
+      std::cerr << "landsight_bench: " << e.what() << '\n';
+      return 2;
+    }
+  }
+  argc = static_cast<int>(args.size());
+  args.push_back(nullptr);
+  argv = args.data();
   const char* board = std::getenv("LANDSIGHT_BOARD");
   benchmark::AddCustomContext("landsight.board", board ? board : "unnamed");
   benchmark::AddCustomContext("landsight.revision", LANDSIGHT_GIT_REVISION);

@@ -36,13 +36,14 @@ Image to_image(const cv::Mat& grey) {
   return img;
 }
 
-// Frames 700..715 of ris-downward (320x240), or the benchmark pair when they are absent.
+// Frames 700..715 of ris-downward (320x240), or the benchmark pair when they are absent or
+// frames were given with --frames.
 const Sequence& sequence() {
   static const Sequence seq = [] {
     Sequence s;
     const std::filesystem::path dir =
         std::filesystem::path(LANDSIGHT_SHARED_DATA) / "ris-downward" / "frames";
-    for (int i = 700; i < 716; ++i) {
+    for (int i = 700; i < 716 && !user_frames(); ++i) {
       char name[32];
       std::snprintf(name, sizeof name, "%05d.png", i);
       const std::filesystem::path p = dir / name;

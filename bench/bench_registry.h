@@ -6,7 +6,6 @@
 
 namespace landsight::bench {
 
-inline constexpr std::pair<int, int> kResolutions[] = {{320, 240}, {640, 480}};
 
 void register_fast_benchmarks();
 void register_lk_benchmarks();

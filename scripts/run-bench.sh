@@ -2,7 +2,9 @@
 # Runs landsight_bench on this board and writes results/<board>/bench.json (as produced by
 # Google Benchmark, 7 repetitions with median aggregates) and results/<board>/table.md (the
 # paper-shaped per-stage table, generated from the JSON by scripts/bench-table.py).
-# Usage: scripts/run-bench.sh BOARD [extra benchmark flags...]
+# Usage: scripts/run-bench.sh BOARD [--frames DIR] [extra benchmark flags...]
+# (--frames DIR: benchmark on the first two images of DIR, at their own size and resized to
+# 320x240 and 640x480, instead of the built-in frames.)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 board="${1:?usage: scripts/run-bench.sh BOARD [benchmark flags...]}"
