@@ -123,7 +123,7 @@ landsight_add_backends(landsight_core)
 # Presets (toml++, header-only): no OpenCV, so the bindings and the C API can read them on a board.
 if(tomlplusplus_FOUND)
   add_library(landsight_presets STATIC src/io/preset_file.cpp)
-  target_include_directories(landsight_presets PUBLIC src)
+  target_include_directories(landsight_presets PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>)
   target_link_libraries(landsight_presets PUBLIC landsight_core PRIVATE tomlplusplus::tomlplusplus)
   landsight_set_warnings(landsight_presets)
 endif()

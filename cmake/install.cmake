@@ -3,15 +3,17 @@
 #   P/include/landsight/*.h                   the public headers and the generated config.h
 #   P/lib/cmake/landsight/                    find_package(landsight): landsight::landsight
 #   P/lib/pkgconfig/landsight.pc              pkg-config --cflags --libs landsight
+#   P/lib/liblandsight_c.a, liblandsight_presets.a, include/landsight/landsight.h
+#                                             the C API (landsight::capi; pkg-config landsight-c),
+#                                             when it is built (toml++ found)
 #
 # The backends (SIMD and OpenCL sources, embedded kernels) are compiled into landsight_core
 # itself (cmake/backends.cmake adds their sources to it), so the one archive is the whole
 # library; its link dependencies (Eigen, and OpenCL when compiled in) travel in the exported
 # targets file and in landsight.pc.
 #
-# Not installed: landsight_presets (its header is src/io/preset_file.h, a private header; it
-# becomes installable once that interface moves under include/landsight) and with it the C API
-# (landsight_c, include/landsight/landsight.h), the OpenCV-based
+# landsight_presets is installed as a library the C API links (landsight::presets), not as an
+# interface: its header (src/io/preset_file.h) is private. Not installed: the OpenCV-based
 # libraries behind the command (landsight_io, _synth, _eval) and the test and benchmark targets.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -32,11 +34,19 @@ endfunction()
 
 # The installed libraries, one line each.
 landsight_install_library(landsight_core landsight)
+set(LANDSIGHT_INSTALL_CAPI OFF)
+if(TARGET landsight_c)
+  set(LANDSIGHT_INSTALL_CAPI ON)
+  landsight_install_library(landsight_presets presets)
+  landsight_install_library(landsight_c capi)
+endif()
 
-# landsight.h is the C API's, whose library (landsight_c) needs landsight_presets: not installed
-# until the presets are (see above), so neither is its header.
-install(DIRECTORY include/landsight DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h"
-        PATTERN "landsight.h" EXCLUDE)
+if(LANDSIGHT_INSTALL_CAPI)
+  install(DIRECTORY include/landsight DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h")
+else()
+  install(DIRECTORY include/landsight DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.h"
+          PATTERN "landsight.h" EXCLUDE)
+endif()
 install(FILES ${LANDSIGHT_GENERATED_DIR}/landsight/config.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/landsight)
 
 # The backends compiled in, for the package's variables (landsight_BACKENDS) and its dependencies.
@@ -79,3 +89,15 @@ endif()
 string(REPLACE ";" " " LANDSIGHT_PC_BACKENDS "${LANDSIGHT_COMPILED_BACKENDS}")
 configure_file(cmake/landsight.pc.in ${CMAKE_CURRENT_BINARY_DIR}/landsight.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/landsight.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+if(LANDSIGHT_INSTALL_CAPI)
+  # The C API for C programs and Makefile builds (a Paparazzi module): C++ inside, so its users
+  # link the C++ runtime too.
+  # The libraries in link order, then the C++ runtime after them; the presets reader links
+  # Debian's toml++ (a shared library there); a C program needs no Eigen (header-only, inside).
+  set(LANDSIGHT_PC_C_REQUIRES "tomlplusplus")
+  if(LANDSIGHT_HAVE_OPENCL)
+    string(APPEND LANDSIGHT_PC_C_REQUIRES ", OpenCL")
+  endif()
+  configure_file(cmake/landsight-c.pc.in ${CMAKE_CURRENT_BINARY_DIR}/landsight-c.pc @ONLY)
+  install(FILES ${CMAKE_CURRENT_BINARY_DIR}/landsight-c.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+endif()

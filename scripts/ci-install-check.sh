@@ -57,4 +57,20 @@ echo "--- pkg-config --cflags --libs landsight"
   || fail "compiling and linking with pkg-config's flags"
 "$work/consumer-pc" || fail "the consumer (pkg-config build) exited $?"
 
+if [ -f "$prefix/lib/pkgconfig/landsight-c.pc" ]; then
+  echo "--- the C API: examples/c as C99 with pkg-config landsight-c"
+  [ -f "$prefix/include/landsight/landsight.h" ] || fail "not installed: include/landsight/landsight.h"
+  read -r -a c_cflags <<<"$(pkg-config --cflags landsight-c)"
+  read -r -a c_libs <<<"$(pkg-config --libs landsight-c)"
+  cc -std=c99 -Wall -Wextra -pedantic -Werror -O2 "${c_cflags[@]}" -c examples/c/flow_and_land.c \
+     -o "$work/flow_and_land.o" || fail "compiling examples/c as C99 against the install"
+  cc "$work/flow_and_land.o" -o "$work/flow_and_land" "${c_libs[@]}" || fail "linking the C example with pkg-config's flags"
+  if [ -x "$build/landsight" ]; then
+    "$build/landsight" sample "$work/frames" --frames 5 --format pgm >/dev/null || fail "landsight sample"
+    rows=$("$work/flow_and_land" "$work/frames/frames" | wc -l)
+    [ "$rows" -ge 4 ] || fail "the C example printed $rows lines for 5 frames"
+    echo "the C example linked against the install: $rows lines"
+  fi
+fi
+
 echo "ci-install-check: ok"
