@@ -11,6 +11,8 @@ set(LANDSIGHT_WITH_OPENCV AUTO CACHE STRING "Build the CLI, the OpenCV reference
 option(LANDSIGHT_BUILD_TESTS "Build the tests" ON)
 option(LANDSIGHT_BUILD_BENCH "Build the benchmarks" ON)
 option(LANDSIGHT_WERROR "Treat warnings as errors" OFF)
+option(LANDSIGHT_BUILD_FUZZERS
+       "Build only the libFuzzer targets of the parsers (fuzz/) and the libraries they need (clang)" OFF)
 set(LANDSIGHT_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Real test data (ris-downward, paparazzi-ssl); tests that need it are skipped when absent")
 
@@ -152,7 +154,10 @@ if(LANDSIGHT_HAVE_OPENCV)
   target_compile_definitions(landsight_synth PRIVATE
     LANDSIGHT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   landsight_set_warnings(landsight_synth)
+endif()
 
+# The fuzz build has the parsers' libraries only: the evaluation and the CLI are no parsers.
+if(LANDSIGHT_HAVE_OPENCV AND NOT LANDSIGHT_BUILD_FUZZERS)
   # The paper's experiments on rendered scenes and real data (`landsight eval`).
   find_package(nlohmann_json 3 REQUIRED)
   add_library(landsight_eval STATIC
@@ -192,6 +197,9 @@ if(LANDSIGHT_HAVE_OPENCV)
   landsight_set_warnings(landsight)
 endif()
 
+if(LANDSIGHT_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 if(LANDSIGHT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -215,6 +215,25 @@ TEST(Paparazzi, BadFilesNameFileAndLine) {
                        "no such file"));
 }
 
+TEST(Paparazzi, ImportsFromTextAsTheFileReaderDoes) {
+  // 1 texton of 1x1 px: 2 dictionary values (chroma, luma), intercept and 1 weight.
+  const Model m = import_paparazzi_text("128.5\n16", " +0.5\r\n-1.25\n", {1, 1, 10},
+                                        "dir/Dictionary_1.dat", "dir/LinearMap_1.dat");
+  EXPECT_EQ(m.dictionary.format, PixelFormat::uyvy);
+  ASSERT_EQ(m.dictionary.values.size(), 2u);
+  EXPECT_EQ(m.dictionary.values[0], 128.5f);
+  EXPECT_EQ(m.dictionary.values[1], 16.0f);
+  EXPECT_EQ(m.regression.intercept, 0.5);
+  ASSERT_EQ(m.regression.weights.size(), 1u);
+  EXPECT_EQ(m.regression.weights[0], -1.25);
+  EXPECT_EQ(m.params.patches_per_image, 10);
+  EXPECT_TRUE(contains(m.params.source, "Dictionary_1.dat and LinearMap_1.dat")) << m.params.source;
+  const std::string msg = error_of([] {
+    (void)import_paparazzi_text("1\n\n", "0\n1\n", {1, 1, 10}, "d.dat", "m.dat");
+  });
+  EXPECT_TRUE(contains(msg, "paparazzi dictionary 'd.dat', line 2: empty line")) << msg;
+}
+
 // The on-board formula, computed independently: nearest texton by squared Euclidean distance in
 // double precision from the .dat text (ties to the lowest index), histogram = counts / K,
 // roughness = intercept + sum_k weight_k * histogram_k.

@@ -70,6 +70,27 @@ TEST(RawFrame, SizeMismatchStatesExpectedAndActual) {
   fs::remove(path);
 }
 
+TEST(RawFrame, DecodesFromMemoryAsTheFileReaderDoes) {
+  std::string bytes;
+  for (int i = 0; i < 4 * 2 * 2; ++i) bytes.push_back(static_cast<char>(10 + i));
+  const Image frame = io::decode_uyvy_frame(bytes, 4, 2, "mem.uyvy");
+  ASSERT_EQ(frame.width(), 4);
+  ASSERT_EQ(frame.height(), 2);
+  ASSERT_EQ(frame.channels(), 2);
+  EXPECT_EQ(frame.at(0, 0, 0), 10);  // U0
+  EXPECT_EQ(frame.at(1, 0, 1), 13);  // Y1
+  EXPECT_EQ(frame.at(3, 1, 1), 25);  // last luma
+  try {
+    io::decode_uyvy_frame(bytes.substr(1), 4, 2, "mem.uyvy");
+    FAIL();
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("mem.uyvy: 15 bytes, expected 16"), std::string::npos) << m;
+  }
+  EXPECT_THROW(io::decode_uyvy_frame(bytes, 0, 2, "mem.uyvy"), Error);
+  EXPECT_THROW(io::decode_uyvy_frame(bytes, 3, 2, "mem.uyvy"), Error);
+}
+
 TEST(RawFrame, OddWidthIsAnError) {
   const fs::path path = temp_file("odd.uyvy");
   {

@@ -186,6 +186,18 @@ TEST(GimpPattern, CorruptFilesAreErrorsNamingFileAndProblem) {
   EXPECT_NE(missing.find("not found"), std::string::npos) << missing;
 }
 
+TEST(GimpPattern, DecodesFromMemoryAsTheFileReaderDoes) {
+  const Image img = decode_gimp_pattern(pat_bytes(2, 1, 3, std::string{'\x01', '\x02', '\x03',
+                                                                        '\x04', '\x05', '\x06'}),
+                                        "mem.pat");
+  ASSERT_EQ(img.width(), 2);
+  ASSERT_EQ(img.height(), 1);
+  EXPECT_EQ(img.at(0, 0, 0), 3);  // RGB -> BGR
+  EXPECT_EQ(img.at(1, 0, 2), 4);
+  const std::string msg = error_of([&] { decode_gimp_pattern(std::string("GPAT"), "mem.pat"); });
+  EXPECT_NE(msg.find("GIMP pattern mem.pat: truncated header (4 bytes"), std::string::npos) << msg;
+}
+
 TEST(Photo, ReadsPngAsBgrAndGreyAsThreeEqualChannels) {
   TempDir dir;
   cv::Mat colour(3, 4, CV_8UC3);

@@ -1,9 +1,11 @@
 // Raw UYVY frames and colour conversions (io/raw_frame.h).
 #include "io/raw_frame.h"
 
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -46,28 +48,53 @@ std::uint8_t byte(int v) { return static_cast<std::uint8_t>(v < 0 ? 0 : (v > 255
 
 }  // namespace
 
-Image read_uyvy_frame(const std::filesystem::path& path, int width, int height) {
-  require(width > 0 && height > 0, "UYVY frame " + path.string() + ": size " +
-                                       std::to_string(width) + "x" + std::to_string(height) +
-                                       " must be positive");
-  require(width % 2 == 0, "UYVY frame " + path.string() + ": width " + std::to_string(width) +
+namespace {
+
+void require_frame_size(const std::string& name, int width, int height) {
+  require(width > 0 && height > 0, "UYVY frame " + name + ": size " + std::to_string(width) + "x" +
+                                       std::to_string(height) + " must be positive");
+  require(width % 2 == 0, "UYVY frame " + name + ": width " + std::to_string(width) +
                               " must be even (a chroma pair spans two pixels)");
-  std::error_code ec;
-  require(std::filesystem::is_regular_file(path, ec),
-          "UYVY frame " + path.string() + ": not an existing regular file");
-  const auto actual = std::filesystem::file_size(path, ec);
-  require(!ec, "UYVY frame " + path.string() + ": cannot read its size: " + ec.message());
+}
+
+void require_byte_count(const std::string& name, std::uintmax_t actual, int width, int height) {
   const auto expected = static_cast<std::uintmax_t>(width) * static_cast<std::uintmax_t>(height) * 2;
-  require(actual == expected, "UYVY frame " + path.string() + ": " + std::to_string(actual) +
+  require(actual == expected, "UYVY frame " + name + ": " + std::to_string(actual) +
                                   " bytes, expected " + std::to_string(expected) + " (" +
                                   std::to_string(width) + " x " + std::to_string(height) +
                                   " x 2 bytes)");
+}
+
+}  // namespace
+
+Image decode_uyvy_frame(std::string_view bytes, int width, int height, const std::string& name) {
+  require_frame_size(name, width, height);
+  require_byte_count(name, bytes.size(), width, height);
   Image image(width, height, 2);
-  std::ifstream in(path, std::ios::binary);
-  in.read(reinterpret_cast<char*>(image.data()), static_cast<std::streamsize>(expected));
-  require(in.good() && in.gcount() == static_cast<std::streamsize>(expected),
-          "UYVY frame " + path.string() + ": read failed");
+  const std::size_t row_bytes = static_cast<std::size_t>(width) * 2;
+  for (int y = 0; y < height; ++y) {
+    std::memcpy(image.row(y), bytes.data() + static_cast<std::size_t>(y) * row_bytes, row_bytes);
+  }
   return image;
+}
+
+Image read_uyvy_frame(const std::filesystem::path& path, int width, int height) {
+  const std::string name = path.string();
+  require_frame_size(name, width, height);
+  std::error_code ec;
+  require(std::filesystem::is_regular_file(path, ec),
+          "UYVY frame " + name + ": not an existing regular file");
+  // The size is checked before reading, so a wrong file (a video, a huge dump) is refused
+  // without loading it.
+  const auto actual = std::filesystem::file_size(path, ec);
+  require(!ec, "UYVY frame " + name + ": cannot read its size: " + ec.message());
+  require_byte_count(name, actual, width, height);
+  std::string bytes(static_cast<std::size_t>(actual), '\0');
+  std::ifstream in(path, std::ios::binary);
+  in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  require(in.good() && in.gcount() == static_cast<std::streamsize>(bytes.size()),
+          "UYVY frame " + name + ": read failed");
+  return decode_uyvy_frame(bytes, width, height, name);
 }
 
 void write_uyvy_frame(const std::filesystem::path& path, const ImageView& uyvy) {

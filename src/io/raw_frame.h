@@ -14,6 +14,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <string_view>
 
 #include "landsight/image.h"
 
@@ -23,6 +25,10 @@ namespace landsight::io {
 // the file is missing or unreadable, or its size is not exactly width * height * 2 bytes (the
 // message states the expected and the actual size).
 Image read_uyvy_frame(const std::filesystem::path& path, int width, int height);
+
+// The same from the file's bytes (what read_uyvy_frame does after reading them); `name` is used
+// in messages.
+Image decode_uyvy_frame(std::string_view bytes, int width, int height, const std::string& name);
 
 // Writes a UYVY image (channels 2, even width) as a raw frame file, atomically (temporary file,
 // then rename). Throws Error naming the path on failure.

@@ -22,6 +22,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <string_view>
 
 #include "landsight/model.h"
 
@@ -42,6 +44,12 @@ struct PaparazziImportParams {
 Model import_paparazzi(const std::filesystem::path& dictionary_file,
                        const std::filesystem::path& linear_map_file,
                        const PaparazziImportParams& params = {});
+
+// The same from the files' text (what import_paparazzi does after reading them); the names are
+// used in messages, and their file names in the imported params' source.
+Model import_paparazzi_text(std::string_view dictionary_text, std::string_view linear_map_text,
+                            const PaparazziImportParams& params, const std::string& dictionary_name,
+                            const std::string& linear_map_name);
 
 // Writes the model's dictionary and regression in the on-board format, each file atomically.
 // Throws Error unless the model is valid and its pixel format is uyvy (the only one the on-board

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -33,27 +34,31 @@ std::uint32_t be32(const std::uint8_t* p) {
          (static_cast<std::uint32_t>(p[2]) << 8) | static_cast<std::uint32_t>(p[3]);
 }
 
-[[noreturn]] void fail(const std::filesystem::path& path, const std::string& problem) {
-  throw Error("GIMP pattern " + path.string() + ": " + problem);
+[[noreturn]] void fail(const std::string& name, const std::string& problem) {
+  throw Error("GIMP pattern " + name + ": " + problem);
 }
 
 }  // namespace
 
 Image read_gimp_pattern(const std::filesystem::path& path) {
+  const std::string name = path.string();
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) fail(path, "file not found");
+  if (!std::filesystem::is_regular_file(path, ec)) fail(name, "file not found");
   std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open the file");
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                        std::istreambuf_iterator<char>());
-  if (in.bad()) fail(path, "read error");
+  if (!in) fail(name, "cannot open the file");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) fail(name, "read error");
+  return decode_gimp_pattern(bytes, name);
+}
+
+Image decode_gimp_pattern(std::string_view bytes, const std::string& name) {
   const std::size_t size = bytes.size();
   if (size < 24) {
-    fail(path, "truncated header (" + std::to_string(size) + " bytes, at least 24 needed)");
+    fail(name, "truncated header (" + std::to_string(size) + " bytes, at least 24 needed)");
   }
-  const std::uint8_t* b = bytes.data();
+  const auto* b = reinterpret_cast<const std::uint8_t*>(bytes.data());
   if (std::string(reinterpret_cast<const char*>(b + 20), 4) != "GPAT") {
-    fail(path, "bad magic (bytes 20-23 are not \"GPAT\")");
+    fail(name, "bad magic (bytes 20-23 are not \"GPAT\")");
   }
   const std::uint32_t header_size = be32(b);
   const std::uint32_t version = be32(b + 4);
@@ -61,26 +66,26 @@ Image read_gimp_pattern(const std::filesystem::path& path) {
   const std::uint32_t height = be32(b + 12);
   const std::uint32_t depth = be32(b + 16);
   if (header_size < 24) {
-    fail(path, "header size " + std::to_string(header_size) + " is below the minimum 24");
+    fail(name, "header size " + std::to_string(header_size) + " is below the minimum 24");
   }
   if (header_size > size) {
-    fail(path, "header size " + std::to_string(header_size) + " is beyond the end of the file (" +
+    fail(name, "header size " + std::to_string(header_size) + " is beyond the end of the file (" +
                    std::to_string(size) + " bytes)");
   }
-  if (version != 1) fail(path, "unsupported version " + std::to_string(version) + " (1 expected)");
+  if (version != 1) fail(name, "unsupported version " + std::to_string(version) + " (1 expected)");
   if (width == 0 || height == 0) {
-    fail(path, "zero size " + std::to_string(width) + "x" + std::to_string(height));
+    fail(name, "zero size " + std::to_string(width) + "x" + std::to_string(height));
   }
   if (width > kMaxPatternSide || height > kMaxPatternSide) {
-    fail(path, "absurd size " + std::to_string(width) + "x" + std::to_string(height) +
+    fail(name, "absurd size " + std::to_string(width) + "x" + std::to_string(height) +
                    " (at most " + std::to_string(kMaxPatternSide) + " per side)");
   }
   if (depth < 1 || depth > 4) {
-    fail(path, "bytes per pixel " + std::to_string(depth) + " (1 to 4 allowed)");
+    fail(name, "bytes per pixel " + std::to_string(depth) + " (1 to 4 allowed)");
   }
   const std::uint64_t pixel_bytes = static_cast<std::uint64_t>(width) * height * depth;
   if (size - header_size < pixel_bytes) {
-    fail(path, "truncated pixels (" + std::to_string(size - header_size) + " bytes after the " +
+    fail(name, "truncated pixels (" + std::to_string(size - header_size) + " bytes after the " +
                    "header, " + std::to_string(pixel_bytes) + " needed for " +
                    std::to_string(width) + "x" + std::to_string(height) + "x" +
                    std::to_string(depth) + ")");

@@ -85,6 +85,9 @@ std::vector<std::string> procedural_families();
 // pixel 1-4, magic "GPAT", UTF-8 name, then the pixels) as a BGR image (grey replicated, alpha
 // dropped). Throws Error naming the file and the problem (missing, truncated, bad magic, ...).
 Image read_gimp_pattern(const std::filesystem::path& path);
+// The same from the file's bytes (what read_gimp_pattern does after reading them); `name` is
+// used in messages.
+Image decode_gimp_pattern(std::string_view bytes, const std::string& name);
 // Reads a photograph: .pat via read_gimp_pattern, anything else via OpenCV, as BGR.
 Image read_photo(const std::filesystem::path& path);
 
