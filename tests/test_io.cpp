@@ -286,6 +286,24 @@ TEST(Preset, FileWithUnknownKeyOrBadValue) {
   expect_error([&] { io::load_preset((dir / "syntax.toml")); }, {"syntax.toml", "line 1"});
 }
 
+// Found by fuzz/preset_fuzzer (fuzz/regressions/preset/): validating a dictionary shape used to
+// allocate the whole dictionary first, so a huge patch size was std::bad_alloc (or gigabytes of
+// memory), not an error naming the key.
+TEST(Preset, HugeDictionaryShapeIsAnErrorNotAnAllocation) {
+  expect_error([] { io::parse_preset("[ssl]\npatch_size = 200000\n", "big.toml"); },
+               {"big.toml", "patch_size = 200000", "allowed: 1..64"});
+  expect_error([] { io::parse_preset("[ssl]\ntextons = 2000000000\n", "big.toml"); },
+               {"textons = 2000000000", "allowed: 1..65535"});
+  io::Preset p = io::load_preset("paper");
+  io::apply_override(p, "ssl.patch_size=-2000000000");
+  expect_error([&] { p.validate(); }, {"patch_size = -2000000000"});
+  // The largest shape is valid, and validating it allocates nothing (it would be 1.8 GB).
+  io::apply_override(p, "ssl.patch_size=48");
+  io::apply_override(p, "ssl.textons=65535");
+  io::apply_override(p, "ssl.patch_budget=65535");
+  EXPECT_NO_THROW(p.validate());
+}
+
 // --- image_io and sequence ------------------------------------------------------------------
 
 void write_png(const fs::path& p, const Image& img) {

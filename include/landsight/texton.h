@@ -53,6 +53,9 @@ struct TextonDictionary {
   }
   // Throws Error unless sizes are consistent and every value is finite.
   void validate() const;
+  // The first part of validate(): textons and patch_size in range, `values` not looked at (for
+  // parameters that describe a dictionary yet to be learned).
+  void validate_shape() const;
 };
 
 struct PatchPosition {

@@ -43,13 +43,17 @@ int pixel_format_channels(PixelFormat format) {
   return 1;
 }
 
-void TextonDictionary::validate() const {
+void TextonDictionary::validate_shape() const {
   require(textons >= 1 && textons <= kMaxTextons,
           "texton dictionary: textons = " + std::to_string(textons) + " (allowed: 1.." +
               std::to_string(kMaxTextons) + ")");
   require(patch_size >= 1 && patch_size <= kMaxPatchSize,
           "texton dictionary: patch_size = " + std::to_string(patch_size) + " (allowed: 1.." +
               std::to_string(kMaxPatchSize) + ")");
+}
+
+void TextonDictionary::validate() const {
+  validate_shape();
   const std::size_t expected = static_cast<std::size_t>(textons) * texton_length();
   require(values.size() == expected,
           "texton dictionary: " + std::to_string(values.size()) + " values, expected " +

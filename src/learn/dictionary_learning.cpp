@@ -84,12 +84,14 @@ DictionaryInit parse_dictionary_init(std::string_view name) {
 }
 
 void DictionaryLearningParams::validate() const {
+  // The ranges of textons and patch_size, with the dictionary's messages. Only the shape: a
+  // dictionary of that size is not allocated here (at the largest it is gigabytes, and any
+  // value would be checked before the ranges are).
   TextonDictionary shape_check;
   shape_check.format = format;
   shape_check.textons = textons;
   shape_check.patch_size = patch_size;
-  shape_check.values.assign(shape_check.texton_length() * static_cast<std::size_t>(std::max(textons, 0)), 0.0f);
-  shape_check.validate();  // textons and patch_size ranges, with the dictionary's messages
+  shape_check.validate_shape();
   require(patches_per_image >= 1, "dictionary learning: patches_per_image = " +
                                       std::to_string(patches_per_image) + " (must be >= 1)");
   require(patch_budget >= textons, "dictionary learning: patch_budget = " +
