@@ -14,7 +14,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   (void)io::log_match_name(log.match_mode());
   for (const io::LogEntry& e : log.entries()) {
-    if (const auto s = e.horizontal_speed()) fuzz::check(std::isfinite(*s) || std::isinf(*s), "speed is NaN");
+    // Every cell is finite, so the speed is a number (it may overflow to infinity).
+    if (const auto s = e.horizontal_speed()) fuzz::check(!std::isnan(*s), "speed is NaN");
   }
   const io::LogEntry* previous = nullptr;
   for (int i = 0; i < 8; ++i) {

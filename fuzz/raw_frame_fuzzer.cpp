@@ -25,7 +25,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const Image yuv = io::uyvy_to_yuv(frame.view());
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      const auto luma = static_cast<std::uint8_t>(bytes[(static_cast<std::size_t>(y) * width + x) * 2 + 1]);
+      const std::size_t at = (static_cast<std::size_t>(y) * width + x) * 2 + 1;
+      const auto luma = static_cast<std::uint8_t>(bytes[at]);
       fuzz::check(grey.at(x, y) == luma && yuv.at(x, y, 0) == luma, "luma differs from the file");
     }
   }

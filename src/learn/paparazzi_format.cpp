@@ -15,9 +15,6 @@
 namespace landsight {
 namespace {
 
-// One value per line; blank lines are errors too (a line count is the only structure the files
-// have, so any deviation from it must be loud). Surrounding spaces, tabs and a '\r' (files edited
-// on Windows) are allowed.
 // A whole file's text, or Error naming it.
 std::string read_text(const std::filesystem::path& path, const char* what) {
   const std::string shown = path.string();
@@ -98,7 +95,8 @@ Model import_paparazzi_text(std::string_view dictionary_text, std::string_view l
       std::size_t(params.textons) * params.patch_size * params.patch_size * kChannels;
   const std::size_t expected_map = std::size_t(params.textons) + 1;
 
-  std::vector<float> dictionary = parse_numbers<float>(dictionary_text, dictionary_name, "paparazzi dictionary");
+  std::vector<float> dictionary =
+      parse_numbers<float>(dictionary_text, dictionary_name, "paparazzi dictionary");
   if (dictionary.size() != expected_dictionary) {
     throw Error("paparazzi dictionary '" + dictionary_name + "': " +
                 std::to_string(dictionary.size()) + " lines, expected " +
@@ -106,7 +104,8 @@ Model import_paparazzi_text(std::string_view dictionary_text, std::string_view l
                 " textons x " + std::to_string(params.patch_size) + " x " +
                 std::to_string(params.patch_size) + " x 2 values)");
   }
-  std::vector<double> map = parse_numbers<double>(linear_map_text, linear_map_name, "paparazzi linear map");
+  std::vector<double> map =
+      parse_numbers<double>(linear_map_text, linear_map_name, "paparazzi linear map");
   if (map.size() != expected_map) {
     throw Error("paparazzi linear map '" + linear_map_name + "': " +
                 std::to_string(map.size()) + " lines, expected " + std::to_string(expected_map) +
