@@ -11,6 +11,22 @@ set(LANDSIGHT_WITH_OPENCV AUTO CACHE STRING "Build the CLI, the OpenCV reference
 option(LANDSIGHT_BUILD_TESTS "Build the tests" ON)
 option(LANDSIGHT_BUILD_BENCH "Build the benchmarks" ON)
 option(LANDSIGHT_WERROR "Treat warnings as errors" OFF)
+# The Python module alone: the core, the presets and the module, nothing that needs OpenCV (no
+# CLI, tests or benchmarks). On by default under scikit-build (`pip install .`), which defines
+# SKBUILD; pyproject.toml holds that build's settings.
+if(DEFINED SKBUILD)
+  set(_python_default ON)
+else()
+  set(_python_default OFF)
+endif()
+option(LANDSIGHT_BUILD_PYTHON "Build only the Python module (core, presets, module)" ${_python_default})
+if(LANDSIGHT_BUILD_PYTHON)
+  set(LANDSIGHT_BUILD_TESTS OFF)
+  set(LANDSIGHT_BUILD_BENCH OFF)
+  set(LANDSIGHT_WITH_OPENCV OFF)
+  # The static libraries end up inside a shared module.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 set(LANDSIGHT_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Real test data (ris-downward, paparazzi-ssl); tests that need it are skipped when absent")
 
@@ -66,8 +82,10 @@ set(LANDSIGHT_SCENES
   scenes/indoor/03-living-room.toml scenes/indoor/04-warehouse.toml scenes/indoor/05-library.toml
   scenes/indoor/06-workshop.toml scenes/indoor/07-classroom.toml scenes/indoor/08-gym.toml
   scenes/indoor/09-lobby.toml)
-landsight_embed_files(landsight_embedded_scenes ${LANDSIGHT_GENERATED_DIR}/embedded_scenes.cpp
-                      ${LANDSIGHT_SCENES})
+if(NOT LANDSIGHT_BUILD_PYTHON)
+  landsight_embed_files(landsight_embedded_scenes ${LANDSIGHT_GENERATED_DIR}/embedded_scenes.cpp
+                        ${LANDSIGHT_SCENES})
+endif()
 
 # ---------------------------------------------------------------------------------------------
 # Core library: standard library + Eigen (+ OpenCL). Builds for a board; no OpenCV here.
@@ -192,6 +210,13 @@ if(LANDSIGHT_HAVE_OPENCV)
   landsight_set_warnings(landsight)
 endif()
 
+if(LANDSIGHT_BUILD_PYTHON)
+  if(NOT TARGET landsight_presets)
+    message(FATAL_ERROR "LANDSIGHT_BUILD_PYTHON: the module reads presets with toml++, which was not "
+                        "found (Debian: libtomlplusplus-dev; scripts/install-deps.sh)")
+  endif()
+  add_subdirectory(python)
+endif()
 if(LANDSIGHT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

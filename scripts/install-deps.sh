@@ -11,6 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libopencv-dev
+  python3-venv python3-dev
 )
 cross_packages=(
   g++-arm-linux-gnueabihf g++-aarch64-linux-gnu qemu-user

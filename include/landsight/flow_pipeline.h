@@ -10,9 +10,11 @@
 // of the same stages run one by one.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "landsight/backend.h"
@@ -45,6 +47,24 @@ struct FramePairFlow {
   std::span<const Corner> selected;     // valid until the next process()
   std::span<const FlowVector> flow;     // tracked flow vectors (after de-rotation)
 };
+
+// What `landsight flow` reports for a frame pair, one CSV row (and the Python bindings' dict):
+// the columns of kFlowColumns after "frame", whose value (the pair's first frame) the caller
+// knows.
+struct FlowRow {
+  int corners = 0;
+  int tracked = 0;
+  int inliers_u = 0;
+  int inliers_v = 0;
+  double eps_u = 0.0;  // px per frame
+  double eps_v = 0.0;  // px per frame
+  double eps = 0.0;    // eps_u + eps_v
+  double div = 0.0;    // V_z / h in 1/s, positive when descending; 0 when the fit failed
+  bool valid = false;  // the fit succeeded
+};
+inline constexpr std::array<std::string_view, 10> kFlowColumns = {
+    "frame", "corners", "tracked", "inliers_u", "inliers_v", "eps_u", "eps_v", "eps", "div", "valid"};
+FlowRow flow_row(const FramePairFlow& pair);
 
 class DeviceFlow;  // core/backend_factories.h
 

@@ -38,14 +38,10 @@ int run_flow(const FlowOptions& o) {
   preset.validate();
   const double fps = preset.fps;
 
-  FlowConfig config;
+  FlowConfig config = io::flow_config(preset);
   config.fast_backend = stage_backend("fast", o.fast_backend, o.backend);
   config.lk_backend = stage_backend("lk", o.lk_backend, o.backend);
   config.fit_backend = stage_backend("fit", o.fit_backend, o.backend);
-  config.fast = preset.fast;
-  config.select = preset.select;
-  config.lk = preset.lk;
-  config.fit = preset.fit;
   config.seed = o.seed;
 
   std::optional<io::FlightLog> log;
@@ -70,7 +66,8 @@ int run_flow(const FlowOptions& o) {
   const bool show_progress = o.progress || ::isatty(STDERR_FILENO) == 1;
   const int pairs_total = count ? *count - 1 : -1;
   std::ostringstream csv;
-  csv << "frame,corners,tracked,inliers_u,inliers_v,eps_u,eps_v,eps,div,valid\n";
+  for (std::size_t c = 0; c < kFlowColumns.size(); ++c) csv << (c > 0 ? "," : "") << kFlowColumns[c];
+  csv << '\n';
   int pairs = 0;
   while (seq.next(next)) {
     const io::LogEntry* e0 = log ? log->find(prev.index, prev.number, fps) : nullptr;
@@ -86,10 +83,10 @@ int run_flow(const FlowOptions& o) {
     }
     const FramePairFlow r = pipeline.process(io::grey_view(prev.grey), io::grey_view(next.grey), dt,
                                              io::interval_gyro(e0, e1), static_cast<std::uint64_t>(prev.index));
-    const FitResult& f = r.fit;
-    csv << prev.number << ',' << r.corners << ',' << r.tracked << ',' << f.inliers_u << ',' << f.inliers_v
-        << ',' << fixed(f.eps_u, 6) << ',' << fixed(f.eps_v, 6) << ',' << fixed(f.eps, 6) << ','
-        << fixed(f.valid ? r.divergence : 0.0, 6) << ',' << (f.valid ? 1 : 0) << '\n';
+    const FlowRow row = flow_row(r);
+    csv << prev.number << ',' << row.corners << ',' << row.tracked << ',' << row.inliers_u << ','
+        << row.inliers_v << ',' << fixed(row.eps_u, 6) << ',' << fixed(row.eps_v, 6) << ','
+        << fixed(row.eps, 6) << ',' << fixed(row.div, 6) << ',' << (row.valid ? 1 : 0) << '\n';
     ++pairs;
     if (show_progress) {
       if (pairs_total > 0) {

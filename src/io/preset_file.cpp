@@ -425,4 +425,14 @@ void apply_override(Preset& preset, std::string_view assignment) {
   set_checked(preset, *p, v, "--set " + std::string(lhs));
 }
 
+FlowConfig flow_config(const Preset& preset) {
+  FlowConfig config;
+  config.fast = preset.fast;
+  config.select = preset.select;
+  config.lk = preset.lk;
+  config.fit = preset.fit;
+  config.camera = preset.camera;
+  return config;
+}
+
 }  // namespace landsight::io

@@ -37,6 +37,7 @@
 #include "landsight/fast.h"
 #include "landsight/fit.h"
 #include "landsight/flow_geometry.h"
+#include "landsight/flow_pipeline.h"
 #include "landsight/lk.h"
 #include "landsight/segment.h"
 #include "landsight/ssl_loop.h"
@@ -79,6 +80,10 @@ Preset parse_preset(std::string_view toml_text, const std::string& source);
 // valid keys) or a value that is not of the key's type. Does not validate: call
 // Preset::validate() after the last override.
 void apply_override(Preset& preset, std::string_view assignment);
+
+// The flow pipeline's stage parameters and camera from `preset` (backends scalar and seed 1 as
+// FlowConfig's defaults: the caller picks them).
+FlowConfig flow_config(const Preset& preset);
 
 // Every "section.key" a preset accepts, in table order (for help texts and messages).
 std::vector<std::string> preset_keys();

@@ -55,6 +55,21 @@ void require_frame(const GreyView& image, Shape shape, const char* which) {
 
 }  // namespace
 
+FlowRow flow_row(const FramePairFlow& pair) {
+  const FitResult& f = pair.fit;
+  FlowRow row;
+  row.corners = pair.corners;
+  row.tracked = pair.tracked;
+  row.inliers_u = f.inliers_u;
+  row.inliers_v = f.inliers_v;
+  row.eps_u = f.eps_u;
+  row.eps_v = f.eps_v;
+  row.eps = f.eps;
+  row.div = f.valid ? pair.divergence : 0.0;
+  row.valid = f.valid;
+  return row;
+}
+
 FlowPipeline::FlowPipeline() = default;
 FlowPipeline::~FlowPipeline() = default;
 FlowPipeline::FlowPipeline(FlowPipeline&&) noexcept = default;
