@@ -6,7 +6,6 @@
 
 namespace landsight::bench {
 
-inline constexpr std::pair<int, int> kResolutions[] = {{320, 240}, {640, 480}};
 
 void register_fast_benchmarks();
 void register_lk_benchmarks();
@@ -15,5 +14,6 @@ void register_texton_benchmarks();
 void register_segment_benchmarks();
 void register_ssl_benchmarks();
 void register_pipeline_benchmarks();
+void register_judge_benchmarks();
 
 }  // namespace landsight::bench
