@@ -22,7 +22,9 @@ rm -rf "$venv"
 "$python" -m venv "$venv"
 "$venv/bin/python" -m pip install -q --upgrade pip
 start=$SECONDS
-"$venv/bin/python" -m pip install -q .
+# LANDSIGHT_CMAKE_ARGS as for scripts/test.sh (CI: -DLANDSIGHT_WERROR=ON); scikit-build-core
+# passes CMAKE_ARGS to CMake.
+CMAKE_ARGS="${LANDSIGHT_CMAKE_ARGS:-}" "$venv/bin/python" -m pip install -q .
 echo "ci-python: pip install . took $((SECONDS - start)) s"
 "$venv/bin/python" -m pip install -q pytest numpy opencv-python-headless
 
