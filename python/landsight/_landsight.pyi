@@ -33,6 +33,35 @@ class FlowColumns(TypedDict, total=False):
     threshold: float
     obstacle: Optional[bool]
 
+class CellJudgement(TypedDict):
+    row: int
+    col: int
+    eps_hat: float
+    entropy: float
+    obstacle: Optional[bool]
+
+class Landing(TypedDict, total=False):
+    row: int
+    col: int
+    index: int
+    eps_hat: float
+    safe: Optional[bool]
+    offset_x_px: float
+    offset_y_px: float
+    move_x_m: float
+    move_y_m: float
+
+class Prediction(TypedDict, total=False):
+    eps_hat: float
+    entropy: float
+    classifier: bool
+    threshold: Optional[float]
+    obstacle: Optional[bool]
+    patches: int
+    histogram: list[float]
+    cells: list[CellJudgement]
+    landing: Landing
+
 Backend = Optional[str]
 Image = npt.NDArray[np.uint8]
 PathLike = Union[str, os.PathLike[str]]
@@ -102,3 +131,15 @@ class Model:
     @property
     def source(self) -> str: ...
     def describe(self) -> str: ...
+    def predict(
+        self,
+        image: npt.NDArray[np.uint8],
+        patches: Union[None, int, Literal["all"]] = None,
+        grid: Union[None, str, tuple[int, int], Sequence[int]] = None,
+        seed: int = 1,
+        threshold: Optional[float] = None,
+        height: Optional[float] = None,
+        backend: Backend = None,
+        preset: PathLike = "paper",
+        camera: Optional[Mapping[str, float]] = None,
+    ) -> Prediction: ...
