@@ -13,6 +13,22 @@ option(LANDSIGHT_BUILD_BENCH "Build the benchmarks" ON)
 option(LANDSIGHT_WERROR "Treat warnings as errors" OFF)
 option(LANDSIGHT_BUILD_FUZZERS
        "Build only the libFuzzer targets of the parsers (fuzz/) and the libraries they need (clang)" OFF)
+# The Python module alone: the core, the presets and the module, nothing that needs OpenCV (no
+# CLI, tests or benchmarks). On by default under scikit-build (`pip install .`), which defines
+# SKBUILD; pyproject.toml holds that build's settings.
+if(DEFINED SKBUILD)
+  set(_python_default ON)
+else()
+  set(_python_default OFF)
+endif()
+option(LANDSIGHT_BUILD_PYTHON "Build only the Python module (core, presets, module)" ${_python_default})
+if(LANDSIGHT_BUILD_PYTHON)
+  set(LANDSIGHT_BUILD_TESTS OFF)
+  set(LANDSIGHT_BUILD_BENCH OFF)
+  set(LANDSIGHT_WITH_OPENCV OFF)
+  # The static libraries end up inside a shared module.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 set(LANDSIGHT_SHARED_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
     "Real test data (ris-downward, paparazzi-ssl); tests that need it are skipped when absent")
 
@@ -69,8 +85,10 @@ set(LANDSIGHT_SCENES
   scenes/indoor/03-living-room.toml scenes/indoor/04-warehouse.toml scenes/indoor/05-library.toml
   scenes/indoor/06-workshop.toml scenes/indoor/07-classroom.toml scenes/indoor/08-gym.toml
   scenes/indoor/09-lobby.toml)
-landsight_embed_files(landsight_embedded_scenes ${LANDSIGHT_GENERATED_DIR}/embedded_scenes.cpp
-                      ${LANDSIGHT_SCENES})
+if(NOT LANDSIGHT_BUILD_PYTHON)
+  landsight_embed_files(landsight_embedded_scenes ${LANDSIGHT_GENERATED_DIR}/embedded_scenes.cpp
+                        ${LANDSIGHT_SCENES})
+endif()
 
 # ---------------------------------------------------------------------------------------------
 # Core library: standard library + Eigen (+ OpenCL). Builds for a board; no OpenCV here.
@@ -133,7 +151,7 @@ endif()
 # ---------------------------------------------------------------------------------------------
 # C API (include/landsight/landsight.h, C99; C++ inside): what an autopilot module links.
 option(LANDSIGHT_BUILD_EXAMPLES "Build the C example (examples/c)" ON)
-if(TARGET landsight_presets)
+if(TARGET landsight_presets AND NOT LANDSIGHT_BUILD_PYTHON AND NOT LANDSIGHT_BUILD_FUZZERS)
   add_library(landsight_c STATIC
     src/capi/capi_common.cpp
     src/capi/capi_flow.cpp
@@ -224,6 +242,13 @@ endif()
 if(LANDSIGHT_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+if(LANDSIGHT_BUILD_PYTHON)
+  if(NOT TARGET landsight_presets)
+    message(FATAL_ERROR "LANDSIGHT_BUILD_PYTHON: the module reads presets with toml++, which was not "
+                        "found (Debian: libtomlplusplus-dev; scripts/install-deps.sh)")
+  endif()
+  add_subdirectory(python)
+endif()
 if(LANDSIGHT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
@@ -233,4 +258,7 @@ if(LANDSIGHT_BUILD_BENCH AND LANDSIGHT_HAVE_BENCHMARK)
 endif()
 
 # Install rules (library, headers, CMake package, pkg-config file), after every target exists.
-include(cmake/install.cmake)
+# Not in the Python module's build: its wheel holds the module alone (python/CMakeLists.txt).
+if(NOT LANDSIGHT_BUILD_PYTHON)
+  include(cmake/install.cmake)
+endif()

@@ -12,6 +12,7 @@ packages=(
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libopencv-dev
   clang libclang-rt-14-dev
+  python3-venv python3-dev
 )
 cross_packages=(
   g++-arm-linux-gnueabihf g++-aarch64-linux-gnu qemu-user
