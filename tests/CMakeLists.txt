@@ -3,6 +3,8 @@
 #   landsight_alloc_tests      run() allocates nothing after configure() (own operator new)
 #   landsight_reference_tests  scalar stages and backends against OpenCV on real images
 #   landsight_cli_tests        the landsight command, including bad input
+#   landsight_thread_tests     pipelines and stages in several threads at once (the thread-safety
+#                              rule); small, so the `tsan` preset builds only this one
 set(_test_defs LANDSIGHT_SHARED_DATA="${LANDSIGHT_SHARED_DATA}")
 
 add_library(landsight_test_support STATIC test_support.cpp)
@@ -43,6 +45,20 @@ if(LANDSIGHT_HAVE_OPENCL)
   target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/backends)
 endif()
 gtest_discover_tests(landsight_core_tests DISCOVERY_TIMEOUT 120)
+
+# Its own binary, not part of landsight_core_tests: the ThreadSanitizer build (preset `tsan`,
+# scripts/ci-tsan.sh) compiles only it and what it links, and it decodes the real frames it runs
+# on with OpenCV where that is present (a board build without OpenCV skips those tests).
+add_executable(landsight_thread_tests test_threads.cpp)
+target_link_libraries(landsight_thread_tests PRIVATE landsight_test_support GTest::gtest_main)
+if(LANDSIGHT_HAVE_OPENCV)
+  target_link_libraries(landsight_thread_tests PRIVATE landsight_io)
+  target_compile_definitions(landsight_thread_tests PRIVATE LANDSIGHT_TEST_IMAGE_IO=1)
+else()
+  target_compile_definitions(landsight_thread_tests PRIVATE LANDSIGHT_TEST_IMAGE_IO=0)
+endif()
+landsight_set_warnings(landsight_thread_tests)
+gtest_discover_tests(landsight_thread_tests DISCOVERY_TIMEOUT 120)
 
 add_executable(landsight_alloc_tests test_no_alloc.cpp)
 target_link_libraries(landsight_alloc_tests PRIVATE landsight_test_support)
