@@ -201,6 +201,9 @@ Runtime::Runtime(cl::Platform platform, cl::Device device)
 
 Runtime& Runtime::get() {
   // Created once; a failure is remembered so that every caller gets the same reason cheaply.
+  // The statics are initialised thread-safely (C++11 function-local statics); the mutex makes
+  // the first creation and the failure record one step, so that two threads configuring their
+  // first OpenCL stage at once get one runtime (one context, one queue), not two.
   static std::mutex mutex;
   static std::unique_ptr<Runtime> instance;
   static std::string failure;
@@ -220,6 +223,9 @@ Runtime& Runtime::get() {
 cl::Program Runtime::program(std::string_view label, std::string_view source,
                              std::string_view options) {
   const Key key{source_hash(source), source.size(), std::string(options), device_()};
+  // The whole lookup-or-build under the lock: two threads configuring the same stage at once
+  // build the program once, and the second gets the first's. A cl::Program is shared by
+  // handle; kernels are created from it per stage (clCreateKernel is thread-safe).
   std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = programs_.find(key); it != programs_.end()) return it->second;
 
@@ -279,7 +285,8 @@ bool device_is_gpu() {
   // auto asks this before every segment stage. Merely loading an OpenCL driver costs start-up
   // time (PoCL: 0.2 s, measured, a hundred times a 320x240 exact segmentation on AVX2), so the
   // driver is consulted only when LANDSIGHT_OPENCL_DEVICE names a device; then the answer comes
-  // from the device list alone, once, without creating the context and queue.
+  // from the device list alone, once, without creating the context and queue. A function-local
+  // static: its initialiser runs exactly once even when several threads ask at once.
   static const bool gpu = [] {
     const char* named = std::getenv("LANDSIGHT_OPENCL_DEVICE");
     if (named == nullptr || *named == '\0') return false;

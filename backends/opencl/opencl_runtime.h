@@ -83,12 +83,18 @@ class Runtime {
   // The process-wide runtime, created on first use. Throws Error saying why when no OpenCL device
   // can be used (no platform, no device, LANDSIGHT_OPENCL_DEVICE matching nothing); it does not
   // retry after a failure.
+  // Thread-safe: created under a lock, and never changed after (device, context, queue and
+  // description are read-only; the program cache has its own lock).
   static Runtime& get();
 
   const cl::Device& device() const { return device_; }
   const cl::Context& context() const { return context_; }
-  // In-order queue shared by all stages. Enqueueing from several threads is allowed by OpenCL;
-  // each caller waits on its own events, never on the whole queue.
+  // In-order queue shared by all stages and threads. OpenCL 1.2 makes every call thread-safe
+  // except clSetKernelArg on one kernel object from two threads, and every cl::Kernel here
+  // belongs to one stage object (itself used by one thread), so stages in several threads may
+  // enqueue at once. In order means a blocking read or finish() in one thread also waits for
+  // what other threads enqueued before it: their device work runs one after the other, and
+  // each stays correct because every stage's commands keep their own order.
   const cl::CommandQueue& queue() const { return queue_; }
   // "<platform> / <device> / <device version>"
   const std::string& description() const { return description_; }

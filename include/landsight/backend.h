@@ -3,6 +3,18 @@
 // A backend is chosen per stage by name. make_<stage>(backend) throws Error when the backend is
 // not compiled in, not available here (no AVX2 on this CPU, no OpenCL device), or does not
 // implement that stage yet. There is never a silent fallback to another backend.
+//
+// Threads: one stage or pipeline object (FastStage ... SegmentStage, FlowPipeline,
+// SelfSupervisedLoop, DictionaryLearner) belongs to one thread at a time; its configure() and
+// run() must not overlap. Separate objects may run in separate threads at once, on every
+// backend, OpenCL included: the functions of this header keep no state (they read the CPU's
+// feature flags and the environment), and what the backends share is built once under a lock
+// or a function-local static (the OpenCL device, context, queue and program cache) and is
+// read-only after that, while every buffer and OpenCL kernel object belongs to one stage.
+// OpenCL stages in several threads share the one in-order queue, so their device work runs one
+// after the other, and each run()'s single wait also covers the other threads' earlier work;
+// results are unaffected (tests/test_threads.cpp). Not safe: changing LANDSIGHT_* environment
+// variables (setenv) while another thread uses the library.
 #pragma once
 
 #include <array>

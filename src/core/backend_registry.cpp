@@ -1,4 +1,8 @@
 // The backend registry: names, what is compiled in and available, and the per-stage factories.
+// It keeps no state of its own (no table filled on first use): every answer is computed from
+// constants, the CPU's feature flags and the environment when asked, so any thread may call it.
+// The one lazy piece behind it is the OpenCL runtime (opencl_runtime.cpp), built under a lock.
+// The SIMD drivers' kernel tables (lk_kernels() etc.) are constant-initialised statics.
 #include <algorithm>
 #include <cstdlib>
 #include <string>

@@ -1,3 +1,6 @@
+// What the CPU can do, asked at run time by backend_status(). Safe from any thread without a
+// lock: __builtin_cpu_supports reads the table libgcc fills in a constructor before main(), and
+// getauxval reads the auxiliary vector the kernel gave the process; nothing here is cached.
 #include "core/cpu_features.h"
 
 #if defined(__arm__) && defined(__linux__)

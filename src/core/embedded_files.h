@@ -1,5 +1,7 @@
 // Text files embedded into the library at build time (cmake/embed.cmake): the OpenCL kernels
-// (kernels/*.cl, *.clh) and the parameter presets (presets/*.toml).
+// (kernels/*.cl, *.clh) and the parameter presets (presets/*.toml). The tables are constexpr
+// arrays of string views (cmake/embed_script.cmake): constant-initialised, read-only, safe to
+// read from any thread.
 #pragma once
 
 #include <span>

@@ -1,6 +1,8 @@
 // The project's one random number generator: SplitMix64, with unbiased bounded integers
 // (Lemire's multiply-and-reject). Hand-written so that the same seed gives the same numbers
 // on every compiler, standard library and board (std::uniform_int_distribution does not).
+// There is no process-wide generator: every stage and loop owns its Rng (or seeds one per call
+// from its parameters), so results never depend on what other threads draw.
 #pragma once
 
 #include <cstdint>

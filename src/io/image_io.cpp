@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <mutex>
 #include <iterator>
 #include <string>
 #include <vector>
@@ -33,19 +34,34 @@ cv::Mat checked(cv::Mat img, const std::string& name) {
 
 }  // namespace
 
+namespace {
+// fd 2 is one per process, so silencers in several threads share one redirection: the first
+// saves fd 2 and points it at /dev/null, the last puts it back. Without the count, two threads
+// that overlap would each save what they found, and the one finishing last could restore
+// /dev/null for good.
+std::mutex silencer_mutex;
+int silencer_count = 0;  // guarded by silencer_mutex
+int silencer_saved = -1;
+}  // namespace
+
 StderrSilencer::StderrSilencer() {
+  const std::lock_guard<std::mutex> lock(silencer_mutex);
+  if (silencer_count++ > 0) return;
   std::fflush(stderr);
-  saved_ = ::dup(STDERR_FILENO);
+  silencer_saved = ::dup(STDERR_FILENO);
   const int null_fd = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
-  if (saved_ >= 0 && null_fd >= 0) ::dup2(null_fd, STDERR_FILENO);
+  if (silencer_saved >= 0 && null_fd >= 0) ::dup2(null_fd, STDERR_FILENO);
   if (null_fd >= 0) ::close(null_fd);
 }
 
 StderrSilencer::~StderrSilencer() {
-  if (saved_ >= 0) {
+  const std::lock_guard<std::mutex> lock(silencer_mutex);
+  if (--silencer_count > 0) return;
+  if (silencer_saved >= 0) {
     std::fflush(stderr);
-    ::dup2(saved_, STDERR_FILENO);
-    ::close(saved_);
+    ::dup2(silencer_saved, STDERR_FILENO);
+    ::close(silencer_saved);
+    silencer_saved = -1;
   }
 }
 

@@ -23,16 +23,15 @@ void require_readable_file(const std::filesystem::path& path, const char* what);
 
 // While alive, stderr goes to /dev/null. Codec libraries (libpng, libjpeg, GStreamer) print
 // their own diagnostics before OpenCV reports a failure; the CLI promises one error line, so
-// decoders and video probes run inside one of these. Not thread-safe (it swaps fd 2).
+// decoders and video probes run inside one of these. Safe in several threads at once: fd 2 is
+// the process's, so it stays silenced while any silencer lives (other threads' stderr output
+// in that time is lost too).
 class StderrSilencer {
  public:
   StderrSilencer();
   ~StderrSilencer();
   StderrSilencer(const StderrSilencer&) = delete;
   StderrSilencer& operator=(const StderrSilencer&) = delete;
-
- private:
-  int saved_ = -1;
 };
 
 // A non-owning view of a CV_8UC1 matrix (valid while the matrix lives).
