@@ -162,6 +162,7 @@ if(LANDSIGHT_HAVE_OPENCV)
     src/eval/experiments.cpp
     src/eval/plot.cpp
     src/eval/report.cpp
+    src/eval/eval_parts.cpp
   )
   target_link_libraries(landsight_eval PUBLIC landsight_synth nlohmann_json::nlohmann_json)
   landsight_set_warnings(landsight_eval)

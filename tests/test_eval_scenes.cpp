@@ -53,7 +53,7 @@ const Outcome& builtin_evaluation() {
     options.appearance.regression = ssl.regression;
     options.appearance.naive_bayes = ssl.naive_bayes;
     options.textures = search;
-    options.threads = 2;
+    options.jobs = 2;
     std::vector<SceneInput> scenes;
     for (synth::NamedScene& s : synth::builtin_evaluation_scenes()) {
       scenes.push_back({std::move(s.scene), s.origin});

@@ -2,14 +2,11 @@
 #include "eval/experiments.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <limits>
-#include <mutex>
-#include <thread>
 
+#include "eval/parallel.h"
 #include "eval/statistics.h"
 #include "landsight/error.h"
 
@@ -18,42 +15,6 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-
-
-
-std::vector<SceneRecord> record_all(const std::vector<SceneInput>& scenes,
-                                    const EvalOptions& options,
-                                    const std::function<void(const std::string&, int, int)>& progress) {
-  std::vector<SceneRecord> records(scenes.size());
-  std::atomic<std::size_t> next{0};
-  std::atomic<int> done{0};
-  std::mutex mutex;
-  std::exception_ptr failure;
-  const auto work = [&] {
-    for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= scenes.size()) return;
-      try {
-        records[i] = record_scene(scenes[i].scene, scenes[i].file, options.textures, options.record);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!failure) failure = std::current_exception();
-        next = scenes.size();
-        return;
-      }
-      const int d = ++done;
-      std::lock_guard<std::mutex> lock(mutex);
-      if (progress) progress("render and flow", d, static_cast<int>(scenes.size()));
-    }
-  };
-  const int threads = std::max(1, std::min<int>(options.threads, static_cast<int>(scenes.size())));
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
-  return records;
-}
 
 DetectionRow detection_row(const SceneRecord& rec, int scene) {
   DetectionRow row;
@@ -99,16 +60,18 @@ FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
   return out;
 }
 
-Experiment run_experiment(const std::string& name, const std::string& environment,
-                          const std::vector<SceneRecord>& records, const std::vector<Fold>& folds,
-                          const AppearanceOptions& options) {
+// An experiment's numbers from its folds' results (in fold order).
+Experiment aggregate(const std::string& name, const std::string& environment,
+                     const std::vector<SceneRecord>& records, const std::vector<Fold>& folds,
+                     std::vector<FoldResult> results) {
   Experiment e;
   e.name = name;
   e.environment = environment;
   std::vector<double> aucs, aucs_vs_eps, nrmses, entropies, pooled_scores;
   std::vector<bool> pooled_truth;
-  for (const Fold& fold : folds) {
-    FoldResult r = run_fold(records, fold, options);
+  for (std::size_t k = 0; k < folds.size(); ++k) {
+    const Fold& fold = folds[k];
+    FoldResult& r = results[k];
     aucs.push_back(r.result.auc);
     aucs_vs_eps.push_back(r.result.auc_vs_eps);
     nrmses.push_back(r.result.nrmse);
@@ -136,17 +99,78 @@ Experiment run_experiment(const std::string& name, const std::string& environmen
   return e;
 }
 
+// One environment's "two environments" rows: its model on its own held-out part, then on each
+// other environment (in map order).
+std::vector<TransferRow> transfer_rows(const std::vector<SceneRecord>& records,
+                                       const std::map<std::string, std::vector<int>>& by_env,
+                                       const std::string& env, const std::vector<int>& idx,
+                                       const EvalOptions& options) {
+  std::vector<TransferRow> out;
+  const Fold own = time_split(records, idx, options.train_fraction, env);
+  const AppearanceModel model = train_appearance(records, own.train, options.appearance);
+  std::vector<bool> label, truth;
+  for (const FrameRef& ref : own.train) {
+    const FrameRecord& fr = records[static_cast<std::size_t>(ref.scene)].frames[static_cast<std::size_t>(ref.frame)];
+    if (!(fr.flow_valid && fr.moving)) continue;
+    label.push_back(fr.eps_star > fr.threshold);
+    truth.push_back(fr.obstacle);
+  }
+  const double label_error = confusion(label, truth).error();
+  TransferRow same;
+  same.training_label_error = label_error;
+  same.train_environment = env;
+  same.test_environment = env;
+  same.same = true;
+  same.result = test_appearance(model, records, own.test);
+  out.push_back(std::move(same));
+  for (const auto& [other, other_idx] : by_env) {
+    if (other == env) continue;
+    std::vector<FrameRef> test;
+    for (int s : other_idx) {
+      const std::vector<FrameRef> f = all_frames(records, s);
+      test.insert(test.end(), f.begin(), f.end());
+    }
+    TransferRow row;
+    row.training_label_error = label_error;
+    row.train_environment = env;
+    row.test_environment = other;
+    row.result = test_appearance(model, records, test);
+    out.push_back(std::move(row));
+  }
+  return out;
+}
+
 }  // namespace
 
-EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOptions& options,
-                           const std::function<void(const std::string&, int, int)>& progress) {
-  require(!scenes.empty(), "eval: no scenes");
+void validate_options(const EvalOptions& options) {
   require(options.kfold >= 2, "eval: --kfold must be >= 2");
   require(options.train_fraction > 0 && options.train_fraction < 1,
           "eval: the train fraction must be in (0, 1)");
-  const auto start = std::chrono::steady_clock::now();
+  require(options.jobs >= 1, "eval: jobs must be >= 1");
+}
+
+std::vector<SceneRecord> record_scenes(const std::vector<SceneInput>& scenes,
+                                       const std::vector<int>& indices, const EvalOptions& options,
+                                       const Progress& progress) {
+  std::vector<SceneRecord> records(indices.size());
+  ProgressCounter counter(progress, static_cast<int>(indices.size()));
+  // Each scene has its own renderer, texture library and flow pipeline (record_scene), so
+  // scenes share nothing but their read-only inputs.
+  parallel_for(static_cast<int>(indices.size()), options.jobs, [&](int k) {
+    const SceneInput& in = scenes.at(static_cast<std::size_t>(indices[static_cast<std::size_t>(k)]));
+    records[static_cast<std::size_t>(k)] = record_scene(in.scene, in.file, options.textures, options.record);
+    counter.tick("render and flow");
+  });
+  return records;
+}
+
+EvalResults analyse(std::vector<SceneRecord> records_in, RealSequenceResult real,
+                    const EvalOptions& options, const Progress& progress) {
+  require(!records_in.empty(), "eval: no scenes");
+  validate_options(options);
   EvalResults out;
-  out.records = record_all(scenes, options, progress);
+  out.records = std::move(records_in);
+  out.real = std::move(real);
   const std::vector<SceneRecord>& records = out.records;
 
   std::map<std::string, std::vector<int>> by_env;
@@ -168,69 +192,80 @@ EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOpti
     out.render_seconds += records[i].render_seconds;
   }
 
-  const int total_steps = static_cast<int>(records.size()) + 2 * static_cast<int>(by_env.size()) + 1;
-  int step = 0;
-  const auto tick = [&](const std::string& what) {
-    if (progress) progress(what, ++step, total_steps);
+  // Every fold of every experiment is one independent task; the experiments are assembled
+  // from their folds' results afterwards, in the order a single thread would run them.
+  struct Group {
+    std::string name, environment;
+    std::vector<Fold> folds;
+    std::vector<Experiment>* into = nullptr;  // nullptr: the per-scene folds (Table III)
   };
-  for (std::size_t i = 0; i < records.size(); ++i) {
-    const Fold fold = time_split(records, {static_cast<int>(i)}, options.train_fraction,
-                                 records[i].name);
-    AppearanceModel model;
-    out.per_scene.push_back(run_fold(records, fold, options.appearance, &model));
-    out.per_scene_models.push_back(std::move(model));
-    tick("appearance per scene");
+  std::vector<Group> groups;
+  {
+    Group per_scene;
+    for (std::size_t i = 0; i < records.size(); ++i) {
+      per_scene.folds.push_back(time_split(records, {static_cast<int>(i)}, options.train_fraction,
+                                           records[i].name));
+    }
+    groups.push_back(std::move(per_scene));
   }
   for (const auto& [env, idx] : by_env) {
-    out.kfold1.push_back(run_experiment("kfold1/" + env, env, records,
-                                        kfold_random(records, idx, options.kfold, options.kfold_seed),
-                                        options.appearance));
-    out.kfold1_blocks.push_back(run_experiment("kfold1-blocks/" + env, env, records,
-                                               kfold_blocks(records, idx, options.kfold),
-                                               options.appearance));
-    tick("K-fold 1");
+    groups.push_back({"kfold1/" + env, env,
+                      kfold_random(records, idx, options.kfold, options.kfold_seed), &out.kfold1});
+    groups.push_back({"kfold1-blocks/" + env, env, kfold_blocks(records, idx, options.kfold),
+                      &out.kfold1_blocks});
     if (idx.size() >= 2) {
-      out.kfold2.push_back(run_experiment("kfold2/" + env, env, records,
-                                          leave_one_scene_out(records, idx), options.appearance));
-    }
-    tick("K-fold 2");
-  }
-  // Two environments: each environment's model on its own held-out part and on the others.
-  for (const auto& [env, idx] : by_env) {
-    const Fold own = time_split(records, idx, options.train_fraction, env);
-    const AppearanceModel model = train_appearance(records, own.train, options.appearance);
-    std::vector<bool> label, truth;
-    for (const FrameRef& ref : own.train) {
-      const FrameRecord& fr = records[static_cast<std::size_t>(ref.scene)].frames[static_cast<std::size_t>(ref.frame)];
-      if (!(fr.flow_valid && fr.moving)) continue;
-      label.push_back(fr.eps_star > fr.threshold);
-      truth.push_back(fr.obstacle);
-    }
-    const double label_error = confusion(label, truth).error();
-    TransferRow same;
-    same.training_label_error = label_error;
-    same.train_environment = env;
-    same.test_environment = env;
-    same.same = true;
-    same.result = test_appearance(model, records, own.test);
-    out.transfer.push_back(std::move(same));
-    for (const auto& [other, other_idx] : by_env) {
-      if (other == env) continue;
-      std::vector<FrameRef> test;
-      for (int s : other_idx) {
-        const std::vector<FrameRef> f = all_frames(records, s);
-        test.insert(test.end(), f.begin(), f.end());
-      }
-      TransferRow row;
-      row.training_label_error = label_error;
-      row.train_environment = env;
-      row.test_environment = other;
-      row.result = test_appearance(model, records, test);
-      out.transfer.push_back(std::move(row));
+      groups.push_back({"kfold2/" + env, env, leave_one_scene_out(records, idx), &out.kfold2});
     }
   }
-  out.real = evaluate_real_sequence(options.real, options.record.preset);
-  tick("real sequence");
+  struct Task {
+    std::size_t group, fold;
+  };
+  std::vector<Task> tasks;
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (std::size_t f = 0; f < groups[g].folds.size(); ++f) tasks.push_back({g, f});
+  std::vector<std::vector<FoldResult>> results(groups.size());
+  for (std::size_t g = 0; g < groups.size(); ++g) results[g].resize(groups[g].folds.size());
+  out.per_scene_models.resize(records.size());
+  std::vector<std::string> envs;
+  for (const auto& [env, idx] : by_env) envs.push_back(env);
+  std::vector<std::vector<TransferRow>> transfer(envs.size());
+
+  const int fold_tasks = static_cast<int>(tasks.size());
+  ProgressCounter counter(progress, fold_tasks + static_cast<int>(envs.size()));
+  parallel_for(fold_tasks + static_cast<int>(envs.size()), options.jobs, [&](int i) {
+    if (i >= fold_tasks) {
+      const std::string& env = envs[static_cast<std::size_t>(i - fold_tasks)];
+      transfer[static_cast<std::size_t>(i - fold_tasks)] =
+          transfer_rows(records, by_env, env, by_env.at(env), options);
+      counter.tick("appearance");
+      return;
+    }
+    const Task& t = tasks[static_cast<std::size_t>(i)];
+    AppearanceModel* keep = t.group == 0 ? &out.per_scene_models[t.fold] : nullptr;
+    results[t.group][t.fold] = run_fold(records, groups[t.group].folds[t.fold], options.appearance, keep);
+    counter.tick("appearance");
+  });
+
+  out.per_scene = std::move(results[0]);
+  for (std::size_t g = 1; g < groups.size(); ++g) {
+    groups[g].into->push_back(aggregate(groups[g].name, groups[g].environment, records,
+                                        groups[g].folds, std::move(results[g])));
+  }
+  for (std::vector<TransferRow>& rows : transfer)
+    for (TransferRow& r : rows) out.transfer.push_back(std::move(r));
+  return out;
+}
+
+EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOptions& options,
+                           const Progress& progress) {
+  require(!scenes.empty(), "eval: no scenes");
+  validate_options(options);
+  const auto start = std::chrono::steady_clock::now();
+  std::vector<int> all(scenes.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  std::vector<SceneRecord> records = record_scenes(scenes, all, options, progress);
+  RealSequenceResult real = evaluate_real_sequence(options.real, options.record.preset);
+  EvalResults out = analyse(std::move(records), std::move(real), options, progress);
   out.total_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return out;

@@ -34,7 +34,9 @@ struct EvalOptions {
   std::uint64_t kfold_seed = 1;  // the random K-fold 1 folds
   double train_fraction = 0.8;
   RealSequenceOptions real;
-  int threads = 2;  // scenes rendered and flown in parallel
+  // Threads for the scenes (rendered and flown) and the appearance folds. Results do not
+  // depend on it: every scene and fold is independent, and results are merged in a fixed order.
+  int jobs = 2;
 };
 
 struct DetectionRow {
@@ -95,6 +97,7 @@ struct EvalResults {
   std::vector<TransferRow> transfer;
   std::vector<FlowAccuracyRow> flow_accuracy;
   RealSequenceResult real;
+  // Measured, so different in every run (the report keeps them in their own file):
   StageTimes times;               // flow half over every scene
   double render_seconds = 0.0;
   double total_seconds = 0.0;
@@ -105,8 +108,27 @@ struct SceneInput {
   std::string file;
 };
 
-// Progress: (stage text, done, total). Throws Error for bad options or scenes.
+using Progress = std::function<void(const std::string&, int, int)>;
+
+// Checks the options that do not depend on the scenes; throws Error naming the bad one.
+void validate_options(const EvalOptions& options);
+
+// Renders and flies scenes[indices[k]] into result k, options.jobs scenes at a time (the work
+// units of a sweep: `landsight eval --shard` records a share of them). Throws Error for a bad
+// scene or preset (the lowest failing index's error, whatever the number of jobs).
+std::vector<SceneRecord> record_scenes(const std::vector<SceneInput>& scenes,
+                                       const std::vector<int>& indices, const EvalOptions& options,
+                                       const Progress& progress);
+
+// Every experiment on the records of all the scenes (in scene order) and the real sequence's
+// result: what run_evaluation does after recording. The appearance folds run options.jobs at a
+// time; results are identical for any number of jobs.
+EvalResults analyse(std::vector<SceneRecord> records, RealSequenceResult real,
+                    const EvalOptions& options, const Progress& progress);
+
+// record_scenes over every scene, evaluate_real_sequence, analyse. Progress: (stage text,
+// done, total). Throws Error for bad options or scenes.
 EvalResults run_evaluation(const std::vector<SceneInput>& scenes, const EvalOptions& options,
-                           const std::function<void(const std::string&, int, int)>& progress);
+                           const Progress& progress);
 
 }  // namespace landsight::eval

@@ -232,8 +232,8 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
      << recs.front().scene.image.height << ", " << photo << " textures from photographs and "
      << procedural << " procedural; the real sequence "
      << (res.real.available ? "ris-downward" : "absent (" + res.real.reason + ")") << ". "
-     << "Everything ran in " << fmt(res.total_seconds, 0) << " s. The machine-readable numbers "
-     << "are in `paper-experiments.json`, the plots in `paper-experiments/`.\n\n"
+     << "The machine-readable numbers are in `paper-experiments.json`, the plots in "
+     << "`paper-experiments/`, the times measured in this run in `paper-experiments-timing.md`.\n\n"
      << "The paper's flights are not public, so the rendered scenes stand in for them "
      << "(`scenes/`, `landsight synth`). Settings: the `" << ctx.preset << "` preset (FAST "
      << "threshold " << options.record.preset.fast.threshold << ", at most "
@@ -457,19 +457,13 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
     md << res.real.reason << ".\n";
   }
 
-  // --- Timing
-  const StageTimes& t = res.times;
+  // --- Timing: measured, so in its own file (timing_markdown); this report depends only on the
+  // settings and the build, whatever the number of jobs or parts it ran in.
   md << "\n## 7. Processing time per stage\n\n"
-     << "Measured during this evaluation (scalar backends, " << options.threads
-     << " scenes in parallel, so not a benchmark: see `results/<board>/` for those).\n\n"
-     << "| | corner detection | tracking | flow fitting | total |\n|---|---|---|---|---|\n"
-     << "| ours (ms/frame) | " << fmt(per_frame_ms(t.corner_detection, t.flow_frames), 2) << " | "
-     << fmt(per_frame_ms(t.tracking, t.flow_frames), 2) << " | "
-     << fmt(per_frame_ms(t.flow_fitting, t.flow_frames), 3) << " | "
-     << fmt(per_frame_ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames), 2)
-     << " |\n| paper, on the drone (ms/frame) | 14.04 | 4.01 | 2.01 | 20.06 |\n\n"
-     << "Rendering took " << fmt(per_frame_ms(res.render_seconds, frames), 1)
-     << " ms per frame.\n";
+     << "Times differ from run to run, so they are not in this report, which is the same for the "
+        "same settings however the run was spread (`--jobs`, `--shard`): see "
+        "`paper-experiments-timing.md` (the flow half per stage beside the paper's 14.04 / 4.01 / "
+        "2.01 ms per frame on the drone) and `results/<board>/` for the benchmarks.\n";
 
   // --- Where and why we differ
   double tp_pool = 0, fp_pool = 0;
@@ -576,6 +570,44 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
   return md.str();
 }
 
+// The measured times of this run: paper-experiments-timing.md and .json.
+void write_timing(const std::filesystem::path& outdir, const EvalResults& res,
+                  const EvalOptions& options, const ReportContext& ctx) {
+  long frames = 0;
+  for (const SceneRecord& r : res.records) frames += static_cast<long>(r.frames.size());
+  const StageTimes& t = res.times;
+  const std::string spread =
+      (ctx.parts > 1 ? "recorded in " + std::to_string(ctx.parts) + " parts (`--shard`), merged with "
+                     : std::string()) +
+      std::to_string(options.jobs) + (options.jobs == 1 ? " job" : " jobs");
+  std::ostringstream md;
+  md << "# Processing time of `" << ctx.command << "`\n\n"
+     << "Measured during this evaluation (scalar backends, " << spread
+     << ", so not a benchmark: see `results/<board>/` for those). The numbers change from run "
+        "to run; everything else is in `paper-experiments.md`.\n\n"
+     << "| | corner detection | tracking | flow fitting | total |\n|---|---|---|---|---|\n"
+     << "| ours (ms/frame) | " << fmt(per_frame_ms(t.corner_detection, t.flow_frames), 2) << " | "
+     << fmt(per_frame_ms(t.tracking, t.flow_frames), 2) << " | "
+     << fmt(per_frame_ms(t.flow_fitting, t.flow_frames), 3) << " | "
+     << fmt(per_frame_ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames), 2)
+     << " |\n| paper, on the drone (ms/frame) | 14.04 | 4.01 | 2.01 | 20.06 |\n\n"
+     << "Rendering took " << fmt(per_frame_ms(res.render_seconds, frames), 1)
+     << " ms per frame. Everything ran in " << fmt(res.total_seconds, 0) << " s"
+     << (ctx.parts > 1 ? " (the parts' times and the merge's, summed)" : "") << ".\n";
+  json j;
+  j["command"] = ctx.command;
+  j["jobs"] = options.jobs;
+  j["parts"] = ctx.parts;
+  j["total_seconds"] = res.total_seconds;
+  j["render_ms_per_frame"] = number(per_frame_ms(res.render_seconds, frames));
+  j["times_ms_per_frame"] = {
+      {"corner_detection", number(per_frame_ms(t.corner_detection, t.flow_frames))},
+      {"tracking", number(per_frame_ms(t.tracking, t.flow_frames))},
+      {"flow_fitting", number(per_frame_ms(t.flow_fitting, t.flow_frames))}};
+  io::write_file_atomic(outdir / "paper-experiments-timing.json", j.dump(1) + "\n");
+  io::write_file_atomic(outdir / "paper-experiments-timing.md", md.str());
+}
+
 }  // namespace
 
 void write_report(const std::filesystem::path& outdir, const EvalResults& res,
@@ -644,7 +676,6 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
   j["appearance_patches"] = ctx.appearance_patches;
   j["kfold"] = ctx.kfold;
   j["train_fraction"] = ctx.train_fraction;
-  j["total_seconds"] = res.total_seconds;
   json scenes = json::array();
   for (std::size_t i = 0; i < res.records.size(); ++i) {
     const SceneRecord& r = res.records[i];
@@ -697,13 +728,9 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
                {"eps_median", number(r.eps_median)}, {"eps_p95", number(r.eps_p95)},
                {"fp_rate", number(r.fp_rate)}, {"fp_rate_eq8_only", number(r.fp_rate_eq8_only)},
                {"min_threshold", r.min_threshold}};
-  const StageTimes& t = res.times;
-  j["times_ms_per_frame"] = {
-      {"corner_detection", number(per_frame_ms(t.corner_detection, t.flow_frames))},
-      {"tracking", number(per_frame_ms(t.tracking, t.flow_frames))},
-      {"flow_fitting", number(per_frame_ms(t.flow_fitting, t.flow_frames))}};
   io::write_file_atomic(outdir / "paper-experiments.json", j.dump(1) + "\n");
   io::write_file_atomic(outdir / "paper-experiments.md", markdown(res, options, ctx, plots));
+  write_timing(outdir, res, options, ctx);
 }
 
 }  // namespace landsight::eval
