@@ -3,6 +3,7 @@
 // obstacle frames show a texture the clear frames never show ranks them perfectly.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval/appearance_eval.h"
+#include "eval/eval_parts.h"
 #include "eval/experiments.h"
 #include "eval/report.h"
 #include "io/preset_file.h"
@@ -255,7 +257,7 @@ TEST(EvalReport, WritesMarkdownJsonAndPlots) {
   o.record.appearance_patches = 200;
   o.textures.procedural_only = true;
   o.kfold = 2;
-  o.threads = 2;
+  o.jobs = 2;
   const std::vector<SceneInput> scenes = {{tiny("a", "outdoor"), "a"}, {tiny("b", "outdoor"), "b"},
                                           {tiny("c", "indoor"), "c"}};
   const EvalResults r = run_evaluation(scenes, o, {});
@@ -302,6 +304,55 @@ TEST(EvalReport, WritesMarkdownJsonAndPlots) {
                         "roc_outdoor_kfold1-blocks.png", "roc_outdoor_kfold2.png"}) {
     EXPECT_TRUE(std::filesystem::is_regular_file(dir.path() / "paper-experiments" / f)) << f;
   }
+
+  // The same results from records that went through a part file (what `eval --merge` reads),
+  // with any number of jobs: the report is byte-identical.
+  Part part;
+  part.header.shard = 1;
+  part.header.of = 1;
+  part.header.scenes = 3;
+  part.header.units = {0, 1, 2};
+  part.header.settings = {{"test", true}};
+  for (std::size_t i = 0; i < r.records.size(); ++i) part.records.emplace_back(static_cast<int>(i), r.records[i]);
+  part.real = r.real;
+  write_part(dir.path() / "parts", part);
+  const Part back = read_part(dir.path() / "parts" / "eval-part-1-of-1.lsev");
+  ASSERT_EQ(back.records.size(), 3u);
+  std::vector<SceneRecord> records;
+  for (const auto& [index, rec] : back.records) {
+    const SceneRecord& orig = r.records[static_cast<std::size_t>(index)];
+    EXPECT_EQ(scene_bytes(rec.scene), scene_bytes(orig.scene));
+    EXPECT_TRUE(std::equal(rec.atlas.data(), rec.atlas.data() + rec.atlas.stride() * rec.atlas.height(),
+                           orig.atlas.data(), orig.atlas.data() + orig.atlas.stride() * orig.atlas.height()));
+    EXPECT_EQ(rec.endpoint_errors, orig.endpoint_errors);
+    EXPECT_EQ(rec.texture_sources, orig.texture_sources);
+    records.push_back(rec);
+  }
+  o.jobs = 1;
+  const EvalResults again = analyse(records, *back.real, o, {});
+  write_report(dir.path() / "again", again, o, ctx);
+  for (const char* f : {"paper-experiments.md", "paper-experiments.json",
+                        "paper-experiments/trace_indoor_c.png", "paper-experiments/roc_outdoor_kfold2.png"}) {
+    EXPECT_TRUE(test::read_text(dir.path() / f) == test::read_text(dir.path() / "again" / f)) << f;
+  }
+  EXPECT_EQ(md.find("Everything ran in"), std::string::npos) << "times belong in the timing file";
+  EXPECT_NE(test::read_text(dir.path() / "paper-experiments-timing.md").find("Everything ran in"),
+            std::string::npos);
+}
+
+TEST(EvalParts, ShardsSplitTheUnitsRoundRobin) {
+  EXPECT_EQ(shard_units(7, 1, 3), (std::vector<int>{0, 3, 6}));
+  EXPECT_EQ(shard_units(7, 3, 3), (std::vector<int>{2, 5}));
+  EXPECT_EQ(shard_units(2, 3, 3), (std::vector<int>{}));
+  std::vector<int> all;
+  for (int i = 1; i <= 4; ++i)
+    for (int u : shard_units(19, i, 4)) all.push_back(u);
+  std::sort(all.begin(), all.end());
+  ASSERT_EQ(all.size(), 19u);
+  for (int u = 0; u < 19; ++u) EXPECT_EQ(all[static_cast<std::size_t>(u)], u);
+  EXPECT_EQ(parse_shard("2/5", "--shard"), std::make_pair(2, 5));
+  for (const char* bad : {"0/2", "3/2", "1/0", "", "/", "1/", "a/b", "1/2/3", " 1/2", "-1/2"})
+    EXPECT_THROW(parse_shard(bad, "--shard"), Error) << bad;
 }
 
 }  // namespace
