@@ -12,6 +12,16 @@ start=$SECONDS
 cmake --preset tsan ${LANDSIGHT_CMAKE_ARGS:-} >/dev/null
 cmake --build --preset tsan
 echo "tsan: built in $((SECONDS - start)) s"
-export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/scripts/tsan.supp ${TSAN_OPTIONS:-}"
-build-tsan/tests/landsight_thread_tests --gtest_brief=1
-echo "tsan: done in $((SECONDS - start)) s"
+# Reports go to files, then to the log: the tests decode frames with stderr silenced (codec
+# libraries print their own diagnostics), and a report printed then would be lost.
+reports=build-tsan/tsan-report
+rm -f "$reports".*
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$PWD/scripts/tsan.supp log_path=$PWD/$reports ${TSAN_OPTIONS:-}"
+status=0
+build-tsan/tests/landsight_thread_tests --gtest_brief=1 || status=$?
+if compgen -G "$reports.*" >/dev/null; then
+  cat "$reports".*
+  [ "$status" -ne 0 ] || status=1
+fi
+echo "tsan: done in $((SECONDS - start)) s (exit $status)"
+exit "$status"
