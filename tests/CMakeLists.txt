@@ -109,7 +109,7 @@ if(LANDSIGHT_HAVE_OPENCV)
   set_tests_properties(EvalBuiltinScenes PROPERTIES LABELS slow TIMEOUT 3600
                        SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
 
-  add_executable(landsight_cli_tests test_cli.cpp test_cli_appearance.cpp test_cli_backends.cpp test_io.cpp
+  add_executable(landsight_cli_tests test_cli.cpp test_cli_appearance.cpp test_cli_backends.cpp test_cli_eval.cpp test_io.cpp
                  test_raw_frame.cpp test_segment_map.cpp)
   target_link_libraries(landsight_cli_tests PRIVATE landsight_test_support landsight_io
                         nlohmann_json::nlohmann_json GTest::gtest_main)

@@ -30,8 +30,11 @@ struct CliResult {
 // (e.g. "LANDSIGHT_BACKEND=foo"); LANDSIGHT_BACKEND from the caller's environment is kept
 // otherwise, so CI can run these tests per backend.
 inline CliResult run_cli(const std::vector<std::string>& args, const TempDir& dir,
-                         const std::string& env = "") {
-  std::string cmd = env.empty() ? "" : env + " ";
+                         const std::string& env = "", const std::filesystem::path& cwd = {}) {
+  // In `cwd` when given: outputs named by a relative path (a report that records its own
+  // command line) can then be compared between runs in different folders.
+  std::string cmd = cwd.empty() ? "" : "cd " + shell_quote(cwd.string()) + " && ";
+  if (!env.empty()) cmd.append(env).append(1, ' ');
   cmd += shell_quote(LANDSIGHT_CLI);
   // append() rather than "literal" + std::string: GCC 12 warns falsely (-Wrestrict) on that.
   for (const auto& a : args) cmd.append(1, ' ').append(shell_quote(a));
