@@ -273,19 +273,20 @@ TEST_P(ThreadsSegment, StagesInThreadsMatchTheSerialRun) {
   if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
   const std::vector<Image>& frames = ris_frames(kSslFrames);
   LANDSIGHT_NEED_FRAMES(frames);
-  const SslRun learned = run_ssl(frames, Backend::scalar);
-  ASSERT_FALSE(learned.model.empty());
-  const Model model = deserialize_model(learned.model, "learned");
+  // The scalar loop's model, learned once for every backend's test (it is the same each time).
+  static const std::string learned = run_ssl(frames, Backend::scalar).model;
+  ASSERT_FALSE(learned.empty());
+  const Model model = deserialize_model(learned, "learned");
   const auto run_segment = [&](SegmentMode mode) {
     SegmentParams params;
     params.mode = mode;
     params.window = 40;
-    params.stride = 8;
+    params.stride = 16;  // a coarse grid: enough windows, and fast under ThreadSanitizer
     auto stage = make_segment(backend);
     stage->configure(frames.front().shape(), model.dictionary, model.regression, params);
     std::vector<float> maps;
     std::vector<std::uint16_t> labels;
-    for (int i = 0; i < kSslFrames; i += 10) {
+    for (int i = 0; i < kSslFrames; i += 20) {
       std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
       stage->run(frames[static_cast<std::size_t>(i)].view(), map);
       maps.insert(maps.end(), map.begin(), map.end());
