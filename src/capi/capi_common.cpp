@@ -1,7 +1,9 @@
 // The C API's common part: status names, the thread's last error, frame checks, backends.
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
+#include <type_traits>
 
 #include "capi/capi_internal.h"
 
@@ -44,13 +46,19 @@ std::string number_text(double value) {
 int check_frame(const ls_frame* frame) {
   require_pointer(frame, "frame");
   require_pointer(frame->data, "frame->data");
+  // A C caller may store any int in the enum field; reading it as ls_pixel_format would be
+  // undefined in C++ for a value outside the enumerators, so its bytes are read as an integer.
+  std::underlying_type_t<ls_pixel_format> format = 0;
+  static_assert(sizeof format == sizeof frame->format);
+  std::memcpy(&format, &frame->format, sizeof format);
   int bytes = 0;
-  switch (frame->format) {
-    case LS_PIXEL_GREY: bytes = 1; break;
-    case LS_PIXEL_UYVY: bytes = 2; break;
-    default:
-      fail(LS_INVALID_ARGUMENT, "frame->format " + std::to_string(static_cast<int>(frame->format)) +
-                                    " is unknown (LS_PIXEL_GREY = 0, LS_PIXEL_UYVY = 1)");
+  if (format == LS_PIXEL_GREY) {
+    bytes = 1;
+  } else if (format == LS_PIXEL_UYVY) {
+    bytes = 2;
+  } else {
+    fail(LS_INVALID_ARGUMENT, "frame->format " + std::to_string(static_cast<long long>(format)) +
+                                  " is unknown (LS_PIXEL_GREY = 0, LS_PIXEL_UYVY = 1)");
   }
   const char* name = bytes == 1 ? "grey" : "UYVY";
   if (frame->width < 1 || frame->width > kMaxSide || frame->height < 1 || frame->height > kMaxSide) {
