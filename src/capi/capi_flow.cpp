@@ -139,20 +139,21 @@ void feed(ls_flow& f, const ls_frame* frame, Interval kind, double t, const doub
     const GreyView prev{f.prev.data(), w, h, 1, w};
     const GreyView next{f.next.data(), w, h, 1, w};
     const FramePairFlow p = f.pipeline.process(prev, next, dt, interval_gyro(f.prev_gyro, gyro), f.prev_index);
-    const FitResult& fit = p.fit;
+    // The columns of `landsight flow`, from the function the command uses.
+    const FlowRow row = flow_row(p);
     r.has_result = 1;
-    r.valid = fit.valid ? 1 : 0;
+    r.valid = row.valid ? 1 : 0;
     r.frame = f.prev_index;
-    r.corners = p.corners;
-    r.tracked = p.tracked;
-    r.inliers_u = fit.inliers_u;
-    r.inliers_v = fit.inliers_v;
-    r.eps_u = fit.eps_u;
-    r.eps_v = fit.eps_v;
-    r.eps = fit.eps;
-    r.divergence = fit.valid ? p.divergence : 0.0;
+    r.corners = row.corners;
+    r.tracked = row.tracked;
+    r.inliers_u = row.inliers_u;
+    r.inliers_v = row.inliers_v;
+    r.eps_u = row.eps_u;
+    r.eps_v = row.eps_v;
+    r.eps = row.eps;
+    r.divergence = row.div;
     r.dt = dt;
-    r.approach_speed = fit.valid && !std::isnan(height_m) ? r.divergence * height_m : kNaN;
+    r.approach_speed = row.valid && !std::isnan(height_m) ? r.divergence * height_m : kNaN;
   }
   // Nothing below throws: the handle moves on only when the call succeeds.
   f.prev.swap(f.next);
