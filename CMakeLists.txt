@@ -8,6 +8,7 @@ set(LANDSIGHT_WITH_OPENCL AUTO CACHE STRING "Build the OpenCL backend: AUTO, ON,
 set(LANDSIGHT_DEFAULT_BACKEND auto CACHE STRING
     "Backend of every stage when neither --backend nor LANDSIGHT_BACKEND names one: auto (per stage, the fastest port on the machine), scalar, sse41, avx2, neon or opencl")
 set(LANDSIGHT_WITH_OPENCV AUTO CACHE STRING "Build the CLI, the OpenCV reference tests and peers: AUTO, ON, OFF")
+set(LANDSIGHT_WITH_FAISS AUTO CACHE STRING "Add the faiss peer (IndexFlatL2) of exact segmentation to the benchmark: AUTO, ON, OFF")
 option(LANDSIGHT_BUILD_TESTS "Build the tests" ON)
 option(LANDSIGHT_BUILD_BENCH "Build the benchmarks" ON)
 option(LANDSIGHT_WERROR "Treat warnings as errors" OFF)

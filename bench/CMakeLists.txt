@@ -16,6 +16,12 @@ target_link_libraries(landsight_bench PRIVATE landsight_io benchmark::benchmark)
 target_include_directories(landsight_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(landsight_bench PRIVATE LANDSIGHT_SHARED_DATA="${LANDSIGHT_SHARED_DATA}")
 landsight_set_warnings(landsight_bench)
+# The faiss peer of exact segmentation, when faiss was found (cmake/dependencies.cmake).
+if(LANDSIGHT_HAVE_FAISS)
+  target_sources(landsight_bench PRIVATE bench_segment_faiss.cpp)
+  target_link_libraries(landsight_bench PRIVATE faiss OpenMP::OpenMP_CXX)
+  target_compile_definitions(landsight_bench PRIVATE LANDSIGHT_BENCH_FAISS=1)
+endif()
 
 # --frames: a missing folder is a clear error; real frames given by folder run and are named in
 # the context (Google Benchmark prints it on stderr).

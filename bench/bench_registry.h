@@ -12,6 +12,7 @@ void register_lk_benchmarks();
 void register_fit_benchmarks();
 void register_texton_benchmarks();
 void register_segment_benchmarks();
+void register_segment_faiss_benchmarks();  // bench_segment_faiss.cpp, when LANDSIGHT_BENCH_FAISS
 void register_ssl_benchmarks();
 void register_pipeline_benchmarks();
 void register_judge_benchmarks();

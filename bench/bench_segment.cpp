@@ -98,6 +98,9 @@ void register_segment_benchmarks() {
       if (b == Backend::opencl) bm->UseRealTime();
     }
   }
+#if LANDSIGHT_BENCH_FAISS
+  register_segment_faiss_benchmarks();  // the peer, listed after the rows it is the peer of
+#endif
 }
 
 }  // namespace landsight::bench

@@ -40,3 +40,21 @@ if(LANDSIGHT_BUILD_BENCH AND NOT CMAKE_CROSSCOMPILING)
     set(LANDSIGHT_HAVE_BENCHMARK ON)
   endif()
 endif()
+
+# faiss: only the benchmark's peer of exact segmentation (bench/bench_segment_faiss.cpp); never
+# needed to build or test. Its package config does not look for the OpenMP it links, so that is
+# found first.
+set(LANDSIGHT_HAVE_FAISS OFF)
+if(LANDSIGHT_HAVE_BENCHMARK AND NOT LANDSIGHT_WITH_FAISS STREQUAL "OFF")
+  find_package(OpenMP QUIET COMPONENTS CXX)
+  if(OpenMP_CXX_FOUND)
+    find_package(faiss CONFIG QUIET)
+    if(TARGET faiss)
+      set(LANDSIGHT_HAVE_FAISS ON)
+    endif()
+  endif()
+endif()
+if(LANDSIGHT_WITH_FAISS STREQUAL "ON" AND NOT LANDSIGHT_HAVE_FAISS)
+  message(FATAL_ERROR "LANDSIGHT_WITH_FAISS=ON but faiss (with OpenMP) or the benchmark was not "
+                      "found (libfaiss-dev, libbenchmark-dev: scripts/install-deps.sh)")
+endif()

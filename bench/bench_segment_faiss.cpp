@@ -1,0 +1,141 @@
+// faiss/segment/320x240/exact: the peer of segment/<backend>/320x240/exact. faiss's brute-force
+// exact search (IndexFlatL2, k = 1, one OpenMP thread) labels the same 74,025 patch positions of
+// the same frame with the same dictionary (bench_appearance_data.h: 6x6x3 patches, 30 textons).
+//
+// What each side's timed part holds (compare like with like):
+//  - segment/<backend>/.../exact times SegmentStage::run(): it reads the 8-bit image itself (its
+//    patch extraction is part of the label grid's row pipeline), labels every position, and then
+//    builds the integral image and the window map.
+//  - this case times IndexFlatL2::search() only: the float patch vectors of every position
+//    (patch rows concatenated, channels interleaved: the dictionary's layout) are built once,
+//    outside the timed loop, and no map is made. So faiss is given strictly less work, and the
+//    ratio faiss / landsight is a lower bound of the speed-up on equal work.
+// Checked first: faiss's labels equal segment/scalar's label grid at every position, except
+// where the two textons are at exactly the same distance (a tie; both sides' distances are exact
+// integers here: values 0..255, sums below 2^24, so float loses nothing). A mismatch is an
+// error instead of a time.
+//
+// faiss searches more than 20 queries with BLAS (sgemm): its speed is that of the BLAS library
+// it was linked with, recorded in the context as faiss.blas. Debian's default libblas.so.3 is
+// the reference (netlib) implementation; with OpenBLAS installed as the alternative the search
+// is about 10x faster (measured), and OpenBLAS must then be held to one thread as well
+// (OPENBLAS_NUM_THREADS=1 in the environment: it is read when the library loads).
+//
+// Measured on x86-64-epyc-2core (2 vCPUs, AMD EPYC, shared), one run of
+// `landsight_bench --benchmark_filter=segment/.*exact --benchmark_repetitions=5`, medians:
+//   see the figures in results/segment-vs-faiss.md.
+#include <benchmark/benchmark.h>
+#include <dlfcn.h>
+#include <faiss/IndexFlat.h>
+#include <omp.h>
+
+#include <climits>
+#include <cstdint>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "bench_appearance_data.h"
+#include "bench_registry.h"
+#include "landsight/segment.h"
+
+// The Fortran BLAS entry point faiss calls, only to find the library that provides it.
+extern "C" int sgemm_(const char*, const char*, const int*, const int*, const int*, const float*,
+                      const float*, const int*, const float*, const int*, const float*, float*,
+                      const int*);
+
+namespace landsight::bench {
+namespace {
+
+std::string blas_library() {
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&sgemm_), &info) == 0 || info.dli_fname == nullptr) {
+    return "unknown";
+  }
+  char resolved[PATH_MAX];
+  return realpath(info.dli_fname, resolved) != nullptr ? resolved : info.dli_fname;
+}
+
+void faiss_exact(benchmark::State& state, int w, int h) {
+  omp_set_num_threads(1);
+  const AppearanceData& d = appearance_data(w, h);
+  const TextonDictionary& dict = d.dictionary;
+  const int p = dict.patch_size, ch = dict.channels();
+  const int cols = w - p + 1, rows = h - p + 1, dim = static_cast<int>(dict.texton_length());
+  const std::size_t positions = static_cast<std::size_t>(cols) * rows;
+
+  // The reference: scalar's exact label grid of the same frame.
+  auto stage = make_segment(Backend::scalar);
+  SegmentParams params;
+  params.mode = SegmentMode::exact;
+  stage->configure(d.colour.shape(), dict, d.regression, params);
+  std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
+  stage->run(d.colour.view(), map);
+  const auto ref = stage->labels();
+
+  std::vector<float> queries(positions * dim);
+  const ImageView image = d.colour.view();
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      float* q = queries.data() + (static_cast<std::size_t>(y) * cols + x) * dim;
+      for (int r = 0; r < p; ++r) {
+        const std::uint8_t* src = image.row(y + r) + static_cast<std::ptrdiff_t>(x) * ch;
+        for (int j = 0; j < p * ch; ++j) *q++ = src[j];
+      }
+    }
+  }
+  faiss::IndexFlatL2 index(dim);
+  index.add(dict.textons, dict.values.data());
+  std::vector<float> distances(positions);
+  std::vector<faiss::Index::idx_t> labels(positions);
+  index.search(static_cast<faiss::Index::idx_t>(positions), queries.data(), 1, distances.data(),
+               labels.data());
+
+  // Exact integer squared distance, for telling ties from errors.
+  auto dist = [&](std::size_t pos, int k) {
+    const float* q = queries.data() + pos * dim;
+    const float* t = dict.values.data() + static_cast<std::size_t>(k) * dim;
+    std::int64_t s = 0;
+    for (int i = 0; i < dim; ++i) {
+      const auto e = static_cast<std::int64_t>(q[i]) - static_cast<std::int64_t>(t[i]);
+      s += e * e;
+    }
+    return s;
+  };
+  std::size_t ties = 0;
+  for (std::size_t i = 0; i < positions; ++i) {
+    const int a = static_cast<int>(labels[i]), b = ref[i];
+    if (a == b) continue;
+    if (a < 0 || a >= dict.textons || dist(i, a) != dist(i, b)) {
+      state.SkipWithError(("faiss label differs from segment/scalar at position " +
+                           std::to_string(i) + " (not a tie)")
+                              .c_str());
+      return;
+    }
+    ++ties;
+  }
+
+  for (auto _ : state) {
+    index.search(static_cast<faiss::Index::idx_t>(positions), queries.data(), 1, distances.data(),
+                 labels.data());
+    benchmark::DoNotOptimize(labels.data());
+  }
+  state.counters["ties"] = static_cast<double>(ties);
+  state.counters["positions/s"] = benchmark::Counter(static_cast<double>(positions),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+void register_segment_faiss_benchmarks() {
+  benchmark::AddCustomContext("faiss.threads", "1 (omp_set_num_threads)");
+  const char* openblas_threads = std::getenv("OPENBLAS_NUM_THREADS");
+  benchmark::AddCustomContext("faiss.blas", blas_library() + (openblas_threads
+                                                                  ? std::string(", OPENBLAS_NUM_THREADS=") + openblas_threads
+                                                                  : std::string()));
+  benchmark::RegisterBenchmark("faiss/segment/320x240/exact",
+                               [](benchmark::State& s) { faiss_exact(s, 320, 240); })
+      ->Unit(benchmark::kMillisecond);
+}
+
+}  // namespace landsight::bench
