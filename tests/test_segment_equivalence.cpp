@@ -80,7 +80,9 @@ TEST_P(SegmentEquivalence, ExactBitIdenticalOnManyShapes) {
   const Backend b = GetParam();
   if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
   Tally tally;
-  const int shapes[][2] = {{9, 8}, {17, 13}, {33, 20}, {64, 48}, {97, 71}, {161, 45}};
+  // 69 and 130 wide: rows of exactly 64 (patch 6) and 128 (patch 3) positions, whole chunks of
+  // the x86 kernel (segment_x86.h); the others end in a partial chunk.
+  const int shapes[][2] = {{9, 8}, {17, 13}, {33, 20}, {64, 48}, {69, 20}, {97, 71}, {130, 11}, {161, 45}};
   std::uint32_t seed = 300;
   for (PixelFormat f : {PixelFormat::grey, PixelFormat::uyvy, PixelFormat::bgr}) {
     const int ch = pixel_format_channels(f);

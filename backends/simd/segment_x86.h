@@ -11,7 +11,8 @@
 // patch's contiguous int16 values in the ring (the padding multiplies texton zeros). Lanes with
 // g > n e + c0 are pruned by one compare per vector; the others (the packed sign mask, ~0.5 per
 // position) are kept per position and resolved after the row (positions with any found kI32 at
-// a time) with the same exact e, ties to the lowest index. Tails: none; rows of any width,
+// a time) with the same exact e, ties to the lowest index. The per-position work runs in chunks
+// of positions, one pass per step (see label_row). Tails: none; rows of any width,
 // textons <= 32 (more: the driver runs the scalar kernel). Every load stays inside the driver's
 // buffers (the ring carries kValuePad spare values; the survivor list 8 spare entries).
 #pragma once
@@ -101,44 +102,66 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   std::uint32_t* live_mask = s.list;
   for (int i = 0; i < kLanes; ++i) live_mask[in.cols + i] = 0;
 
-  for (int x = 0; x < in.cols; ++x) {
-    V b[kPairs];
-    for (int i = 0; i < kPairs; ++i) {
-      const std::ptrdiff_t offset =
-          static_cast<std::ptrdiff_t>(x) * (i < kChannelPairs ? 2 * kChannels : 4);
-      b[i] = W::set1_32(segment_rows::load32(base[i] + offset));
-    }
-    V g[kGroups];
-    for (int v = 0; v < kGroups; ++v) {
-      V acc0 = W::load(tn + kLanes * v);
-      V acc1 = W::madd16(b[0], W::load(tp + kLanes * v));
-      for (int i = 1; i + 1 < kPairs; i += 2) {
-        acc0 = W::add32(acc0, W::madd16(b[i], W::load(tp + 32 * i + kLanes * v)));
-        acc1 = W::add32(acc1, W::madd16(b[i + 1], W::load(tp + 32 * (i + 1) + kLanes * v)));
+  // The row in chunks of kChunk positions, each in three passes (bounds and first texton; its
+  // exact e; pruning). One pass per position would chain ~70 cycles of latency (bounds, their
+  // minimum, the dependent texton load, the dot product, its sum, the compares): too long for
+  // out-of-order execution to overlap more than one position. Split, each pass's chain is short
+  // and the positions of a chunk run side by side. The chunk's bounds wait in g_buf (kChunk x 32
+  // int32 = 8 KiB on the stack: in L1).
+  constexpr int kChunk = 64;
+  alignas(32) std::int32_t g_buf[kChunk * 32];
+  alignas(32) std::int32_t h_buf[kChunk];
+  for (int x0 = 0; x0 < in.cols; x0 += kChunk) {
+    const int n = in.cols - x0 < kChunk ? in.cols - x0 : kChunk;
+    for (int i = 0; i < n; ++i) {
+      const int x = x0 + i;
+      V b[kPairs];
+      for (int j = 0; j < kPairs; ++j) {
+        const std::ptrdiff_t offset =
+            static_cast<std::ptrdiff_t>(x) * (j < kChannelPairs ? 2 * kChannels : 4);
+        b[j] = W::set1_32(segment_rows::load32(base[j] + offset));
       }
-      if (kPairs % 2 == 0)
-        acc0 =
-            W::add32(acc0, W::madd16(b[kPairs - 1], W::load(tp + 32 * (kPairs - 1) + kLanes * v)));
-      g[v] = W::add32(acc0, acc1);
+      V key[kGroups];
+      for (int v = 0; v < kGroups; ++v) {
+        V acc0 = W::load(tn + kLanes * v);
+        V acc1 = W::madd16(b[0], W::load(tp + kLanes * v));
+        for (int j = 1; j + 1 < kPairs; j += 2) {
+          acc0 = W::add32(acc0, W::madd16(b[j], W::load(tp + 32 * j + kLanes * v)));
+          acc1 = W::add32(acc1, W::madd16(b[j + 1], W::load(tp + 32 * (j + 1) + kLanes * v)));
+        }
+        if (kPairs % 2 == 0)
+          acc0 = W::add32(acc0,
+                          W::madd16(b[kPairs - 1], W::load(tp + 32 * (kPairs - 1) + kLanes * v)));
+        const V g = W::add32(acc0, acc1);
+        W::store_aligned(g_buf + 32 * i + kLanes * v, g);
+        key[v] = W::or_(W::and_(g, low), id[v]);
+      }
+      out[x] = static_cast<std::uint16_t>(W::hmin32(min_tree<W, kGroups>(key)) & 31);
     }
-    V key[kGroups];
-    for (int v = 0; v < kGroups; ++v) key[v] = W::or_(W::and_(g[v], low), id[v]);
-    const int first = W::hmin32(min_tree<W, kGroups>(key)) & 31;
-
-    const std::int16_t* patch = ring + x * patch_step;
-    const std::int32_t e =
-        dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(first) * pv, vectors) +
-        tnorm[first];
-    const V h = W::set1_32(e + c0[x]);
-    std::uint32_t pruned = 0;
-    for (int q = 0; q < kGroups / 4; ++q) {
-      const V packed = W::pack_masks32(W::cmpgt32(g[4 * q], h), W::cmpgt32(g[4 * q + 1], h),
-                                       W::cmpgt32(g[4 * q + 2], h), W::cmpgt32(g[4 * q + 3], h));
-      pruned |= static_cast<std::uint32_t>(W::movemask8(packed)) << (W::kBytes * q);
+    for (int i = 0; i < n; ++i) {
+      const int x = x0 + i, first = out[x];
+      const std::int32_t e =
+          dot<W, kVectors>(ring + x * patch_step, textons + static_cast<std::ptrdiff_t>(first) * pv,
+                           vectors) +
+          tnorm[first];
+      best_e[x] = e;
+      h_buf[i] = e + c0[x];
     }
-    best_e[x] = e;
-    out[x] = static_cast<std::uint16_t>(first);
-    live_mask[x] = ~pruned & ~(1u << bit_of_lane<W>(first));
+    for (int i = 0; i < n; ++i) {
+      const int x = x0 + i;
+      const V h = W::set1_32(h_buf[i]);
+      const std::int32_t* g = g_buf + 32 * i;
+      std::uint32_t pruned = 0;
+      for (int q = 0; q < kGroups / 4; ++q) {
+        const V packed = W::pack_masks32(
+            W::cmpgt32(W::load_aligned(g + kLanes * (4 * q)), h),
+            W::cmpgt32(W::load_aligned(g + kLanes * (4 * q + 1)), h),
+            W::cmpgt32(W::load_aligned(g + kLanes * (4 * q + 2)), h),
+            W::cmpgt32(W::load_aligned(g + kLanes * (4 * q + 3)), h));
+        pruned |= static_cast<std::uint32_t>(W::movemask8(packed)) << (W::kBytes * q);
+      }
+      live_mask[x] = ~pruned & ~(1u << bit_of_lane<W>(out[x]));
+    }
   }
 
   // The survivors, found kLanes positions at a time (most positions have none).
