@@ -21,9 +21,18 @@
 // is about 10x faster (measured), and OpenBLAS must then be held to one thread as well
 // (OPENBLAS_NUM_THREADS=1 in the environment: it is read when the library loads).
 //
-// Measured on x86-64-epyc-2core (2 vCPUs, AMD EPYC, shared), one run of
-// `landsight_bench --benchmark_filter=segment/.*exact --benchmark_repetitions=5`, medians:
-//   see the figures in results/segment-vs-faiss.md.
+// Measured (x86-64-epyc-2core: 2 vCPUs of a shared AMD EPYC, faiss 1.7.3 from Debian 12; CPU
+// time, medians of 5 repetitions; each pair of figures from one run of
+// `landsight_bench --benchmark_filter=segment/.*exact --benchmark_repetitions=5`):
+//   faiss on the reference BLAS (the default):  faiss 271 ms, best CPU backend (sse41) 4.65 ms:
+//     58x;
+//   faiss on OpenBLAS 0.3.21 (OPENBLAS_NUM_THREADS=1, libblas.so.3 from libopenblas0-pthread):
+//     faiss 40.4 ms, best CPU backend (avx2) 4.43 ms: 9.1x.
+// The second is the fair peer (an optimised sgemm) and is short of 16x: landsight's label grid
+// costs per position one 12 x 32 int16 matrix-vector product for the bounds (24 pmaddwd at
+// AVX2), one 108-value dot product for the first texton (7 pmaddwd) and ~0.5 more for the
+// survivors, i.e. ~35 multiply instructions against faiss's 30 x 108 float multiply-adds, and
+// the bounds alone are ~40% of the time.
 #include <benchmark/benchmark.h>
 #include <dlfcn.h>
 #include <faiss/IndexFlat.h>

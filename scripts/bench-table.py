@@ -187,6 +187,13 @@ def main():
         out.append("| scalar sampled / exact | " + " | ".join(
             f"{scalar_sampled / ex[b]:.2f}x" if ex[b] else "n/a" for b in seg_backends) + " |")
     out.append("")
+    faiss = t.get("faiss/segment/320x240/exact")
+    best_ex = min(((v, b) for b, v in ex.items() if v is not None and b != "opencl"), default=(None, None))
+    if faiss is not None and best_ex[0] is not None:
+        out.append("| peer (every position labelled) | landsight | faiss IndexFlatL2, 1 thread | faiss / landsight |")
+        out.append("|---|---|---|---|")
+        out.append(f"| exact (best CPU: {best_ex[1]}) | {fmt(best_ex[0])} | {fmt(faiss)} | {faiss / best_ex[0]:.1f}x |")
+        out.append(f"\nfaiss BLAS: {ctx.get('faiss.blas', '?')}.\n")
     others = [n for n in sorted(t) if n.startswith(("regression/", "ssl/", "texton/"))]
     if others:
         out.append("## Other cases\n")
