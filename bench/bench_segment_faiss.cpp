@@ -18,8 +18,8 @@
 // faiss searches more than 20 queries with BLAS (sgemm): its speed is that of the BLAS library
 // it was linked with, recorded in the context as faiss.blas. Debian's default libblas.so.3 is
 // the reference (netlib) implementation; with OpenBLAS installed as the alternative the search
-// is about 10x faster (measured), and OpenBLAS must then be held to one thread as well
-// (OPENBLAS_NUM_THREADS=1 in the environment: it is read when the library loads).
+// is about 10x faster (measured); OpenBLAS is then held to one thread as well
+// (openblas_set_num_threads(1), found at run time, before any case runs).
 //
 // Measured (x86-64-epyc-2core: 2 vCPUs of a shared AMD EPYC, faiss 1.7.3 from Debian 12; CPU
 // time, medians of 5 repetitions; each pair of figures from one run of
@@ -55,6 +55,19 @@ extern "C" int sgemm_(const char*, const char*, const int*, const int*, const in
 
 namespace landsight::bench {
 namespace {
+
+// OpenBLAS's own thread control, looked up at run time: present only when the BLAS alternative
+// is OpenBLAS. The peer must be one thread, and OpenBLAS starts one per core unless told.
+// Returns the thread count the library reports afterwards, or 0 when it is not OpenBLAS.
+int hold_openblas_to_one_thread() {
+  using SetThreads = void (*)(int);
+  using GetThreads = int (*)();
+  auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  auto get = reinterpret_cast<GetThreads>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  if (set == nullptr || get == nullptr) return 0;
+  set(1);
+  return get();
+}
 
 std::string blas_library() {
   Dl_info info{};
@@ -138,10 +151,11 @@ void faiss_exact(benchmark::State& state, int w, int h) {
 
 void register_segment_faiss_benchmarks() {
   benchmark::AddCustomContext("faiss.threads", "1 (omp_set_num_threads)");
-  const char* openblas_threads = std::getenv("OPENBLAS_NUM_THREADS");
-  benchmark::AddCustomContext("faiss.blas", blas_library() + (openblas_threads
-                                                                  ? std::string(", OPENBLAS_NUM_THREADS=") + openblas_threads
-                                                                  : std::string()));
+  const int openblas_threads = hold_openblas_to_one_thread();
+  benchmark::AddCustomContext(
+      "faiss.blas", blas_library() + (openblas_threads > 0
+                                          ? ", OpenBLAS threads " + std::to_string(openblas_threads)
+                                          : std::string()));
   benchmark::RegisterBenchmark("faiss/segment/320x240/exact",
                                [](benchmark::State& s) { faiss_exact(s, 320, 240); })
       ->Unit(benchmark::kMillisecond);

@@ -11,7 +11,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libtomlplusplus-dev
   ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers pocl-opencl-icd clinfo
   libopencv-dev
-  libfaiss-dev  # the benchmark's peer of exact segmentation (optional in the build; ~6 MB more to fetch)
+  libfaiss-dev libopenblas0-pthread  # the benchmark's peer of exact segmentation, on an optimised BLAS (optional in the build; ~13 MB more to fetch)
   clang libclang-rt-14-dev
   python3-venv python3-dev
 )
