@@ -11,6 +11,10 @@ add_executable(landsight_bench
   bench_ssl.cpp
   bench_pipeline.cpp
   bench_judge.cpp
+  bench_scaling.cpp
+  bench_throughput.cpp
+  bench_limits.cpp
+  work.cpp
 )
 target_link_libraries(landsight_bench PRIVATE landsight_io benchmark::benchmark)
 target_include_directories(landsight_bench PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})

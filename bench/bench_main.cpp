@@ -2,6 +2,10 @@
 // records the context a board comparison needs (board, compiler, flags, revision, devices).
 // `--frames DIR` (or --frames=DIR) benchmarks on the first two images of DIR instead of the
 // built-in frames: at their own size and resized to 320x240 and 640x480.
+// `--sweeps` adds the cases that a plain run leaves out to keep it short: the scaling sweeps
+// (scaling/...), the parallel streams (throughput/...) and this machine's limits (limits/...),
+// each at 3 repetitions of at least 0.05-0.2 s whatever the command line says; about three
+// more minutes. scripts/run-bench.sh passes it.
 // OpenCV runs single-threaded (cv::setNumThreads(0)) so that peers and landsight, both
 // single-threaded per call, are compared like for like.
 #include <benchmark/benchmark.h>
@@ -25,9 +29,14 @@ int main(int argc, char** argv) {
   cv::setNumThreads(0);
   // --frames is ours; every other argument goes on to Google Benchmark.
   std::vector<char*> args;
+  bool sweeps = false;
   for (int i = 0; i < argc; ++i) {
     const char* a = argv[i];
     std::string dir;
+    if (std::strcmp(a, "--sweeps") == 0) {
+      sweeps = true;
+      continue;
+    }
     if (std::strcmp(a, "--frames") == 0) {
       if (i + 1 >= argc) {
         std::cerr << "landsight_bench: --frames needs a folder\n";
@@ -72,6 +81,12 @@ int main(int argc, char** argv) {
   bench::register_ssl_benchmarks();
   bench::register_pipeline_benchmarks();
   bench::register_judge_benchmarks();
+  benchmark::AddCustomContext("landsight.sweeps", sweeps ? "on" : "off");
+  if (sweeps) {
+    bench::register_scaling_benchmarks();
+    bench::register_throughput_benchmarks();
+    bench::register_limit_benchmarks();
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

@@ -17,17 +17,13 @@
 
 #include "bench_frames.h"
 #include "bench_registry.h"
+#include "bench_sequence.h"
 #include "landsight/backend.h"
 #include "landsight/error.h"
 #include "landsight/flow_pipeline.h"
 
 namespace landsight::bench {
 namespace {
-
-struct Sequence {
-  std::vector<Image> frames;
-  std::string source;
-};
 
 Image to_image(const cv::Mat& grey) {
   Image img(grey.cols, grey.rows);
@@ -36,9 +32,9 @@ Image to_image(const cv::Mat& grey) {
   return img;
 }
 
-// Frames 700..715 of ris-downward (320x240), or the benchmark pair when they are absent or
-// frames were given with --frames.
-const Sequence& sequence() {
+}  // namespace
+
+const Sequence& flow_sequence() {
   static const Sequence seq = [] {
     Sequence s;
     const std::filesystem::path dir =
@@ -68,8 +64,10 @@ const Sequence& sequence() {
   return seq;
 }
 
+namespace {
+
 void pipeline_backend(benchmark::State& state, Backend backend) {
-  const Sequence& seq = sequence();
+  const Sequence& seq = flow_sequence();
   const auto count = static_cast<std::ptrdiff_t>(seq.frames.size());
   FlowConfig config;
   config.fast_backend = config.lk_backend = config.fit_backend = backend;

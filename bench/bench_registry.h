@@ -15,5 +15,9 @@ void register_segment_benchmarks();
 void register_ssl_benchmarks();
 void register_pipeline_benchmarks();
 void register_judge_benchmarks();
+// With --sweeps only: the scaling sweeps, the parallel streams and this machine's limits.
+void register_scaling_benchmarks();
+void register_throughput_benchmarks();
+void register_limit_benchmarks();
 
 }  // namespace landsight::bench
