@@ -28,6 +28,19 @@ if(BUILD_TESTING OR LANDSIGHT_BUILD_TESTS)
            COMMAND landsight_bench --frames ${CMAKE_CURRENT_BINARY_DIR}/no-such-folder)
   set_tests_properties(bench.frames_missing_folder PROPERTIES
                        PASS_REGULAR_EXPRESSION "no-such-folder': no such folder")
+  # The sweeps are registered with --sweeps only (a plain run stays as short as it was).
+  add_test(NAME bench.sweeps_listed COMMAND landsight_bench --sweeps --benchmark_list_tests)
+  set_tests_properties(bench.sweeps_listed PROPERTIES PASS_REGULAR_EXPRESSION
+                       "scaling/segment/scalar/1280x960/exact.*throughput/flow/auto/320x240/1streams.*limits/memory/triad/dram")
+  add_test(NAME bench.sweeps_not_by_default COMMAND landsight_bench --benchmark_list_tests)
+  set_tests_properties(bench.sweeps_not_by_default PROPERTIES FAIL_REGULAR_EXPRESSION "scaling/|throughput/|limits/")
+  # scripts/bench-table.py's arithmetic (fps, roofline shares, the boards page) on hand-written
+  # JSON with known answers.
+  find_package(Python3 COMPONENTS Interpreter QUIET)
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME bench.table_script
+             COMMAND Python3::Interpreter ${PROJECT_SOURCE_DIR}/scripts/tests/test_bench_table.py)
+  endif()
   if(EXISTS ${LANDSIGHT_SHARED_DATA}/ris-downward/frames)
     add_test(NAME bench.frames_from_folder
              COMMAND landsight_bench --frames ${LANDSIGHT_SHARED_DATA}/ris-downward/frames
