@@ -75,6 +75,11 @@ def load(path):
         if name not in records:
             recs = sorted(plain_records[name], key=lambda r: r["real_ms"])
             records[name] = recs[len(recs) // 2]
+    # A limit is the best the machine can do: the fastest repetition, not the median (on a
+    # shared machine a repetition may lose its core to other work).
+    for name, recs in plain_records.items():
+        if name.startswith("limits/"):
+            records[name] = min(recs, key=lambda r: r["cpu_ms"])
     # Aggregates carry no label: take it from the repetitions.
     for name, recs in plain_records.items():
         if name in records and not records[name]["label"]:
@@ -293,7 +298,8 @@ def limits_table(lim):
            "chains of the instructions the ports use (no FMA: the ports are built without it; i16 = "
            "subtract + 16-bit multiply-add + 32-bit accumulate, 3 ops per value), one core, ops per "
            "second of CPU time. Memory: STREAM copy and triad on doubles, one core, in L2 (`cache`, "
-           "192 KiB) and past the last-level cache (`dram`, 96 MiB).\n"]
+           "192 KiB) and past the last-level cache (`dram`, 96 MiB). Each limit is the fastest of its "
+           "5 repetitions.\n"]
     isas = [i for i in ISAS if i in lim["peak"]]
     if isas:
         out += ["| peak (ops/s) | " + " | ".join(CLASSES) + " |", "|---|" + "---|" * len(CLASSES)]

@@ -38,7 +38,11 @@ CONTEXT = {
 # 10 us = 100 G; triad 1e5 bytes in 1 us (cache) = 100 GB/s, in 10 us (dram) = 10 GB/s.
 SWEEP_BENCHMARKS = [
     # Google Benchmark appends the case's own settings to its name; the table strips them.
-    median("limits/peak/sse41/u8/min_time:0.050/repeats:3", 25, 10, ops=1e6),
+    # Repetitions of a limit: the fastest counts (10 us), not the median.
+    case("limits/peak/sse41/u8/min_time:0.050/repeats:5", 25, 30, ops=1e6),
+    case("limits/peak/sse41/u8/min_time:0.050/repeats:5", 25, 10, ops=1e6),
+    case("limits/peak/sse41/u8/min_time:0.050/repeats:5", 25, 40, ops=1e6),
+    median("limits/peak/sse41/u8/min_time:0.050/repeats:5", 25, 30, ops=1e6),
     median("limits/peak/avx2/u8/min_time:0.050/repeats:3", 25, 10, ops=2e6),
     median("limits/peak/avx2/i16/min_time:0.050/repeats:3", 25, 10, ops=1e6),
     median("limits/memory/triad/cache/min_time:0.100/repeats:3", 2, 1, bytes=1e5),
