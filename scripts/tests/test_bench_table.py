@@ -28,7 +28,7 @@ def median(name, real, cpu=None, unit="us", **counters):
 
 
 CONTEXT = {
-    "num_cpus": 2, "mhz_per_cpu": 2000, "landsight.board": "test-board",
+    "num_cpus": 2, "mhz_per_cpu": 2000, "landsight.board": "test-board", "load_avg": [3.0, 2.5, 2.0],
     "caches": [{"type": "Data", "level": 1, "size": 32768, "num_sharing": 1},
                {"type": "Unified", "level": 2, "size": 262144, "num_sharing": 1}],
     "backend.opencl": "available: Portable Computing Language / pthread-test",
@@ -111,6 +111,8 @@ class BenchTableTest(unittest.TestCase):
     def test_throughput(self):
         path = self.write(os.path.join(self.dir, "b"), SWEEP_BENCHMARKS)
         table = run([path, "--no-plots"]).stdout
+        self.assertIn("Load average when the run started: 3.00, 2.50, 2.00 on 2 CPUs: a shared, loaded machine",
+                      table)
         self.assertEqual(row(table, "1")[1], "1,600")
         self.assertEqual(row(table, "2 (nproc)")[1], "2,000 (1.25x)")
 
