@@ -345,6 +345,50 @@ def roofline(lim):
             "|---|---|---|---|---|---|---|---|---|"] + rows + [""]
 
 
+# The default cases whose work a sweep case counts: the same stage, settings and input (the fit's
+# twin fits 25 spread corners' flow where the default case fits the selected ones': the same
+# count, up to lost points).
+TWINS = [  # (row label of matrix(), default case, sweep case, stage)
+    ("fast, 320x240", "fast/{b}/320x240", "scaling/fast/{b}/320x240", "fast"),
+    ("fast, 640x480", "fast/{b}/640x480", "scaling/fast/{b}/640x480", "fast"),
+    ("lk (25 corners), 320x240", "lk/{b}/320x240", "scaling/lk/{b}/320x240/25selected", "lk"),
+    ("lk (25 corners), 640x480", "lk/{b}/640x480", "scaling/lk/{b}/640x480/25selected", "lk"),
+    ("fit (quadratic, 30 hypotheses)", "fit/{b}/320x240/quadratic", "scaling/fit/{b}/320x240/25points/30hypotheses", "fit"),
+    ("texton (25 patches)", "texton/{b}/320x240/25patches", "scaling/texton/{b}/320x240/25patches", "texton"),
+    ("segment exact, 320x240 (brute-force equivalent)", "segment/{b}/320x240/exact", "scaling/segment/{b}/320x240/exact", "segment"),
+]
+
+
+def matrix_shares(lim):
+    """The share of the roofline bound of each figure of matrix(): the default case's time, the
+    work its sweep twin counts."""
+    rows, backends = [], [b for b in ALL_BACKENDS if any(records.get(c.format(b=b)) for _, c, _, _ in TWINS)]
+    for label, case, twin, stage in TWINS:
+        cells, any_share = [], False
+        for b in backends:
+            r, w = records.get(case.format(b=b)), records.get(twin.format(b=b))
+            if not r or not w or "ops" not in w["counters"]:
+                cells.append("-")
+                continue
+            ms = r["real_ms"] if b == "opencl" else r["cpu_ms"]
+            ops, nbytes = w["counters"]["ops"], w["counters"]["bytes"]
+            limit, what = bound(b, stage, ops, nbytes, lim)
+            if not limit or not ms:
+                cells.append("n/a")
+                continue
+            any_share = True
+            cells.append(f"{ops / (ms / 1e3) / limit * 100:.1f} %")
+        if any_share:
+            rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    if not rows:
+        return []
+    return ["### The figures above against this machine's limits\n",
+            "Share of the roofline bound (next sections) reached by each figure of the table above: the work "
+            "of the stage as its scaling case counts it (the same input), over the case's CPU time (OpenCL: "
+            "wall time).\n",
+            "| stage | " + " | ".join(backends) + " |", "|---|" + "---|" * len(backends)] + rows + [""]
+
+
 SWEEPS = [  # (file stem, title, regex over names (group 1 = backend), x from the match, x label)
     ("scaling-fast-size", "fast: image size", r"^scaling/fast/(\w+)/(\d+)x(\d+)$",
      lambda m, r: int(m.group(2)) * int(m.group(3)), "pixels"),
@@ -561,7 +605,9 @@ def main():
     for key in sorted(k for k in ctx if k.startswith("backend.")):
         out.append(f"- {key[8:]}: {ctx[key]}")
     out.append("")
+    lim = limits()
     out += matrix(t)
+    out += matrix_shares(lim)
     out += pipeline(t)
     out += throughput()
     for size in ("320x240", "640x480"):
@@ -635,7 +681,6 @@ def main():
         for n in others:
             out.append(f"| `{n}` | {fmt(t[n])} |")
         out.append("")
-    lim = limits()
     out += roofline(lim)
     out += limits_table(lim)
     out += scaling(os.path.dirname(os.path.abspath(args[0])) if plots else None)

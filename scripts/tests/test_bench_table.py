@@ -82,6 +82,13 @@ def row(text, *starts):
     raise AssertionError(f"no row {starts} in:\n{text}")
 
 
+def section(text, heading):
+    """The text under `heading` up to the next heading."""
+    start = text.index(heading) + len(heading)
+    ends = [i for i in (text.find("\n## ", start), text.find("\n### ", start)) if i >= 0]
+    return text[start: min(ends) if ends else len(text)]
+
+
 class BenchTableTest(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.TemporaryDirectory()
@@ -107,6 +114,15 @@ class BenchTableTest(unittest.TestCase):
         self.assertEqual(row(table, "texton, 25 patches", "opencl")[7:], ["200 G (i16 peak)", "0.5 %"])
         self.assertEqual(row(table, "sse41")[1], "100 G")  # the peak table's u8 column
         self.assertEqual(row(table, "triad"), ["triad", "100 GB/s", "10 GB/s"])
+
+    def test_share_of_the_default_figures(self):
+        # The default case's CPU time (200 us) with its sweep twin's work (4e6 ops, 1e5 bytes):
+        # 2e10 ops/s of the 200 G bound, 10.0 %; scalar: 4e6 / 800 us = 5e9 of 100 G, 5.0 %.
+        path = self.write(os.path.join(self.dir, "b"), SWEEP_BENCHMARKS + [
+            median("fast/avx2/320x240", 250, 200), median("fast/scalar/320x240", 900, 800)])
+        shares = section(run([path, "--no-plots"]).stdout, "### The figures above against this machine's limits")
+        self.assertEqual(row(shares, "stage"), ["stage", "scalar", "avx2"])
+        self.assertEqual(row(shares, "fast, 320x240"), ["fast, 320x240", "5.0 %", "10.0 %"])
 
     def test_throughput(self):
         path = self.write(os.path.join(self.dir, "b"), SWEEP_BENCHMARKS)
