@@ -422,8 +422,11 @@ def sweep_data():
 
 
 def times_ms(name):
+    """CPU time for the CPU backends (robust to a loaded machine), wall time for OpenCL."""
     r = records.get(name)
-    return r["real_ms"] if r else None
+    if not r:
+        return None
+    return r["real_ms"] if "/opencl/" in name else r["cpu_ms"]
 
 
 def draw_plots(data, folder):
@@ -448,7 +451,7 @@ def draw_plots(data, folder):
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel(xlabel)
-        ax.set_ylabel("ms per call (median)")
+        ax.set_ylabel("ms per call (median; CPU time, OpenCL wall)")
         ax.set_title(f"{title} — {context.get('landsight.board', '?')}")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
@@ -465,8 +468,11 @@ def scaling(plots_folder):
         return []
     drawn = draw_plots(data, plots_folder) if plots_folder is not None else None
     out = ["## Scaling: cost against the size of the work (scaling/..., 3 repetitions each)\n",
-           "Paper settings otherwise. Medians in ms, wall clock; x as the case ran it (corners and flow "
-           "vectors: the counts the frame gave).\n"]
+           "Paper settings otherwise. Medians in ms of CPU time (OpenCL: wall time, its work runs on the "
+           "device's threads); x as the case ran it (corners and flow vectors: the counts the frame gave). "
+           "Sizes other than the frames' own are the frames resized (bilinear): an upsampled frame is "
+           "smoother, with fewer FAST candidates per pixel, so the data-dependent part of a stage grows "
+           "more slowly than the pixel count.\n"]
     for stem, title, _, _, xlabel in SWEEPS:
         if stem not in data:
             continue
@@ -480,7 +486,7 @@ def scaling(plots_folder):
         out.append("|---|" + "---|" * len(backends))
         for x in xs:
             vals = {b: dict(series[b]).get(x) for b in backends}
-            out.append(f"| {x:,} | " + " | ".join(fmt(vals[b]) if vals[b] is not None else "-" for b in backends) + " |")
+            out.append(f"| {x:,.0f} | " + " | ".join(fmt(vals[b]) if vals[b] is not None else "-" for b in backends) + " |")
         if len(xs) > 1:
             growth = []
             for b in backends:

@@ -143,7 +143,7 @@ class BenchTableTest(unittest.TestCase):
         self.assertIn("matplotlib is not installed", p.stderr)
         self.assertIn("No plots: matplotlib was not installed", p.stdout)
         self.assertEqual(row(p.stdout, "pixels"), ["pixels", "scalar", "avx2"])  # the sweep table
-        self.assertEqual(row(p.stdout, "76,800"), ["76,800", "0.9", "0.3"])  # 900 us, 300 us
+        self.assertEqual(row(p.stdout, "76,800"), ["76,800", "0.4", "0.1"])  # CPU time: 400 us, 100 us
         try:
             import matplotlib  # noqa: F401
         except ImportError:
