@@ -28,6 +28,11 @@ if(BUILD_TESTING OR LANDSIGHT_BUILD_TESTS)
            COMMAND landsight_bench --frames ${CMAKE_CURRENT_BINARY_DIR}/no-such-folder)
   set_tests_properties(bench.frames_missing_folder PROPERTIES
                        PASS_REGULAR_EXPRESSION "no-such-folder': no such folder")
+  # The work counts of work.h against hand-worked numbers.
+  add_executable(landsight_bench_work_test work_test.cpp work.cpp)
+  target_include_directories(landsight_bench_work_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  landsight_set_warnings(landsight_bench_work_test)
+  add_test(NAME bench.work_counts COMMAND landsight_bench_work_test)
   # The sweeps are registered with --sweeps only (a plain run stays as short as it was).
   add_test(NAME bench.sweeps_listed COMMAND landsight_bench --sweeps --benchmark_list_tests)
   set_tests_properties(bench.sweeps_listed PROPERTIES PASS_REGULAR_EXPRESSION
