@@ -53,122 +53,76 @@ volatile float g_one_f = 1.0f, g_tiny_f = 1e-7f;
 volatile double g_one_d = 1.0, g_tiny_d = 1e-12;
 volatile int g_small_i = 3;
 
-constexpr int kChains = 6;  // independent chains per kind: latency x ports, and few enough to stay in 16 registers
-constexpr long kReps = 4096;    // loop trips per call
+constexpr int kChains = 6;    // independent chains per kind: latency x ports, within 16 registers
+constexpr long kReps = 4096;  // loop trips per call
 
-// ---- scalar ------------------------------------------------------------------------------
-// Each trip: kChains adds and kChains multiplies (f32, f64); kChains subtract + multiply + add
-// (i16 work in 32-bit registers, as the scalar port does it); 2 kChains byte adds (u8).
-LANDSIGHT_NO_VECTORIZE double scalar_f32() {
-  float a[kChains], m[kChains];
-  const float one = g_one_f, tiny = g_tiny_f;
-  for (int i = 0; i < kChains; ++i) a[i] = m[i] = 1.0f + static_cast<float>(i);
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      a[i] += tiny;
-      m[i] *= one;
-    }
-  double s = 0;
-  for (int i = 0; i < kChains; ++i) s += a[i] + m[i];
-  return s;
-}
-LANDSIGHT_NO_VECTORIZE double scalar_f64() {
-  double a[kChains], m[kChains];
-  const double one = g_one_d, tiny = g_tiny_d;
-  for (int i = 0; i < kChains; ++i) a[i] = m[i] = 1.0 + i;
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      a[i] += tiny;
-      m[i] *= one;
-    }
-  double s = 0;
-  for (int i = 0; i < kChains; ++i) s += a[i] + m[i];
-  return s;
-}
-LANDSIGHT_NO_VECTORIZE double scalar_i16() {
-  std::uint32_t x[kChains], acc[kChains];
-  const std::uint32_t t = static_cast<std::uint32_t>(g_small_i);
-  for (int i = 0; i < kChains; ++i) x[i] = acc[i] = static_cast<std::uint32_t>(i);
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      x[i] -= t;
-      acc[i] += x[i] * x[i];
-    }
-  double s = 0;
-  for (int i = 0; i < kChains; ++i) s += acc[i];
-  return s;
-}
-LANDSIGHT_NO_VECTORIZE double scalar_u8() {
-  std::uint8_t x[kChains], y[kChains];
-  const auto t = static_cast<std::uint8_t>(g_small_i);
-  for (int i = 0; i < kChains; ++i) x[i] = y[i] = static_cast<std::uint8_t>(i);
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      x[i] = static_cast<std::uint8_t>(x[i] + t);
-      y[i] = static_cast<std::uint8_t>(y[i] ^ t);
-    }
-  double s = 0;
-  for (int i = 0; i < kChains; ++i) s += x[i] + y[i];
-  return s;
-}
+// The chains are named variables p0..p5 and q0..q5, and the vector kernels pin them to
+// registers every trip with an empty asm (LS_KEEP_VEC): without it GCC keeps a memory copy of
+// an integer vector carried as __m128i while the intrinsics work on bytes or halfwords, and
+// stores it every trip, so that the stores, not the arithmetic, set the pace.
+#define LS_REP6(M, ...) M(0, __VA_ARGS__) M(1, __VA_ARGS__) M(2, __VA_ARGS__) M(3, __VA_ARGS__) \
+  M(4, __VA_ARGS__) M(5, __VA_ARGS__)
+#define LS_DECL(i, T, INIT) T p##i = INIT(i), q##i = INIT(i);
+// Two independent chains per i: p = OPP(p, KP), q = OPQ(q, KQ).
+#define LS_STEP2(i, OPP, KP, OPQ, KQ, KEEP) p##i = OPP(p##i, KP); q##i = OPQ(q##i, KQ); KEEP(i)
+// A dot-product chain per i: p = SUB(p, K); q = ADD(q, MADD(p, p)).
+#define LS_STEP_DOT(i, SUB, K, ADD, MADD, KEEP) p##i = SUB(p##i, K); q##i = ADD(q##i, MADD(p##i, p##i)); KEEP(i)
+#define LS_KEEP_NONE(i)
+#if defined(__x86_64__) || defined(__i386__)
+#define LS_KEEP_VEC(i) __asm__("" : "+x"(p##i), "+x"(q##i));
+#else
+#define LS_KEEP_VEC(i) __asm__("" : "+w"(p##i), "+w"(q##i));
+#endif
+#define LS_SUM(i, FIRST) s += static_cast<double>(FIRST(p##i)) + static_cast<double>(FIRST(q##i));
 
-#if defined(LANDSIGHT_LIMITS_X86)
-// ---- SSE4.1 (128-bit) and AVX2 (256-bit), the same loops --------------------------------
-#define LANDSIGHT_X86_PEAKS(ISA, TARGET, PS, PD, SI, SET1PS, SET1PD, SET1EPI16, ADDPS, MULPS, ADDPD, \
-                            MULPD, SUB16, MADD16, ADD32, ADDSU8, SUBSU8, CVTSS, CVTSD, CVTSI)       \
-  __attribute__((noinline, target(TARGET))) double ISA##_f32() {                                   \
-    PS a[kChains], m[kChains];                                                                      \
-    const PS one = SET1PS(g_one_f), tiny = SET1PS(g_tiny_f);                                        \
-    for (int i = 0; i < kChains; ++i) a[i] = m[i] = SET1PS(1.0f + static_cast<float>(i));           \
-    for (long r = 0; r < kReps; ++r)                                                                \
-      for (int i = 0; i < kChains; ++i) {                                                           \
-        a[i] = ADDPS(a[i], tiny);                                                                   \
-        m[i] = MULPS(m[i], one);                                                                    \
-      }                                                                                             \
-    double s = 0;                                                                                   \
-    for (int i = 0; i < kChains; ++i) s += CVTSS(ADDPS(a[i], m[i]));                                \
-    return s;                                                                                       \
-  }                                                                                                 \
-  __attribute__((noinline, target(TARGET))) double ISA##_f64() {                                   \
-    PD a[kChains], m[kChains];                                                                      \
-    const PD one = SET1PD(g_one_d), tiny = SET1PD(g_tiny_d);                                        \
-    for (int i = 0; i < kChains; ++i) a[i] = m[i] = SET1PD(1.0 + i);                                \
-    for (long r = 0; r < kReps; ++r)                                                                \
-      for (int i = 0; i < kChains; ++i) {                                                           \
-        a[i] = ADDPD(a[i], tiny);                                                                   \
-        m[i] = MULPD(m[i], one);                                                                    \
-      }                                                                                             \
-    double s = 0;                                                                                   \
-    for (int i = 0; i < kChains; ++i) s += CVTSD(ADDPD(a[i], m[i]));                                \
-    return s;                                                                                       \
-  }                                                                                                 \
-  __attribute__((noinline, target(TARGET))) double ISA##_i16() {                                   \
-    SI x[kChains], acc[kChains];                                                                    \
-    const SI t = SET1EPI16(static_cast<short>(g_small_i));                                          \
-    for (int i = 0; i < kChains; ++i) x[i] = acc[i] = SET1EPI16(static_cast<short>(i));             \
-    for (long r = 0; r < kReps; ++r)                                                                \
-      for (int i = 0; i < kChains; ++i) {                                                           \
-        x[i] = SUB16(x[i], t);                                                                      \
-        acc[i] = ADD32(acc[i], MADD16(x[i], x[i]));                                                 \
-      }                                                                                             \
-    double s = 0;                                                                                   \
-    for (int i = 0; i < kChains; ++i) s += CVTSI(acc[i]);                                           \
-    return s;                                                                                       \
-  }                                                                                                 \
-  __attribute__((noinline, target(TARGET))) double ISA##_u8() {                                    \
-    SI x[kChains], y[kChains];                                                                      \
-    const SI t = SET1EPI16(static_cast<short>(g_small_i));                                          \
-    for (int i = 0; i < kChains; ++i) x[i] = y[i] = SET1EPI16(static_cast<short>(i));               \
-    for (long r = 0; r < kReps; ++r)                                                                \
-      for (int i = 0; i < kChains; ++i) {                                                           \
-        x[i] = ADDSU8(x[i], t);                                                                     \
-        y[i] = SUBSU8(y[i], t);                                                                     \
-      }                                                                                             \
-    double s = 0;                                                                                   \
-    for (int i = 0; i < kChains; ++i) s += CVTSI(x[i]) + CVTSI(y[i]);                               \
-    return s;                                                                                       \
+#define LS_KERNEL2(ATTR, NAME, T, INIT, SETUP, OPP, KP, OPQ, KQ, FIRST, KEEP) \
+  ATTR double NAME() {                                                  \
+    SETUP;                                                              \
+    LS_REP6(LS_DECL, T, INIT)                                           \
+    for (long r = 0; r < kReps; ++r) {                                  \
+      LS_REP6(LS_STEP2, OPP, KP, OPQ, KQ, KEEP)                         \
+    }                                                                   \
+    double s = 0;                                                       \
+    LS_REP6(LS_SUM, FIRST)                                              \
+    return s;                                                           \
+  }
+#define LS_KERNEL_DOT(ATTR, NAME, T, INIT, SETUP, SUB, K, ADD, MADD, FIRST, KEEP) \
+  ATTR double NAME() {                                                     \
+    SETUP;                                                                 \
+    LS_REP6(LS_DECL, T, INIT)                                              \
+    for (long r = 0; r < kReps; ++r) {                                     \
+      LS_REP6(LS_STEP_DOT, SUB, K, ADD, MADD, KEEP)                        \
+    }                                                                      \
+    double s = 0;                                                          \
+    LS_REP6(LS_SUM, FIRST)                                                 \
+    return s;                                                              \
   }
 
+// ---- scalar ------------------------------------------------------------------------------
+// Per trip and i: an add and a multiply (f32, f64); subtract, multiply and add in 32-bit
+// registers (i16, as the scalar port computes it); two byte operations (u8).
+#define LS_PLUS(a, b) ((a) + (b))
+#define LS_TIMES(a, b) ((a) * (b))
+#define LS_MINUS(a, b) ((a) - (b))
+#define LS_ADD_U8(a, b) static_cast<std::uint8_t>((a) + (b))
+#define LS_XOR_U8(a, b) static_cast<std::uint8_t>((a) ^ (b))
+#define LS_SAME(a) (a)
+#define LS_INIT_F(i) (1.0f + static_cast<float>(i))
+#define LS_INIT_D(i) (1.0 + (i))
+#define LS_INIT_U32(i) static_cast<std::uint32_t>(i)
+#define LS_INIT_U8(i) static_cast<std::uint8_t>(i)
+
+LS_KERNEL2(LANDSIGHT_NO_VECTORIZE, scalar_f32, float, LS_INIT_F,
+           const float one = g_one_f; const float tiny = g_tiny_f, LS_PLUS, tiny, LS_TIMES, one, LS_SAME, LS_KEEP_NONE)
+LS_KERNEL2(LANDSIGHT_NO_VECTORIZE, scalar_f64, double, LS_INIT_D,
+           const double one = g_one_d; const double tiny = g_tiny_d, LS_PLUS, tiny, LS_TIMES, one, LS_SAME, LS_KEEP_NONE)
+LS_KERNEL_DOT(LANDSIGHT_NO_VECTORIZE, scalar_i16, std::uint32_t, LS_INIT_U32,
+              const auto t = static_cast<std::uint32_t>(g_small_i), LS_MINUS, t, LS_PLUS, LS_TIMES, LS_SAME, LS_KEEP_NONE)
+LS_KERNEL2(LANDSIGHT_NO_VECTORIZE, scalar_u8, std::uint8_t, LS_INIT_U8,
+           const auto t = static_cast<std::uint8_t>(g_small_i), LS_ADD_U8, t, LS_XOR_U8, t, LS_SAME, LS_KEEP_NONE)
+
+#if defined(LANDSIGHT_LIMITS_X86)
+// ---- SSE4.1 (128-bit) and AVX2 (256-bit): the same kernels -------------------------------
 __attribute__((target("sse4.1"))) inline float sse_first_ps(__m128 v) { return _mm_cvtss_f32(v); }
 __attribute__((target("sse4.1"))) inline double sse_first_pd(__m128d v) { return _mm_cvtsd_f64(v); }
 __attribute__((target("sse4.1"))) inline int sse_first_si(__m128i v) { return _mm_cvtsi128_si32(v); }
@@ -176,76 +130,78 @@ __attribute__((target("avx2"))) inline float avx_first_ps(__m256 v) { return _mm
 __attribute__((target("avx2"))) inline double avx_first_pd(__m256d v) { return _mm256_cvtsd_f64(v); }
 __attribute__((target("avx2"))) inline int avx_first_si(__m256i v) { return _mm256_cvtsi256_si32(v); }
 
-LANDSIGHT_X86_PEAKS(sse41, "sse4.1", __m128, __m128d, __m128i, _mm_set1_ps, _mm_set1_pd, _mm_set1_epi16,
-                    _mm_add_ps, _mm_mul_ps, _mm_add_pd, _mm_mul_pd, _mm_sub_epi16, _mm_madd_epi16,
-                    _mm_add_epi32, _mm_adds_epu8, _mm_subs_epu8, sse_first_ps, sse_first_pd, sse_first_si)
-LANDSIGHT_X86_PEAKS(avx2, "avx2", __m256, __m256d, __m256i, _mm256_set1_ps, _mm256_set1_pd,
-                    _mm256_set1_epi16, _mm256_add_ps, _mm256_mul_ps, _mm256_add_pd, _mm256_mul_pd,
-                    _mm256_sub_epi16, _mm256_madd_epi16, _mm256_add_epi32, _mm256_adds_epu8,
-                    _mm256_subs_epu8, avx_first_ps, avx_first_pd, avx_first_si)
-#undef LANDSIGHT_X86_PEAKS
+#define LS_SSE __attribute__((noinline, target("sse4.1")))
+#define LS_AVX __attribute__((noinline, target("avx2")))
+#define LS_SSE_INIT_PS(i) _mm_set1_ps(1.0f + static_cast<float>(i))
+#define LS_SSE_INIT_PD(i) _mm_set1_pd(1.0 + (i))
+#define LS_SSE_INIT_SI(i) _mm_set1_epi16(static_cast<short>(i))
+#define LS_AVX_INIT_PS(i) _mm256_set1_ps(1.0f + static_cast<float>(i))
+#define LS_AVX_INIT_PD(i) _mm256_set1_pd(1.0 + (i))
+#define LS_AVX_INIT_SI(i) _mm256_set1_epi16(static_cast<short>(i))
+
+LS_KERNEL2(LS_SSE, sse41_f32, __m128, LS_SSE_INIT_PS,
+           const __m128 one = _mm_set1_ps(g_one_f); const __m128 tiny = _mm_set1_ps(g_tiny_f),
+           _mm_add_ps, tiny, _mm_mul_ps, one, sse_first_ps, LS_KEEP_VEC)
+LS_KERNEL2(LS_SSE, sse41_f64, __m128d, LS_SSE_INIT_PD,
+           const __m128d one = _mm_set1_pd(g_one_d); const __m128d tiny = _mm_set1_pd(g_tiny_d),
+           _mm_add_pd, tiny, _mm_mul_pd, one, sse_first_pd, LS_KEEP_VEC)
+LS_KERNEL_DOT(LS_SSE, sse41_i16, __m128i, LS_SSE_INIT_SI,
+              const __m128i t = _mm_set1_epi16(static_cast<short>(g_small_i)), _mm_sub_epi16, t,
+              _mm_add_epi32, _mm_madd_epi16, sse_first_si, LS_KEEP_VEC)
+LS_KERNEL2(LS_SSE, sse41_u8, __m128i, LS_SSE_INIT_SI,
+           const __m128i t = _mm_set1_epi8(static_cast<char>(g_small_i)), _mm_adds_epu8, t, _mm_subs_epu8, t,
+           sse_first_si, LS_KEEP_VEC)
+LS_KERNEL2(LS_AVX, avx2_f32, __m256, LS_AVX_INIT_PS,
+           const __m256 one = _mm256_set1_ps(g_one_f); const __m256 tiny = _mm256_set1_ps(g_tiny_f),
+           _mm256_add_ps, tiny, _mm256_mul_ps, one, avx_first_ps, LS_KEEP_VEC)
+LS_KERNEL2(LS_AVX, avx2_f64, __m256d, LS_AVX_INIT_PD,
+           const __m256d one = _mm256_set1_pd(g_one_d); const __m256d tiny = _mm256_set1_pd(g_tiny_d),
+           _mm256_add_pd, tiny, _mm256_mul_pd, one, avx_first_pd, LS_KEEP_VEC)
+LS_KERNEL_DOT(LS_AVX, avx2_i16, __m256i, LS_AVX_INIT_SI,
+              const __m256i t = _mm256_set1_epi16(static_cast<short>(g_small_i)), _mm256_sub_epi16, t,
+              _mm256_add_epi32, _mm256_madd_epi16, avx_first_si, LS_KEEP_VEC)
+LS_KERNEL2(LS_AVX, avx2_u8, __m256i, LS_AVX_INIT_SI,
+           const __m256i t = _mm256_set1_epi8(static_cast<char>(g_small_i)), _mm256_adds_epu8, t,
+           _mm256_subs_epu8, t, avx_first_si, LS_KEEP_VEC)
 #endif
 
 #if defined(LANDSIGHT_LIMITS_NEON)
 // ---- NEON (128-bit) -------------------------------------------------------------------
-__attribute__((noinline)) double neon_f32() {
-  float32x4_t a[kChains], m[kChains];
-  const float32x4_t one = vdupq_n_f32(g_one_f), tiny = vdupq_n_f32(g_tiny_f);
-  for (int i = 0; i < kChains; ++i) a[i] = m[i] = vdupq_n_f32(1.0f + static_cast<float>(i));
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      a[i] = vaddq_f32(a[i], tiny);
-      m[i] = vmulq_f32(m[i], one);
-    }
-  double s = 0;
-  for (int i = 0; i < kChains; ++i) s += vgetq_lane_f32(vaddq_f32(a[i], m[i]), 0);
-  return s;
-}
+#define LS_NEON __attribute__((noinline))
+#define LS_NEON_INIT_F(i) vdupq_n_f32(1.0f + static_cast<float>(i))
+#define LS_NEON_INIT_U8(i) vdupq_n_u8(static_cast<std::uint8_t>(i))
+#define LS_NEON_FIRST_F(v) vgetq_lane_f32(v, 0)
+#define LS_NEON_FIRST_U8(v) vgetq_lane_u8(v, 0)
+LS_KERNEL2(LS_NEON, neon_f32, float32x4_t, LS_NEON_INIT_F,
+           const float32x4_t one = vdupq_n_f32(g_one_f); const float32x4_t tiny = vdupq_n_f32(g_tiny_f),
+           vaddq_f32, tiny, vmulq_f32, one, LS_NEON_FIRST_F, LS_KEEP_VEC)
+LS_KERNEL2(LS_NEON, neon_u8, uint8x16_t, LS_NEON_INIT_U8,
+           const uint8x16_t t = vdupq_n_u8(static_cast<std::uint8_t>(g_small_i)), vqaddq_u8, t, vqsubq_u8, t,
+           LS_NEON_FIRST_U8, LS_KEEP_VEC)
 #if defined(__aarch64__)
-__attribute__((noinline)) double neon_f64() {
-  float64x2_t a[kChains], m[kChains];
-  const float64x2_t one = vdupq_n_f64(g_one_d), tiny = vdupq_n_f64(g_tiny_d);
-  for (int i = 0; i < kChains; ++i) a[i] = m[i] = vdupq_n_f64(1.0 + i);
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      a[i] = vaddq_f64(a[i], tiny);
-      m[i] = vmulq_f64(m[i], one);
-    }
-  double s = 0;
-  for (int i = 0; i < kChains; ++i) s += vgetq_lane_f64(vaddq_f64(a[i], m[i]), 0);
-  return s;
-}
+#define LS_NEON_INIT_D(i) vdupq_n_f64(1.0 + (i))
+#define LS_NEON_FIRST_D(v) vgetq_lane_f64(v, 0)
+LS_KERNEL2(LS_NEON, neon_f64, float64x2_t, LS_NEON_INIT_D,
+           const float64x2_t one = vdupq_n_f64(g_one_d); const float64x2_t tiny = vdupq_n_f64(g_tiny_d),
+           vaddq_f64, tiny, vmulq_f64, one, LS_NEON_FIRST_D, LS_KEEP_VEC)
 #endif
-// 8 values per trip and chain: subtract, then the two halves' multiply-accumulate into 32 bits.
+// i16: 8 values per trip and chain: the subtract, then both halves' multiply-accumulate into 32
+// bits (p holds the 16-bit values, q the 32-bit sums: different types, so written out).
 __attribute__((noinline)) double neon_i16() {
-  int16x8_t x[kChains];
-  int32x4_t acc[kChains];
   const int16x8_t t = vdupq_n_s16(static_cast<std::int16_t>(g_small_i));
-  for (int i = 0; i < kChains; ++i) {
-    x[i] = vdupq_n_s16(static_cast<std::int16_t>(i));
-    acc[i] = vdupq_n_s32(i);
+#define LS_NEON_DECL(i, unused) int16x8_t p##i = vdupq_n_s16(static_cast<std::int16_t>(i)); int32x4_t q##i = vdupq_n_s32(i);
+#define LS_NEON_STEP(i, unused)                                    \
+  p##i = vsubq_s16(p##i, t);                                       \
+  q##i = vmlal_s16(q##i, vget_low_s16(p##i), vget_low_s16(p##i)); \
+  q##i = vmlal_s16(q##i, vget_high_s16(p##i), vget_high_s16(p##i));    \
+  LS_KEEP_VEC(i)
+#define LS_NEON_SUM(i, unused) s += vgetq_lane_s32(q##i, 0) + vgetq_lane_s16(p##i, 0);
+  LS_REP6(LS_NEON_DECL, 0)
+  for (long r = 0; r < kReps; ++r) {
+    LS_REP6(LS_NEON_STEP, 0)
   }
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      x[i] = vsubq_s16(x[i], t);
-      acc[i] = vmlal_s16(acc[i], vget_low_s16(x[i]), vget_low_s16(x[i]));
-      acc[i] = vmlal_s16(acc[i], vget_high_s16(x[i]), vget_high_s16(x[i]));
-    }
   double s = 0;
-  for (int i = 0; i < kChains; ++i) s += vgetq_lane_s32(acc[i], 0);
-  return s;
-}
-__attribute__((noinline)) double neon_u8() {
-  uint8x16_t x[kChains], y[kChains];
-  const uint8x16_t t = vdupq_n_u8(static_cast<std::uint8_t>(g_small_i));
-  for (int i = 0; i < kChains; ++i) x[i] = y[i] = vdupq_n_u8(static_cast<std::uint8_t>(i));
-  for (long r = 0; r < kReps; ++r)
-    for (int i = 0; i < kChains; ++i) {
-      x[i] = vqaddq_u8(x[i], t);
-      y[i] = vqsubq_u8(y[i], t);
-    }
-  double s = 0;
-  for (int i = 0; i < kChains; ++i) s += vgetq_lane_u8(x[i], 0) + vgetq_lane_u8(y[i], 0);
+  LS_REP6(LS_NEON_SUM, 0)
   return s;
 }
 #endif
