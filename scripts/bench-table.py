@@ -340,7 +340,9 @@ def roofline(lim):
             "bandwidth of L2 when the bytes fit in it, else of DRAM (triad); OpenCL on a CPU device: the best "
             "instruction set's peak x the CPUs; scalar: the baseline's 128-bit peak (SSE2/NEON, which -O3 "
             "vectorises the scalar port with). Exact segmentation counts the brute-force work its "
-            "bounds avoid, so its share can pass 100 %.\n",
+            "bounds avoid, so its share can pass 100 %. Elsewhere a share near or above 100 % says that "
+            "the port does fewer operations than the count assumes or that the measured peak is low "
+            "(it is measured in the same run, on the same possibly shared machine).\n",
             "| case | backend | ops | bytes | ops/byte | achieved ops/s | achieved bytes/s | limit (what) | share |",
             "|---|---|---|---|---|---|---|---|---|"] + rows + [""]
 
