@@ -18,8 +18,8 @@
 // or larger L2) and `dram` (three arrays of 32 MiB, past any L3 here). Bytes per call in the
 // counter `bytes`, STREAM's convention: every array element read or written once (the extra
 // line fill a write can cost is not counted).
-// Each case runs 5 repetitions; table.md takes the fastest (a limit is the best the machine
-// does; on a shared machine a repetition can lose its core to other work).
+// Each peak runs 9 short repetitions, each memory case 5; table.md takes the fastest (a limit is
+// the best the machine does; on a shared machine a repetition can lose its core to other work).
 #include <benchmark/benchmark.h>
 
 #include <cstdint>
@@ -278,8 +278,8 @@ void register_limit_benchmarks() {
       benchmark::RegisterBenchmark(("limits/peak/" + std::string(backend_name(isa)) + "/" + p.cls).c_str(),
                                    [p](benchmark::State& s) { peak(s, p); })
           ->Unit(benchmark::kMicrosecond)
-          ->Repetitions(5)
-          ->MinTime(0.05);
+          ->Repetitions(9)
+          ->MinTime(0.02);
     }
   }
   for (bool triad : {false, true}) {

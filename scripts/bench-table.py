@@ -299,7 +299,7 @@ def limits_table(lim):
            "subtract + 16-bit multiply-add + 32-bit accumulate, 3 ops per value), one core, ops per "
            "second of CPU time. Memory: STREAM copy and triad on doubles, one core, in L2 (`cache`, "
            "192 KiB) and past the last-level cache (`dram`, 96 MiB). Each limit is the fastest of its "
-           "5 repetitions.\n"]
+           "repetitions (9 for a peak, 5 for memory).\n"]
     isas = [i for i in ISAS if i in lim["peak"]]
     if isas:
         out += ["| peak (ops/s) | " + " | ".join(CLASSES) + " |", "|---|" + "---|" * len(CLASSES)]
