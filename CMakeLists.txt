@@ -207,6 +207,7 @@ if(LANDSIGHT_HAVE_OPENCV AND NOT LANDSIGHT_BUILD_FUZZERS)
     src/eval/appearance_eval.cpp
     src/eval/real_sequence.cpp
     src/eval/experiments.cpp
+    src/eval/scoring.cpp
     src/eval/plot.cpp
     src/eval/report.cpp
     src/eval/eval_parts.cpp

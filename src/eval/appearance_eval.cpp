@@ -21,16 +21,19 @@ bool regression_sample(const FrameRecord& r) { return r.flow_valid && r.moving; 
 
 }  // namespace
 
-AtlasHistograms::AtlasHistograms(const TextonDictionary& dictionary)
-    : dictionary_(dictionary), stage_(make_texton(Backend::scalar)) {}
+AtlasHistograms::AtlasHistograms(const TextonDictionary& dictionary, int patches)
+    : dictionary_(dictionary), patches_(patches), stage_(make_texton(Backend::scalar)) {
+  require(patches >= 0, "eval: patches per frame must be >= 0");
+}
 
 const std::vector<float>& AtlasHistograms::histogram(const SceneRecord& record, int frame) {
   const ImageView row = atlas_row(record, frame);
   if (!(row.shape() == configured_)) {
-    stage_->configure(row.shape(), dictionary_, record.patches_per_frame);
+    used_ = patches_ > 0 ? std::min(patches_, record.patches_per_frame) : record.patches_per_frame;
+    stage_->configure(row.shape(), dictionary_, used_);
     configured_ = row.shape();
-    positions_.resize(static_cast<std::size_t>(record.patches_per_frame));
-    for (int i = 0; i < record.patches_per_frame; ++i) {
+    positions_.resize(static_cast<std::size_t>(used_));
+    for (int i = 0; i < used_; ++i) {
       positions_[static_cast<std::size_t>(i)] = PatchPosition{i * record.patch_size, 0};
     }
     labels_.resize(positions_.size());
@@ -145,7 +148,7 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
     }
     model.dictionary = learner.dictionary();
   }
-  AtlasHistograms histograms(model.dictionary);
+  AtlasHistograms histograms(model.dictionary, options.train_patches);
   std::vector<std::vector<float>> q;
   std::vector<double> eps;
   std::vector<double> thresholds;
@@ -166,6 +169,7 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
   model.regression = fit_regression(q, eps, options.regression);
   model.threshold = median(thresholds);
   model.samples = static_cast<int>(q.size());
+  model.test_patches = options.test_patches;
   const bool both = std::find(obstacle.begin(), obstacle.end(), true) != obstacle.end() &&
                     std::find(obstacle.begin(), obstacle.end(), false) != obstacle.end();
   if (both) model.naive_bayes = NaiveBayes::train(q, obstacle, options.naive_bayes);
@@ -176,7 +180,7 @@ AppearanceResult test_appearance(const AppearanceModel& model,
                                  const std::vector<SceneRecord>& records,
                                  const std::vector<FrameRef>& test) {
   AppearanceResult out;
-  AtlasHistograms histograms(model.dictionary);
+  AtlasHistograms histograms(model.dictionary, model.test_patches);
   std::vector<bool> truth, nb_decision;
   std::vector<double> moving_pred, moving_eps;
   std::vector<bool> moving_label;

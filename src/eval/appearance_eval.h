@@ -44,6 +44,10 @@ struct AppearanceOptions {
   DictionaryLearningParams dictionary;  // format must match the records' atlas channels
   RegressionParams regression;
   NaiveBayesParams naive_bayes;
+  // Patches per frame for the histograms of the training and of the test frames: the first n of
+  // the atlas's (random positions, so any prefix is a random sample); 0 = every atlas patch.
+  int train_patches = 0;
+  int test_patches = 0;
 };
 
 struct AppearanceModel {
@@ -52,6 +56,7 @@ struct AppearanceModel {
   std::optional<NaiveBayes> naive_bayes;  // none when the training samples hold one class
   double threshold = 0.0;                 // px/frame, median of the training thresholds
   int samples = 0;                        // regression samples
+  int test_patches = 0;                   // AppearanceOptions::test_patches, for testing
 };
 
 struct AppearanceResult {
@@ -96,14 +101,19 @@ AppearanceResult test_appearance(const AppearanceModel& model,
                                  const std::vector<SceneRecord>& records,
                                  const std::vector<FrameRef>& test);
 
-// The normalised texton histogram of a frame's atlas patches under `dictionary`.
+// The normalised texton histogram of a frame's atlas patches under `dictionary`: the first
+// `patches` of them (0 = all).
 class AtlasHistograms {
  public:
-  explicit AtlasHistograms(const TextonDictionary& dictionary);
+  explicit AtlasHistograms(const TextonDictionary& dictionary, int patches = 0);
   const std::vector<float>& histogram(const SceneRecord& record, int frame);
+  // The texton of each patch of the last histogram() call, in atlas order.
+  const std::vector<std::uint16_t>& labels() const { return labels_; }
 
  private:
   TextonDictionary dictionary_;
+  int patches_ = 0;
+  int used_ = 0;
   std::unique_ptr<TextonStage> stage_;
   Shape configured_{};
   std::vector<PatchPosition> positions_;

@@ -16,7 +16,7 @@ namespace landsight::eval {
 namespace {
 
 constexpr std::string_view kMagic = "landsight eval part\n";
-constexpr int kFormat = 1;
+constexpr int kFormat = 2;
 constexpr std::uint32_t kByteOrder = 0x01020304u;  // read back in another order: refused
 
 // Appends values as raw bytes.
@@ -214,15 +214,19 @@ void put_record(Writer& w, const SceneRecord& rec) {
     w.i64(f.corners);
     w.i64(f.tracked);
     w.i64(f.tracked_on_obstacles);
+    w.f64(f.footprint_obstacle);
+    for (float v : f.cell_obstacle) w.f64(v);
   }
   w.i64(rec.patch_size);
   w.i64(rec.patches_per_frame);
+  w.pod(rec.atlas_seed);
   w.image(rec.atlas);
   w.doubles(rec.endpoint_errors);
   w.i64(static_cast<long long>(rec.keyframes.size()));
-  for (const auto& [index, frame] : rec.keyframes) {
-    w.i64(index);
-    w.image(frame);
+  for (const KeyFrame& k : rec.keyframes) {
+    w.i64(k.index);
+    w.image(k.bgr);
+    w.image(k.mask);
   }
   w.i64(static_cast<long long>(rec.texture_sources.size()));
   for (const auto& [name, source] : rec.texture_sources) {
@@ -255,15 +259,19 @@ SceneRecord get_record(Reader& r) {
     f.corners = r.i32();
     f.tracked = r.i32();
     f.tracked_on_obstacles = r.i32();
+    f.footprint_obstacle = r.f64();
+    for (float& v : f.cell_obstacle) v = static_cast<float>(r.f64());
   }
   rec.patch_size = r.i32();
   rec.patches_per_frame = r.i32();
+  rec.atlas_seed = r.pod<std::uint64_t>();
   rec.atlas = r.image();
   rec.endpoint_errors = r.doubles();
   rec.keyframes.resize(r.count(1));
-  for (auto& [index, frame] : rec.keyframes) {
-    index = r.i32();
-    frame = r.image();
+  for (KeyFrame& k : rec.keyframes) {
+    k.index = r.i32();
+    k.bgr = r.image();
+    k.mask = r.image();
   }
   const std::size_t sources = r.count(1);
   for (std::size_t i = 0; i < sources; ++i) {

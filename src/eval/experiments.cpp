@@ -48,14 +48,23 @@ DetectionRow detection_row(const SceneRecord& rec, int scene) {
   return row;
 }
 
+// What a fold scores beyond its appearance result (scoring.h).
+enum class Scoring { none, stride_one, all_strides };
+
 FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
-                    const AppearanceOptions& options, AppearanceModel* keep = nullptr) {
+                    const EvalOptions& eval, Scoring scoring, AppearanceModel* keep = nullptr) {
+  const AppearanceOptions& options = eval.appearance;
   FoldResult out;
   out.name = fold.name;
   out.train_frames = static_cast<int>(fold.train.size());
   AppearanceModel model = train_appearance(records, fold.train, options);
   out.samples = model.samples;
   out.result = test_appearance(model, records, fold.test);
+  if (scoring != Scoring::none) {
+    out.segmented = segment_keyframes(model, records, fold.test, eval.record.preset.segment,
+                                      scoring == Scoring::all_strides);
+    out.grid_landing = grid_landing(model, records, fold.test);
+  }
   if (keep) *keep = std::move(model);
   return out;
 }
@@ -198,6 +207,7 @@ EvalResults analyse(std::vector<SceneRecord> records_in, RealSequenceResult real
     std::string name, environment;
     std::vector<Fold> folds;
     std::vector<Experiment>* into = nullptr;  // nullptr: the per-scene folds (Table III)
+    Scoring scoring = Scoring::none;
   };
   std::vector<Group> groups;
   {
@@ -210,11 +220,13 @@ EvalResults analyse(std::vector<SceneRecord> records_in, RealSequenceResult real
   }
   for (const auto& [env, idx] : by_env) {
     groups.push_back({"kfold1/" + env, env,
-                      kfold_random(records, idx, options.kfold, options.kfold_seed), &out.kfold1});
+                      kfold_random(records, idx, options.kfold, options.kfold_seed), &out.kfold1,
+                      Scoring::all_strides});
     groups.push_back({"kfold1-blocks/" + env, env, kfold_blocks(records, idx, options.kfold),
                       &out.kfold1_blocks});
     if (idx.size() >= 2) {
-      groups.push_back({"kfold2/" + env, env, leave_one_scene_out(records, idx), &out.kfold2});
+      groups.push_back({"kfold2/" + env, env, leave_one_scene_out(records, idx), &out.kfold2,
+                        Scoring::stride_one});
     }
   }
   struct Task {
@@ -242,14 +254,52 @@ EvalResults analyse(std::vector<SceneRecord> records_in, RealSequenceResult real
     }
     const Task& t = tasks[static_cast<std::size_t>(i)];
     AppearanceModel* keep = t.group == 0 ? &out.per_scene_models[t.fold] : nullptr;
-    results[t.group][t.fold] = run_fold(records, groups[t.group].folds[t.fold], options.appearance, keep);
+    results[t.group][t.fold] =
+        run_fold(records, groups[t.group].folds[t.fold], options, groups[t.group].scoring, keep);
     counter.tick("appearance");
   });
 
   out.per_scene = std::move(results[0]);
+  // Segmentation and landing per scene, from the K-fold 1 and 2 folds (each keyframe and each
+  // frame is tested in exactly one fold of each).
+  out.scores.resize(records.size());
+  std::vector<std::array<WindowScores, kPositionStrides.size()>> strided(records.size());
+  for (std::size_t g = 1; g < groups.size(); ++g) {
+    if (groups[g].scoring == Scoring::none) continue;
+    const bool first = groups[g].scoring == Scoring::all_strides;
+    for (const FoldResult& f : results[g]) {
+      for (const SegmentedScene& seg : f.segmented) {
+        SceneScores& sc = out.scores[static_cast<std::size_t>(seg.scene)];
+        if (first) {
+          sc.keyframes += seg.keyframes;
+          sc.kfold1.append(seg.strides[0]);
+          for (std::size_t i = 0; i < kPositionStrides.size(); ++i)
+            strided[static_cast<std::size_t>(seg.scene)][i].append(seg.strides[i]);
+        } else {
+          sc.kfold2.append(seg.strides[0]);
+        }
+      }
+      for (std::size_t s = 0; s < f.grid_landing.size(); ++s) {
+        (first ? out.scores[s].grid_kfold1 : out.scores[s].grid_kfold2).add(f.grid_landing[s]);
+      }
+    }
+  }
+  for (std::size_t s = 0; s < records.size(); ++s) {
+    SceneScores& sc = out.scores[s];
+    sc.kfold1_auc = sc.kfold1.auc();
+    sc.kfold2_auc = sc.kfold2.auc();
+    for (std::size_t i = 0; i < kPositionStrides.size(); ++i) sc.kfold1_stride_auc[i] = strided[s][i].auc();
+    sc.flying = flying_landing(records[s], options.record.preset.ssl_params().min_speed);
+  }
   for (std::size_t g = 1; g < groups.size(); ++g) {
     groups[g].into->push_back(aggregate(groups[g].name, groups[g].environment, records,
                                         groups[g].folds, std::move(results[g])));
+  }
+  out.position_stride_ms.fill(kNaN);
+  if (!records.front().keyframes.empty()) {
+    out.position_stride_ms = time_position_strides(
+        out.per_scene_models.front(), records.front().keyframes.back().bgr,
+        options.record.preset.segment, 5);
   }
   for (std::vector<TransferRow>& rows : transfer)
     for (TransferRow& r : rows) out.transfer.push_back(std::move(r));

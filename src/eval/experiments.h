@@ -23,6 +23,7 @@
 #include "eval/appearance_eval.h"
 #include "eval/real_sequence.h"
 #include "eval/scene_record.h"
+#include "eval/scoring.h"
 
 namespace landsight::eval {
 
@@ -65,6 +66,21 @@ struct FoldResult {
   int train_frames = 0;
   int samples = 0;
   AppearanceResult result;
+  // K-fold 1 and 2 only (scoring.h): the test keyframes segmented, the hovering landing per
+  // scene (index = scene; empty elsewhere).
+  std::vector<SegmentedScene> segmented;
+  std::vector<LandingScore> grid_landing;
+};
+
+// Segmentation and landing scored against the renderer's truth (scoring.h), per scene.
+struct SceneScores {
+  int keyframes = 0;
+  WindowScores kfold1;                 // position stride 1
+  WindowScores kfold2;
+  std::array<double, kPositionStrides.size()> kfold1_stride_auc{};  // per position stride
+  double kfold1_auc = 0.0, kfold2_auc = 0.0;
+  LandingScore grid_kfold1, grid_kfold2;  // hovering, appearance
+  FlyingLanding flying;                   // eps* waypoint
 };
 
 struct Experiment {
@@ -96,9 +112,13 @@ struct EvalResults {
   std::vector<Experiment> kfold1_blocks;   // K-fold 1 in blocks of time
   std::vector<TransferRow> transfer;
   std::vector<FlowAccuracyRow> flow_accuracy;
+  std::vector<SceneScores> scores;  // per scene
   RealSequenceResult real;
   // Measured, so different in every run (the report keeps them in their own file):
   StageTimes times;               // flow half over every scene
+  // ms per frame of the exact map per position stride (kPositionStrides; scoring.h), NaN when
+  // not measured.
+  std::array<double, kPositionStrides.size()> position_stride_ms{};
   double render_seconds = 0.0;
   double total_seconds = 0.0;
 };

@@ -192,25 +192,145 @@ cv::Mat roc_plot(const Experiment& e) {
   return draw_chart(c, 720, 560);
 }
 
-// The keyframe beside its segmentation map (exact mode) under the scene's Table III model.
-cv::Mat segmentation_plot(const Image& bgr, const AppearanceModel& model, const SegmentParams& p,
+// The keyframe, its segmentation map (exact mode) and the renderer's obstacle mask, under
+// one model; the map's colours on the scale anchored on the threshold (the same in every
+// picture), with its legend; the borders no window covers hatched as "no data".
+cv::Mat segmentation_plot(const KeyFrame& key, const AppearanceModel& model, const SegmentParams& p,
                           double threshold) {
   SegmentParams params = p;
   params.mode = SegmentMode::exact;
   auto stage = make_segment(Backend::scalar);
+  const Image& bgr = key.bgr;
   stage->configure(bgr.shape(), model.dictionary, model.regression, params);
   const SegmentGrid grid = stage->grid();
   std::vector<float> map(static_cast<std::size_t>(grid.rows) * grid.cols);
   stage->run(bgr.view(), map);
   const cv::Mat frame(bgr.height(), bgr.width(), CV_8UC3, const_cast<std::uint8_t*>(bgr.data()));
   io::SegmentMapRender render;
-  render.low = 0;
-  render.high = 2 * threshold;
+  render.threshold = threshold;
+  render.mark_no_data = true;
   const cv::Mat seg = io::render_segment_map(
       map, io::SegmentMapGeometry{bgr.shape(), grid, params.window, params.stride}, render);
-  cv::Mat both;
-  cv::hconcat(frame, seg, both);
-  return both;
+  cv::Mat truth(bgr.height(), bgr.width(), CV_8UC3);
+  for (int y = 0; y < bgr.height(); ++y)
+    for (int x = 0; x < bgr.width(); ++x)
+      truth.at<cv::Vec3b>(y, x) = key.mask.at(x, y) != 0 ? cv::Vec3b(255, 255, 255) : cv::Vec3b(0, 0, 0);
+  cv::Mat row;
+  cv::hconcat(std::vector<cv::Mat>{frame, seg, truth}, row);
+  cv::Mat out;
+  cv::vconcat(row, io::anchored_legend(threshold, row.cols), out);
+  return out;
+}
+
+// Pooled over the scenes of an environment (all environments for ""), the window scores of
+// one fold type and the landing scores.
+struct Pooled {
+  WindowScores k1, k2;
+  std::array<WindowScores, kPositionStrides.size()> strides;
+  LandingScore grid1, grid2, fly, fly_flight;
+};
+
+std::string rate_text(const LandingScore& l) {
+  if (l.chosen == 0) return "–";
+  return pct(l.rate(), 0) + " % (" + std::to_string(l.free) + "/" + std::to_string(l.chosen) + ")";
+}
+
+// Sections 8 and 9: the segmentation and the landing strategies scored against the renderer's
+// truth (scoring.h).
+void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalOptions& options) {
+  const auto& recs = res.records;
+  if (res.scores.size() != recs.size()) return;
+  std::map<std::string, Pooled> env;
+  Pooled all;
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    const SceneScores& sc = res.scores[i];
+    for (Pooled* p : {&env[recs[i].environment], &all}) {
+      p->k1.append(sc.kfold1);
+      p->k2.append(sc.kfold2);
+      p->grid1.add(sc.grid_kfold1);
+      p->grid2.add(sc.grid_kfold2);
+      p->fly.add(sc.flying.stretches);
+      p->fly_flight.add(sc.flying.flight);
+    }
+  }
+  const SegmentParams& sp = options.record.preset.segment;
+  md << "\n## 8. Segmentation scored against the renderer's masks\n\n"
+     << "The sliding-window map of eps-hat (exact mode: every patch position; windows of "
+     << sp.window << " px every " << sp.stride << " px) on " << options.record.keyframes
+     << " frames per scene spread evenly over its flight, each under the model of the fold that "
+        "tests it: K-fold 1 (random folds of the environment, as Table IV, so the scene's other "
+        "frames trained the model) and K-fold 2 (the scene left out: an unseen flight). A window "
+        "is an obstacle window when at least "
+     << pct(kSegmentPositiveShare, 0)
+     << " % of its pixels see an obstacle and a clear one when none does; windows in between are "
+        "left out. AUC of eps-hat, obstacle windows against clear ones, pooled over the scene's "
+        "frames. The paper shows segmentation maps but scores none.\n\n"
+     << "| scene | env | frames | obstacle / clear windows | AUC, K-fold 1 | AUC, K-fold 2 |\n"
+     << "|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    const SceneScores& sc = res.scores[i];
+    md << "| " << recs[i].name << " | " << recs[i].environment << " | " << sc.keyframes << " | "
+       << sc.kfold1.positive.size() << " / " << sc.kfold1.negative.size() << " | "
+       << fmt(sc.kfold1_auc, 2) << " | " << fmt(sc.kfold2_auc, 2) << " |\n";
+  }
+  for (const auto& [name, p] : env) {
+    md << "| **pooled** | " << name << " | | " << p.k1.positive.size() << " / "
+       << p.k1.negative.size() << " | " << fmt(p.k1.auc(), 2) << " | " << fmt(p.k2.auc(), 2)
+       << " |\n";
+  }
+  md << "| **pooled** | all | | " << all.k1.positive.size() << " / " << all.k1.negative.size()
+     << " | " << fmt(all.k1.auc(), 2) << " | " << fmt(all.k2.auc(), 2) << " |\n";
+
+  // Position stride of exact mode: the same K-fold 1 maps, labelling only every s-th position.
+  std::array<WindowScores, kPositionStrides.size()> strided;
+  std::vector<std::array<double, kPositionStrides.size()>> per_scene;
+  for (std::size_t i = 0; i < recs.size(); ++i) per_scene.push_back(res.scores[i].kfold1_stride_auc);
+  md << "\nThe position stride of exact mode (K-fold 1): labelling the patch positions on an s x s "
+        "grid only costs about 1/s^2 of the labelling; the time per frame of each is measured in "
+        "`paper-experiments-timing.md`.\n\n| position stride | AUC, mean over scenes | lowest scene |\n|---|---|---|\n";
+  for (std::size_t k = 0; k < kPositionStrides.size(); ++k) {
+    std::vector<double> v;
+    for (const auto& a : per_scene) v.push_back(a[k]);
+    double lo = NAN;
+    for (double x : v)
+      if (std::isfinite(x) && !(lo <= x)) lo = x;
+    md << "| " << kPositionStrides[k] << " | " << fmt(mean_of_finite(v), 3) << " | " << fmt(lo, 3)
+       << " |\n";
+  }
+
+  md << "\n## 9. Landing scored against the renderer's truth\n\n"
+     << "Both strategies of the paper, each decision checked against the renderer's mask, counted "
+        "where a free place existed.\n"
+     << "- **Flying, eps* waypoint** (paper Section VII-A): the flight cut into stretches of "
+     << fmt(kFlyingStretchSeconds, 0)
+     << " s; in each, the longest run of frames with eps* below the threshold while moving, "
+        "and the place below its middle frame. Free: no obstacle pixel in the landing footprint ("
+     << fmt(options.record.landing_footprint_m, 1)
+     << " m square) below the camera. Also once over the whole flight, as the paper flew it.\n"
+     << "- **Hovering, 3x3 grid from appearance** (paper Section VII-B): on every frame, eps-hat "
+        "of each cell from the histogram of the frame's appearance patches in that cell, the "
+        "lowest cell chosen; free: none of the cell's pixels sees an obstacle. Models of K-fold 1 "
+        "(the scene's other frames trained it) and K-fold 2 (an unseen flight).\n\n"
+     << "The share is free / chosen; \"chosen\" leaves out the decisions where the strategy found "
+        "no place (no safe run) and the frames where no place was free.\n\n"
+     << "| scene | env | eps* waypoint, per stretch | eps* waypoint, whole flight | grid, K-fold 1 | grid, K-fold 2 |\n"
+     << "|---|---|---|---|---|---|\n";
+  for (std::size_t i = 0; i < recs.size(); ++i) {
+    const SceneScores& sc = res.scores[i];
+    md << "| " << recs[i].name << " | " << recs[i].environment << " | "
+       << rate_text(sc.flying.stretches) << " | " << (sc.flying.flight.chosen == 0 ? "–" : sc.flying.flight.free ? "free" : "obstacle")
+       << " | " << rate_text(sc.grid_kfold1) << " | " << rate_text(sc.grid_kfold2) << " |\n";
+  }
+  for (const auto& [name, p] : env) {
+    md << "| **pooled** | " << name << " | " << rate_text(p.fly) << " | " << rate_text(p.fly_flight)
+       << " | " << rate_text(p.grid1) << " | " << rate_text(p.grid2) << " |\n";
+  }
+  md << "| **pooled** | all | " << rate_text(all.fly) << " | " << rate_text(all.fly_flight) << " | "
+     << rate_text(all.grid1) << " | " << rate_text(all.grid2) << " |\n\n"
+     << "Paper: 11 landing flights with the eps* waypoint (AR.Drone 2, indoors), \"all landings "
+        "were successful and on flat/non-obstacle ground\", 4 of them rather close to obstacles; "
+        "with the appearance grid 3 flights (two indoors at about 3.5 m, one outdoors at about "
+        "7 m, trained in another environment), all landed on a place without obstacle.\n";
 }
 
 std::string markdown(const EvalResults& res, const EvalOptions& options, const ReportContext& ctx,
@@ -465,6 +585,8 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
         "`paper-experiments-timing.md` (the flow half per stage beside the paper's 14.04 / 4.01 / "
         "2.01 ms per frame on the drone) and `results/<board>/` for the benchmarks.\n";
 
+  scored_sections(md, res, options);
+
   // --- Where and why we differ
   double tp_pool = 0, fp_pool = 0;
   {
@@ -594,6 +716,16 @@ void write_timing(const std::filesystem::path& outdir, const EvalResults& res,
      << "Rendering took " << fmt(per_frame_ms(res.render_seconds, frames), 1)
      << " ms per frame. Everything ran in " << fmt(res.total_seconds, 0) << " s"
      << (ctx.parts > 1 ? " (the parts' times and the merge's, summed)" : "") << ".\n";
+  md << "\nThe exact segmentation map per position stride (section 8 of the report), ms per "
+        "frame of one keyframe, fastest CPU backend: stride 1 the segment stage (every position, "
+        "pruned exact labels), strides 2 and 3 the texton stage on the grid positions plus the "
+        "box sums.\n\n| position stride |";
+  for (int st : kPositionStrides) md << " " << st << " |";
+  md << "\n|---|";
+  for (std::size_t k = 0; k < kPositionStrides.size(); ++k) md << "---|";
+  md << "\n| ms per frame |";
+  for (double v : res.position_stride_ms) md << " " << fmt(v, 2) << " |";
+  md << "\n";
   json j;
   j["command"] = ctx.command;
   j["jobs"] = options.jobs;
@@ -604,6 +736,9 @@ void write_timing(const std::filesystem::path& outdir, const EvalResults& res,
       {"corner_detection", number(per_frame_ms(t.corner_detection, t.flow_frames))},
       {"tracking", number(per_frame_ms(t.tracking, t.flow_frames))},
       {"flow_fitting", number(per_frame_ms(t.flow_fitting, t.flow_frames))}};
+  json stride_ms = json::array();
+  for (double v : res.position_stride_ms) stride_ms.push_back(number(v));
+  j["segment_position_stride_ms"] = stride_ms;
   io::write_file_atomic(outdir / "paper-experiments-timing.json", j.dump(1) + "\n");
   io::write_file_atomic(outdir / "paper-experiments-timing.md", md.str());
 }
@@ -627,17 +762,17 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
               trace_plot(rec, res.per_scene[i], ctx.train_fraction));
     plots.push_back(trace);
     // One segmentation map per scene: the keyframe with the most obstacle pixels.
-    const std::pair<int, Image>* best = nullptr;
-    for (const auto& k : rec.keyframes) {
-      if (!best || rec.frames[static_cast<std::size_t>(k.first)].obstacle_fraction >
-                       rec.frames[static_cast<std::size_t>(best->first)].obstacle_fraction) {
+    const KeyFrame* best = nullptr;
+    for (const KeyFrame& k : rec.keyframes) {
+      if (!best || rec.frames[static_cast<std::size_t>(k.index)].obstacle_fraction >
+                       rec.frames[static_cast<std::size_t>(best->index)].obstacle_fraction) {
         best = &k;
       }
     }
     if (best) {
       const std::string seg = "segment_" + rec.environment + "_" + rec.name + ".png";
       write_png(outdir / "paper-experiments" / seg,
-                segmentation_plot(best->second, res.per_scene_models[i],
+                segmentation_plot(*best, res.per_scene_models[i],
                                   options.record.preset.segment,
                                   res.per_scene_models[i].threshold));
       plots.push_back(seg);
@@ -686,8 +821,32 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
       frames.push_back({f.index, f.moving, f.flow_valid, number(f.eps_star), number(f.threshold),
                         number(f.obstacle_fraction), f.obstacle});
     }
+    json scored = json::object();
+    if (i < res.scores.size()) {
+      const SceneScores& sc = res.scores[i];
+      auto landing_json = [](const LandingScore& l) {
+        return json{{"decisions", l.decisions}, {"chosen", l.chosen}, {"free", l.free},
+                    {"no_free_place", l.no_free_place}, {"rate", number(l.rate())}};
+      };
+      json strides = json::array();
+      for (double v : sc.kfold1_stride_auc) strides.push_back(number(v));
+      scored = {{"segmentation",
+                 {{"keyframes", sc.keyframes},
+                  {"kfold1", {{"auc", number(sc.kfold1_auc)}, {"obstacle_windows", sc.kfold1.positive.size()},
+                              {"clear_windows", sc.kfold1.negative.size()}}},
+                  {"kfold2", {{"auc", number(sc.kfold2_auc)}, {"obstacle_windows", sc.kfold2.positive.size()},
+                              {"clear_windows", sc.kfold2.negative.size()}}},
+                  {"position_strides", kPositionStrides},
+                  {"kfold1_auc_per_position_stride", strides}}},
+                {"landing",
+                 {{"eps_waypoint_stretches", landing_json(sc.flying.stretches)},
+                  {"eps_waypoint_flight", landing_json(sc.flying.flight)},
+                  {"grid_kfold1", landing_json(sc.grid_kfold1)},
+                  {"grid_kfold2", landing_json(sc.grid_kfold2)}}}};
+    }
     scenes.push_back(
         {{"name", r.name},
+         {"scored", scored},
          {"environment", r.environment},
          {"file", r.file},
          {"textures", r.texture_sources},

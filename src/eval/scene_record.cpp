@@ -11,6 +11,7 @@
 #include "landsight/error.h"
 #include "landsight/flow_geometry.h"
 #include "landsight/flow_pipeline.h"
+#include "landsight/landing.h"
 #include "landsight/texton.h"
 #include "synth/flight.h"
 
@@ -32,11 +33,29 @@ GyroRates mean_rates(const GyroRates& a, const GyroRates& b) {
   return {(a.wx + b.wx) / 2, (a.wy + b.wy) / 2, (a.wz + b.wz) / 2};
 }
 
+// Share of obstacle pixels (mask != 0) in the rectangle [x0, x1) x [y0, y1).
+double obstacle_share(const Image& mask, int x0, int y0, int x1, int y1) {
+  long n = 0, hit = 0;
+  for (int y = y0; y < y1; ++y) {
+    const std::uint8_t* row = mask.row(y);
+    for (int x = x0; x < x1; ++x) hit += row[x] != 0;
+    n += x1 - x0;
+  }
+  return n > 0 ? static_cast<double>(hit) / static_cast<double>(n) : 0.0;
+}
+
 }  // namespace
 
 ImageView atlas_row(const SceneRecord& record, int frame) {
   return record.atlas.view().sub(0, frame * record.patch_size,
                                  record.patches_per_frame * record.patch_size, record.patch_size);
+}
+
+void atlas_positions(const SceneRecord& record, int frame, std::span<PatchPosition> out) {
+  require(out.size() == static_cast<std::size_t>(record.patches_per_frame),
+          "eval: atlas_positions needs one slot per atlas patch");
+  draw_patch_positions(0, 0, record.scene.image.width, record.scene.image.height,
+                       record.patch_size, record.atlas_seed + static_cast<std::uint64_t>(frame), out);
 }
 
 SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
@@ -59,6 +78,7 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
   rec.scene = scene;
   rec.patch_size = ssl.dictionary.patch_size;
   rec.patches_per_frame = options.appearance_patches;
+  rec.atlas_seed = ssl.seed + options.seed * 1000003;
 
   synth::TextureLibrary library(textures, scene.seed);
   synth::FlightRenderer renderer(scene, library, options.frames);
@@ -73,6 +93,9 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
   FlowPipeline flow;
   flow.configure(shape, flow_config(options.preset, camera, options.seed));
   std::vector<PatchPosition> positions(static_cast<std::size_t>(options.appearance_patches));
+  require(options.landing_footprint_m > 0, "eval: the landing footprint must be > 0 m");
+  const std::vector<CellRect> cells =
+      grid_cells(shape.width, shape.height, kLandingGridRows, kLandingGridCols);
   std::vector<int> keep;
   for (int k = 0; k < options.keyframes; ++k) {
     keep.push_back(static_cast<int>((static_cast<long>(2 * k + 1) * n) / (2 * options.keyframes)));
@@ -95,6 +118,22 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
     r.true_divergence = r.height > 0 ? -current.state.velocity[2] / r.height : 0.0;
     r.obstacle_fraction = current.obstacle_fraction;
     r.obstacle = current.obstacle_in_view;
+    {
+      // The footprint below the camera: its side in pixels at this height, centred on the
+      // principal point (the ground point below a level camera).
+      const double side = r.height > 0 ? options.landing_footprint_m * camera.fx / r.height : shape.width;
+      const int half = std::clamp(static_cast<int>(std::lround(side / 2)), 1,
+                                  std::min(shape.width, shape.height) / 2);
+      const int cx = static_cast<int>(std::lround(camera.cx)), cy = static_cast<int>(std::lround(camera.cy));
+      r.footprint_obstacle =
+          obstacle_share(current.mask, std::max(0, cx - half), std::max(0, cy - half),
+                         std::min(shape.width, cx + half), std::min(shape.height, cy + half));
+      for (std::size_t c = 0; c < cells.size(); ++c) {
+        const CellRect& cell = cells[c];
+        r.cell_obstacle[c] = static_cast<float>(obstacle_share(
+            current.mask, cell.x, cell.y, cell.x + cell.width, cell.y + cell.height));
+      }
+    }
     // Eq. 8 with the scene's smallest obstacle height (the height is always known here), never
     // below the rendered camera's floor (the scene's; the preset's floor is a real camera's).
     RoughnessThresholdParams tp;
@@ -131,9 +170,7 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
 
     // Appearance patches of this frame into its atlas row.
     const Image& source = channels == 3 ? current.bgr : current.grey;
-    draw_patch_positions(0, 0, shape.width, shape.height, ps,
-                         ssl.seed + options.seed * 1000003 + static_cast<std::uint64_t>(f),
-                         positions);
+    atlas_positions(rec, f, positions);
     for (int i = 0; i < options.appearance_patches; ++i) {
       const PatchPosition& p = positions[static_cast<std::size_t>(i)];
       for (int y = 0; y < ps; ++y) {
@@ -143,7 +180,7 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
       }
     }
     if (std::find(keep.begin(), keep.end(), f) != keep.end()) {
-      rec.keyframes.emplace_back(f, current.bgr);
+      rec.keyframes.push_back(KeyFrame{f, current.bgr, current.mask});
     }
     rec.frames.push_back(r);
     std::swap(previous, current);

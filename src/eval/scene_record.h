@@ -8,14 +8,17 @@
 // of an experiment can learn their own dictionaries without keeping every frame.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "io/preset_file.h"
 #include "landsight/image.h"
 #include "landsight/stage_times.h"
+#include "landsight/texton.h"
 #include "synth/scene.h"
 #include "synth/texture.h"
 
@@ -26,8 +29,17 @@ struct RecordOptions {
   int appearance_patches = 1000;   // per frame
   int frames = 0;                  // 0 = the scene's whole flight
   std::uint64_t seed = 1;          // added to the scene's seed (render noise) and the RNG seeds
-  int keyframes = 4;               // full frames kept for segmentation plots (evenly spread)
+  // Full frames kept with their obstacle masks (evenly spread over the flight): the
+  // segmentation is scored on them, and the plots show one of them.
+  int keyframes = 16;
+  // Side of the landing footprint on the ground, m: the eps* waypoint's place is free when the
+  // square of this size below the camera (centred in the image) holds no obstacle pixel.
+  double landing_footprint_m = 0.5;
 };
+
+// The landing grid of the hovering strategy (the paper's 3x3 cells, landsight/landing.h).
+inline constexpr int kLandingGridRows = 3;
+inline constexpr int kLandingGridCols = 3;
 
 struct FrameRecord {
   int index = 0;
@@ -45,6 +57,16 @@ struct FrameRecord {
   int corners = 0;
   int tracked = 0;
   int tracked_on_obstacles = 0;   // tracked corners whose pixel in the first frame sees an obstacle
+  // Ground truth for the landing strategies: the share of obstacle pixels in the landing
+  // footprint below the camera, and in each cell of the 3x3 grid (grid_cells, row-major).
+  double footprint_obstacle = 0.0;
+  std::array<float, kLandingGridRows * kLandingGridCols> cell_obstacle{};
+};
+
+struct KeyFrame {
+  int index = 0;
+  Image bgr;   // the rendered frame
+  Image mask;  // 1 channel: 0 ground, else an obstacle (the renderer's)
 };
 
 struct SceneRecord {
@@ -55,9 +77,10 @@ struct SceneRecord {
   std::vector<FrameRecord> frames;  // frame 0 has no flow (flow_valid false)
   int patch_size = 6;
   int patches_per_frame = 0;
+  std::uint64_t atlas_seed = 0;     // frame f's patch positions: draw_patch_positions(seed + f)
   Image atlas;                      // frames.size() * patch rows, patches_per_frame * patch cols
   std::vector<double> endpoint_errors;  // px, every tracked corner of every pair vs ground truth
-  std::vector<std::pair<int, Image>> keyframes;  // (frame index, BGR frame)
+  std::vector<KeyFrame> keyframes;  // in frame order
   std::map<std::string, std::string> texture_sources;
   StageTimes times;                 // the flow half
   double render_seconds = 0.0;
@@ -70,5 +93,8 @@ SceneRecord record_scene(const synth::Scene& scene, const std::string& file,
 
 // The view of frame f's atlas row (patches_per_frame patches side by side).
 ImageView atlas_row(const SceneRecord& record, int frame);
+// Where frame f's atlas patches came from in the frame (top-left corners, atlas order);
+// out.size() == patches_per_frame.
+void atlas_positions(const SceneRecord& record, int frame, std::span<PatchPosition> out);
 
 }  // namespace landsight::eval

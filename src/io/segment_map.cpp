@@ -8,6 +8,7 @@
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "io/atomic_file.h"
 #include "landsight/error.h"
@@ -45,7 +46,53 @@ void check_map(std::span<const float> map, const SegmentMapGeometry& g) {
   }
 }
 
+// Whether pixel v (along one axis) lies in some window's stride-wide block.
+bool covered(int v, int window, int stride, int count) {
+  const int offset = (window - stride) / 2;
+  return v >= offset && v < offset + count * stride;
+}
+
 }  // namespace
+
+double anchored_position(double value, double threshold) {
+  if (!(value > 0.0) || !(threshold > 0.0)) return 0.0;
+  return std::clamp(0.5 + std::log2(value / threshold) / (2.0 * kAnchoredOctaves), 0.0, 1.0);
+}
+
+cv::Vec3b no_data_colour(int x, int y) {
+  return ((x + y) / 3) % 3 == 0 ? cv::Vec3b(90, 90, 90) : cv::Vec3b(160, 160, 160);
+}
+
+cv::Mat anchored_legend(double threshold, int width) {
+  const int bar_h = 14, h = 52, left = 10, swatch = 60;
+  const int bar_w = std::max(40, width - 2 * left - swatch - 20);
+  cv::Mat out(h, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (int x = 0; x < bar_w; ++x) {
+    const cv::Vec3b c = segment_colour(static_cast<double>(x) / (bar_w - 1));
+    cv::line(out, {left + x, 4}, {left + x, 4 + bar_h}, cv::Scalar(c[0], c[1], c[2]));
+  }
+  const double octaves = kAnchoredOctaves;
+  for (int k = -2; k <= 2; ++k) {
+    const double t = 0.5 + k / (2.0 * octaves);
+    const int x = left + static_cast<int>(std::lround(t * (bar_w - 1)));
+    cv::line(out, {x, 4 + bar_h}, {x, 4 + bar_h + 4}, cv::Scalar(0, 0, 0));
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", threshold * std::pow(2.0, k));
+    int base = 0;
+    const cv::Size sz = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, 0.35, 1, &base);
+    const int tx = std::clamp(x - sz.width / 2, 0, width - sz.width);
+    cv::putText(out, text, {tx, 4 + bar_h + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.35,
+                cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  }
+  cv::putText(out, "eps-hat (px/frame); threshold in the middle", {left, h - 4},
+              cv::FONT_HERSHEY_SIMPLEX, 0.35, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  const int sx = left + bar_w + 20;
+  for (int y = 4; y < 4 + bar_h; ++y)
+    for (int x = sx; x < std::min(width, sx + swatch); ++x) out.at<cv::Vec3b>(y, x) = no_data_colour(x, y);
+  cv::putText(out, "no data", {sx, 4 + bar_h + 16}, cv::FONT_HERSHEY_SIMPLEX, 0.35,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+  return out;
+}
 
 void SegmentMapGeometry::validate() const {
   require(image.width >= 1 && image.height >= 1,
@@ -98,7 +145,9 @@ cv::Mat render_segment_map(std::span<const float> map, const SegmentMapGeometry&
   }
 
   double low = render.low, high = render.high;
-  if (!(high > low)) {
+  const bool anchored = render.threshold > 0.0;
+  require(!anchored || std::isfinite(render.threshold), "segment map: the threshold is not finite");
+  if (!anchored && !(high > low)) {
     const auto [lo, hi] = std::minmax_element(map.begin(), map.end());
     low = *lo;
     high = *hi;
@@ -106,7 +155,8 @@ cv::Mat render_segment_map(std::span<const float> map, const SegmentMapGeometry&
   const double range = high - low;
   std::vector<cv::Vec3b> colours(map.size());
   for (std::size_t i = 0; i < map.size(); ++i) {
-    colours[i] = segment_colour(range > 0.0 ? (double(map[i]) - low) / range : 0.0);
+    colours[i] = segment_colour(anchored ? anchored_position(map[i], render.threshold)
+                                : range > 0.0 ? (double(map[i]) - low) / range : 0.0);
   }
 
   std::vector<int> col_of(static_cast<std::size_t>(w));
@@ -119,8 +169,13 @@ cv::Mat render_segment_map(std::span<const float> map, const SegmentMapGeometry&
     const int row = window_of(y, geometry.window, geometry.stride, geometry.grid.rows);
     const cv::Vec3b* line = colours.data() + static_cast<std::size_t>(row) * geometry.grid.cols;
     auto* dst = out.ptr<cv::Vec3b>(y);
+    const bool row_covered = covered(y, geometry.window, geometry.stride, geometry.grid.rows);
     for (int x = 0; x < w; ++x) {
       cv::Vec3b c = line[col_of[static_cast<std::size_t>(x)]];
+      if (render.mark_no_data &&
+          !(row_covered && covered(x, geometry.window, geometry.stride, geometry.grid.cols))) {
+        c = no_data_colour(x, y);
+      }
       if (blend) {
         const cv::Vec3b b = background.type() == CV_8UC3
                                 ? background.at<cv::Vec3b>(y, x)

@@ -1,0 +1,334 @@
+// Scoring the segmentation and the landing strategies against the renderer's truth (see
+// scoring.h).
+#include "eval/scoring.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "landsight/backend.h"
+#include "landsight/error.h"
+#include "landsight/landing.h"
+#include "landsight/metrics.h"
+
+namespace landsight::eval {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The fastest available CPU port of a stage (the timings are the CPU's; OpenCL here is a CPU
+// emulation and would say nothing about a device).
+Backend fastest_cpu(std::string_view stage) {
+  for (Backend b : auto_preference(stage)) {
+    if (b == Backend::opencl) continue;
+    if (stage_has_port(stage, b) && backend_status(b).available) return b;
+  }
+  return Backend::scalar;
+}
+
+// The map from labels on the s x s grid of patch positions (grid_labels: gh x gw, position
+// (gx * s, gy * s)), windows laid out as the segment stage lays them.
+std::vector<float> map_from_grid(const std::uint16_t* grid_labels, int gw, int gh, Shape image,
+                                 int patch, const LinearRegression& regression, int window,
+                                 int stride, int s) {
+  const int cols = (image.width - window) / stride + 1;
+  const int rows = (image.height - window) / stride + 1;
+  // Integral image of the labels' weights over the grid.
+  std::vector<double> integral(static_cast<std::size_t>(gw + 1) * (gh + 1), 0.0);
+  auto at = [&](int x, int y) -> double& {
+    return integral[static_cast<std::size_t>(y) * (gw + 1) + x];
+  };
+  for (int y = 0; y < gh; ++y) {
+    double line = 0.0;
+    for (int x = 0; x < gw; ++x) {
+      line += regression.weights[grid_labels[static_cast<std::size_t>(y) * gw + x]];
+      at(x + 1, y + 1) = at(x + 1, y) + line;
+    }
+  }
+  std::vector<float> map(static_cast<std::size_t>(rows) * cols);
+  const int span = window - patch;  // positions x0 .. x0 + span lie inside the window
+  for (int i = 0; i < rows; ++i) {
+    const int y0 = i * stride;
+    const int gy0 = (y0 + s - 1) / s, gy1 = std::min(gh - 1, (y0 + span) / s);
+    for (int j = 0; j < cols; ++j) {
+      const int x0 = j * stride;
+      const int gx0 = (x0 + s - 1) / s, gx1 = std::min(gw - 1, (x0 + span) / s);
+      const double n = static_cast<double>(gx1 - gx0 + 1) * (gy1 - gy0 + 1);
+      const double sum = at(gx1 + 1, gy1 + 1) - at(gx0, gy1 + 1) - at(gx1 + 1, gy0) + at(gx0, gy0);
+      map[static_cast<std::size_t>(i) * cols + j] = static_cast<float>(regression.intercept + sum / n);
+    }
+  }
+  return map;
+}
+
+// Per window of the layout, its share of obstacle pixels.
+std::vector<double> window_shares(const Image& mask, int window, int stride) {
+  const int w = mask.width(), h = mask.height();
+  std::vector<long> integral(static_cast<std::size_t>(w + 1) * (h + 1), 0);
+  for (int y = 0; y < h; ++y) {
+    long line = 0;
+    const std::uint8_t* row = mask.row(y);
+    for (int x = 0; x < w; ++x) {
+      line += row[x] != 0;
+      integral[static_cast<std::size_t>(y + 1) * (w + 1) + x + 1] =
+          integral[static_cast<std::size_t>(y) * (w + 1) + x + 1] + line;
+    }
+  }
+  const int cols = (w - window) / stride + 1, rows = (h - window) / stride + 1;
+  std::vector<double> out(static_cast<std::size_t>(rows) * cols);
+  auto I = [&](int x, int y) { return integral[static_cast<std::size_t>(y) * (w + 1) + x]; };
+  for (int i = 0; i < rows; ++i) {
+    for (int j = 0; j < cols; ++j) {
+      const int x0 = j * stride, y0 = i * stride, x1 = x0 + window, y1 = y0 + window;
+      out[static_cast<std::size_t>(i) * cols + j] =
+          static_cast<double>(I(x1, y1) - I(x0, y1) - I(x1, y0) + I(x0, y0)) /
+          (static_cast<double>(window) * window);
+    }
+  }
+  return out;
+}
+
+void score_windows(const std::vector<float>& map, const std::vector<double>& shares,
+                   WindowScores& into) {
+  for (std::size_t k = 0; k < map.size(); ++k) {
+    if (shares[k] >= kSegmentPositiveShare) into.positive.push_back(map[k]);
+    else if (shares[k] == 0.0) into.negative.push_back(map[k]);
+  }
+}
+
+}  // namespace
+
+void WindowScores::append(const WindowScores& other) {
+  positive.insert(positive.end(), other.positive.begin(), other.positive.end());
+  negative.insert(negative.end(), other.negative.begin(), other.negative.end());
+}
+
+double WindowScores::auc() const {
+  if (positive.empty() || negative.empty()) return kNaN;
+  std::vector<double> scores;
+  std::vector<bool> truth;
+  scores.reserve(positive.size() + negative.size());
+  for (float v : positive) { scores.push_back(v); truth.push_back(true); }
+  for (float v : negative) { scores.push_back(v); truth.push_back(false); }
+  return auc_mann_whitney(scores, truth);
+}
+
+std::vector<float> strided_exact_map(std::span<const std::uint16_t> labels, Shape image, int patch,
+                                     const LinearRegression& regression, int window, int stride,
+                                     int s) {
+  require(s >= 1, "segment: the position stride must be >= 1");
+  const int lw = image.width - patch + 1, lh = image.height - patch + 1;
+  require(labels.size() == static_cast<std::size_t>(lw) * lh, "segment: label grid size mismatch");
+  const int gw = (lw + s - 1) / s, gh = (lh + s - 1) / s;
+  std::vector<std::uint16_t> grid(static_cast<std::size_t>(gw) * gh);
+  for (int gy = 0; gy < gh; ++gy)
+    for (int gx = 0; gx < gw; ++gx)
+      grid[static_cast<std::size_t>(gy) * gw + gx] =
+          labels[static_cast<std::size_t>(gy * s) * lw + gx * s];
+  return map_from_grid(grid.data(), gw, gh, image, patch, regression, window, stride, s);
+}
+
+std::vector<SegmentedScene> segment_keyframes(const AppearanceModel& model,
+                                              const std::vector<SceneRecord>& records,
+                                              const std::vector<FrameRef>& test,
+                                              const SegmentParams& p, bool all_strides) {
+  SegmentParams params = p;
+  params.mode = SegmentMode::exact;
+  std::vector<SegmentedScene> out;
+  std::unique_ptr<SegmentStage> stage = make_segment(fastest_cpu("segment"));
+  Shape configured{};
+  // The keyframes of each scene among the test frames.
+  std::vector<std::pair<int, int>> wanted;  // (scene, frame)
+  for (const FrameRef& r : test) wanted.emplace_back(r.scene, r.frame);
+  std::sort(wanted.begin(), wanted.end());
+  int last_scene = -1;
+  for (std::size_t s = 0; s < records.size(); ++s) {
+    const SceneRecord& rec = records[s];
+    for (const KeyFrame& k : rec.keyframes) {
+      if (!std::binary_search(wanted.begin(), wanted.end(), std::make_pair(static_cast<int>(s), k.index)))
+        continue;
+      if (last_scene != static_cast<int>(s)) {
+        out.push_back(SegmentedScene{});
+        out.back().scene = static_cast<int>(s);
+        last_scene = static_cast<int>(s);
+      }
+      if (!(k.bgr.shape() == configured)) {
+        stage->configure(k.bgr.shape(), model.dictionary, model.regression, params);
+        configured = k.bgr.shape();
+      }
+      const SegmentGrid grid = stage->grid();
+      std::vector<float> map(static_cast<std::size_t>(grid.rows) * grid.cols);
+      stage->run(k.bgr.view(), map);
+      const std::vector<double> shares = window_shares(k.mask, params.window, params.stride);
+      SegmentedScene& into = out.back();
+      ++into.keyframes;
+      score_windows(map, shares, into.strides[0]);
+      if (!all_strides) continue;
+      for (std::size_t i = 1; i < kPositionStrides.size(); ++i) {
+        const std::vector<float> m =
+            strided_exact_map(stage->labels(), k.bgr.shape(), model.dictionary.patch_size,
+                              model.regression, params.window, params.stride, kPositionStrides[i]);
+        score_windows(m, shares, into.strides[i]);
+      }
+    }
+  }
+  return out;
+}
+
+void LandingScore::add(const LandingScore& o) {
+  decisions += o.decisions;
+  chosen += o.chosen;
+  free += o.free;
+  no_free_place += o.no_free_place;
+}
+
+double LandingScore::rate() const {
+  return chosen > 0 ? static_cast<double>(free) / chosen : kNaN;
+}
+
+std::vector<LandingScore> grid_landing(const AppearanceModel& model,
+                                       const std::vector<SceneRecord>& records,
+                                       const std::vector<FrameRef>& test) {
+  std::vector<LandingScore> out(records.size());
+  AtlasHistograms histograms(model.dictionary, model.test_patches);
+  std::vector<PatchPosition> positions;
+  const int textons = model.dictionary.textons;
+  constexpr int kCells = kLandingGridRows * kLandingGridCols;
+  std::vector<float> cell_hist(static_cast<std::size_t>(textons));
+  for (const FrameRef& ref : test) {
+    const SceneRecord& rec = records[static_cast<std::size_t>(ref.scene)];
+    const FrameRecord& r = rec.frames[static_cast<std::size_t>(ref.frame)];
+    LandingScore& score = out[static_cast<std::size_t>(ref.scene)];
+    bool any_free = false;
+    for (float v : r.cell_obstacle) any_free = any_free || v == 0.0f;
+    if (!any_free) {
+      ++score.no_free_place;
+      continue;
+    }
+    ++score.decisions;
+    histograms.histogram(rec, ref.frame);
+    const std::vector<std::uint16_t>& labels = histograms.labels();
+    positions.resize(static_cast<std::size_t>(rec.patches_per_frame));
+    atlas_positions(rec, ref.frame, positions);
+    const Shape shape = rec.scene.image;
+    const std::vector<CellRect> cells = grid_cells(shape.width, shape.height, kLandingGridRows, kLandingGridCols);
+    std::vector<std::vector<std::uint32_t>> counts(kCells, std::vector<std::uint32_t>(static_cast<std::size_t>(textons), 0));
+    std::array<int, kCells> n{};
+    for (std::size_t i = 0; i < labels.size(); ++i) {
+      const double cx = positions[i].x + (rec.patch_size - 1) * 0.5;
+      const double cy = positions[i].y + (rec.patch_size - 1) * 0.5;
+      for (int c = 0; c < kCells; ++c) {
+        const CellRect& cell = cells[static_cast<std::size_t>(c)];
+        if (cx >= cell.x && cx < cell.x + cell.width && cy >= cell.y && cy < cell.y + cell.height) {
+          ++counts[static_cast<std::size_t>(c)][labels[i]];
+          ++n[static_cast<std::size_t>(c)];
+          break;
+        }
+      }
+    }
+    std::array<double, kCells> values{};
+    for (int c = 0; c < kCells; ++c) {
+      if (n[static_cast<std::size_t>(c)] == 0) {
+        values[static_cast<std::size_t>(c)] = kNaN;
+        continue;
+      }
+      for (int t = 0; t < textons; ++t)
+        cell_hist[static_cast<std::size_t>(t)] =
+            static_cast<float>(counts[static_cast<std::size_t>(c)][static_cast<std::size_t>(t)]) /
+            static_cast<float>(n[static_cast<std::size_t>(c)]);
+      values[static_cast<std::size_t>(c)] = model.regression.predict(cell_hist);
+    }
+    GridLandingParams gp;
+    gp.rows = kLandingGridRows;
+    gp.cols = kLandingGridCols;
+    gp.threshold = model.threshold;
+    const GridChoice choice =
+        choose_landing_cell(values, gp, shape.width, shape.height,
+                            rec.scene.camera.resolved(shape.width, shape.height),
+                            std::max(r.height, 0.1));
+    if (choice.index < 0) continue;
+    ++score.chosen;
+    score.free += r.cell_obstacle[static_cast<std::size_t>(choice.index)] == 0.0f;
+  }
+  return out;
+}
+
+FlyingLanding flying_landing(const SceneRecord& rec, double min_speed) {
+  FlyingLanding out;
+  SafeRunParams params;
+  params.min_speed = min_speed;
+  const int n = static_cast<int>(rec.frames.size());
+  const int stretch = std::max(1, static_cast<int>(std::lround(kFlyingStretchSeconds * rec.scene.fps)));
+  auto decide = [&](int first, int last, LandingScore& score) {
+    std::vector<PathFrame> path;
+    bool any_free = false;
+    for (int f = first; f < last; ++f) {
+      const FrameRecord& r = rec.frames[static_cast<std::size_t>(f)];
+      PathFrame p;
+      p.roughness = r.flow_valid ? r.eps_star : kNaN;
+      p.threshold = r.threshold;
+      p.speed = r.speed;
+      path.push_back(p);
+      any_free = any_free || (r.moving && r.footprint_obstacle == 0.0);
+    }
+    if (!any_free) {
+      ++score.no_free_place;
+      return;
+    }
+    ++score.decisions;
+    const SafeRun run = longest_safe_run(path, params);
+    if (!run.found()) return;
+    ++score.chosen;
+    score.free += rec.frames[static_cast<std::size_t>(first + run.middle)].footprint_obstacle == 0.0;
+  };
+  for (int first = 0; first < n; first += stretch) decide(first, std::min(n, first + stretch), out.stretches);
+  decide(0, n, out.flight);
+  return out;
+}
+
+std::array<double, kPositionStrides.size()> time_position_strides(const AppearanceModel& model,
+                                                                  const Image& bgr,
+                                                                  const SegmentParams& p,
+                                                                  int repeats) {
+  using Clock = std::chrono::steady_clock;
+  SegmentParams params = p;
+  params.mode = SegmentMode::exact;
+  std::array<double, kPositionStrides.size()> out{};
+  const Shape shape = bgr.shape();
+  const int patch = model.dictionary.patch_size;
+  {
+    std::unique_ptr<SegmentStage> stage = make_segment(fastest_cpu("segment"));
+    stage->configure(shape, model.dictionary, model.regression, params);
+    std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
+    stage->run(bgr.view(), map);  // warm
+    const auto t0 = Clock::now();
+    for (int r = 0; r < repeats; ++r) stage->run(bgr.view(), map);
+    out[0] = std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / repeats;
+  }
+  for (std::size_t i = 1; i < kPositionStrides.size(); ++i) {
+    const int s = kPositionStrides[i];
+    const int lw = shape.width - patch + 1, lh = shape.height - patch + 1;
+    const int gw = (lw + s - 1) / s, gh = (lh + s - 1) / s;
+    std::vector<PatchPosition> positions;
+    for (int gy = 0; gy < gh; ++gy)
+      for (int gx = 0; gx < gw; ++gx) positions.push_back({gx * s, gy * s});
+    std::unique_ptr<TextonStage> texton = make_texton(fastest_cpu("texton"));
+    texton->configure(shape, model.dictionary, static_cast<int>(positions.size()));
+    std::vector<std::uint16_t> labels(positions.size());
+    std::vector<float> histogram(static_cast<std::size_t>(model.dictionary.textons));
+    std::vector<float> map;
+    auto once = [&] {
+      texton->run(bgr.view(), positions, labels, histogram);
+      map = map_from_grid(labels.data(), gw, gh, shape, patch, model.regression, params.window,
+                          params.stride, s);
+    };
+    once();
+    const auto t0 = Clock::now();
+    for (int r = 0; r < repeats; ++r) once();
+    out[i] = std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / repeats;
+  }
+  return out;
+}
+
+}  // namespace landsight::eval
