@@ -67,7 +67,7 @@ configure_file(cmake/config.h.in ${LANDSIGHT_GENERATED_DIR}/landsight/config.h @
 
 set(LANDSIGHT_KERNELS kernels/common.clh kernels/fast.cl kernels/lk.cl kernels/fit.cl kernels/texton.cl
     kernels/segment.cl)
-set(LANDSIGHT_PRESETS presets/paper.toml presets/ardrone2.toml)
+set(LANDSIGHT_PRESETS presets/landsight.toml presets/paper.toml presets/ardrone2.toml)
 include(cmake/embed.cmake)
 landsight_embed_files(landsight_embedded_kernels ${LANDSIGHT_GENERATED_DIR}/embedded_kernels.cpp
                       ${LANDSIGHT_KERNELS})

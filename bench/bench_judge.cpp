@@ -91,7 +91,7 @@ void judge_per_group(benchmark::State& state, Backend backend, int patches) {
 void register_judge_benchmarks() {
   for (Backend b : stage_ports("texton")) {
     if (!backend_status(b).available) continue;
-    for (int k : {25, 1000}) {
+    for (int k : {25, 100, 250, 1000}) {
       const std::string tail = std::string(backend_name(b)) + "/320x240/3x3grid/" + std::to_string(k) + "patches";
       auto* batched = benchmark::RegisterBenchmark(("judge/" + tail).c_str(),
                                                    [b, k](benchmark::State& s) { judge_batched(s, b, k); });

@@ -47,11 +47,8 @@ const Outcome& builtin_evaluation() {
       }
     }
     EvalOptions options;
-    options.record.preset = io::load_preset("paper");
-    const SslParams ssl = options.record.preset.ssl_params();
-    options.appearance.dictionary = ssl.dictionary;
-    options.appearance.regression = ssl.regression;
-    options.appearance.naive_bayes = ssl.naive_bayes;
+    options.record.preset = io::load_preset(io::kDefaultPreset);
+    options.appearance = appearance_options(options.record.preset.ssl_params());
     options.textures = search;
     options.jobs = 2;
     std::vector<SceneInput> scenes;
@@ -121,6 +118,58 @@ TEST(EvalBuiltinScenes, AppearanceKFold1) {
   for (const Experiment& e : r.kfold1_blocks) {
     std::cout << e.name << ": mean AUC " << e.mean_auc << ", pooled " << e.pooled_auc << "\n";
     EXPECT_GE(e.mean_auc, e.environment == "outdoor" ? 0.75 : 0.6) << e.name;
+  }
+}
+
+// Pooled over the scenes of an environment.
+struct PooledScores {
+  WindowScores kfold1, kfold2;
+  LandingScore grid1, grid2, flying;
+};
+
+PooledScores pooled_scores(const EvalResults& r, const std::string& environment) {
+  PooledScores p;
+  for (std::size_t i = 0; i < r.records.size(); ++i) {
+    if (r.records[i].environment != environment) continue;
+    const SceneScores& s = r.scores[i];
+    p.kfold1.append(s.kfold1);
+    p.kfold2.append(s.kfold2);
+    p.grid1.add(s.grid_kfold1);
+    p.grid2.add(s.grid_kfold2);
+    p.flying.add(s.flying.stretches);
+  }
+  return p;
+}
+
+TEST(EvalBuiltinScenes, SegmentationWindows) {
+  REQUIRE_PHOTOS();
+  const EvalResults& r = builtin_evaluation().results;
+  ASSERT_EQ(r.scores.size(), r.records.size());
+  for (const std::string env : {"outdoor", "indoor"}) {
+    const PooledScores p = pooled_scores(r, env);
+    std::cout << env << ": segmentation window AUC, K-fold 1 " << p.kfold1.auc() << " ("
+              << p.kfold1.positive.size() << " obstacle / " << p.kfold1.negative.size()
+              << " clear windows), K-fold 2 " << p.kfold2.auc() << "\n";
+    EXPECT_GT(p.kfold1.positive.size(), 5000u) << env;
+    EXPECT_GT(p.kfold1.negative.size(), 5000u) << env;
+    EXPECT_GE(p.kfold1.auc(), SEG_K1_MIN) << env;
+    EXPECT_GE(p.kfold2.auc(), SEG_K2_MIN) << env;
+  }
+}
+
+TEST(EvalBuiltinScenes, LandingSafeRate) {
+  REQUIRE_PHOTOS();
+  const EvalResults& r = builtin_evaluation().results;
+  for (const std::string env : {"outdoor", "indoor"}) {
+    const PooledScores p = pooled_scores(r, env);
+    std::cout << env << ": landing free, eps* waypoint " << p.flying.free << "/" << p.flying.chosen
+              << ", grid K-fold 1 " << p.grid1.free << "/" << p.grid1.chosen << ", K-fold 2 "
+              << p.grid2.free << "/" << p.grid2.chosen << "\n";
+    EXPECT_GT(p.flying.chosen, 30) << env;
+    EXPECT_GT(p.grid1.chosen, 150) << env;
+    EXPECT_GE(p.flying.rate(), FLY_MIN) << env;
+    EXPECT_GE(p.grid1.rate(), GRID_K1_MIN) << env;
+    EXPECT_GE(p.grid2.rate(), GRID_K2_MIN) << env;
   }
 }
 

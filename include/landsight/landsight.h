@@ -135,8 +135,9 @@ typedef struct ls_flow_result {
 } ls_flow_result;
 
 /* Creates a flow handle.
- *   preset:  "paper", "ardrone2" (built in) or a path to a .toml preset (anything containing '/'
- *            or ending in ".toml"); NULL = "paper". Gives every stage's parameters and fps.
+ *   preset:  "landsight" (measured defaults), "paper" (the paper's settings), "ardrone2" (the
+ *            flown code's) (built in) or a path to a .toml preset (anything containing '/' or
+ *            ending in ".toml"); NULL = "landsight". Gives every stage's parameters and fps.
  *   camera:  frame size and intrinsics (required).
  *   backend: "auto" (per stage the fastest port here), "scalar", "sse41", "avx2", "neon",
  *            "opencl"; NULL = the library default, as the command without --backend
@@ -232,7 +233,8 @@ typedef struct ls_judge_options {
 } ls_judge_options;
 
 /* Fills the defaults, those of `landsight predict`: no grid, the model's K, seed 1, the model's
- * threshold, height unknown, the "paper" preset's camera (fx 343.1211, fy 348.5053, centre). */
+ * threshold, height unknown, the default ("landsight") preset's camera (fx 343.1211, fy 348.5053,
+ * centre; the same as "paper"). */
 ls_status ls_judge_options_init(ls_judge_options* options);
 
 typedef struct ls_judgement {

@@ -83,7 +83,7 @@ def track(
 class Flow:
     def __init__(
         self,
-        preset: PathLike = "paper",
+        preset: PathLike = "landsight",
         backend: Union[None, str, Mapping[str, Optional[str]]] = None,
         fps: Optional[float] = None,
         camera: Optional[Mapping[str, float]] = None,
@@ -140,6 +140,6 @@ class Model:
         threshold: Optional[float] = None,
         height: Optional[float] = None,
         backend: Backend = None,
-        preset: PathLike = "paper",
+        preset: PathLike = "landsight",
         camera: Optional[Mapping[str, float]] = None,
     ) -> Prediction: ...

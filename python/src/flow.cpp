@@ -235,7 +235,7 @@ void register_flow(py::module_& m) {
                    "sequence of grey frames given one at a time, as `landsight flow`.")
       .def(py::init<const py::handle&, const py::handle&, const py::handle&, const py::handle&,
                     const py::handle&, std::uint64_t>(),
-           py::arg("preset") = "paper", py::arg("backend") = py::none(), py::arg("fps") = py::none(),
+           py::arg("preset") = io::kDefaultPreset, py::arg("backend") = py::none(), py::arg("fps") = py::none(),
            py::arg("camera") = py::none(), py::arg("set") = py::none(), py::arg("seed") = 1,
            "preset: a built-in preset's name or a .toml file; backend: None (LANDSIGHT_BACKEND, "
            "else auto), a name for every stage, or a dict per stage {'fast': ..., 'lk': ..., "

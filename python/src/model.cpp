@@ -206,7 +206,7 @@ void register_model(py::module_& m) {
       .def("predict", &PyModel::predict, py::arg("image"), py::arg("patches") = py::none(),
            py::arg("grid") = py::none(), py::arg("seed") = 1, py::arg("threshold") = py::none(),
            py::arg("height") = py::none(), py::arg("backend") = py::none(),
-           py::arg("preset") = "paper", py::arg("camera") = py::none(),
+           py::arg("preset") = io::kDefaultPreset, py::arg("camera") = py::none(),
            "Judges a still image, as `landsight predict --json`: image is a uint8 array in the "
            "model's pixel format (grey (H, W), bgr or yuv (H, W, 3), uyvy (H, W, 2)); patches: "
            "None (the model's K), a number, or 'all' (every position: deterministic); grid: "

@@ -93,7 +93,7 @@ py::tuple track(const py::handle& image0, const py::handle& image1, const py::ha
     in[i] = {x, y};
   }
   // `landsight track`'s parameters: the default preset's, with the window and levels given.
-  LkParams params = io::load_preset("paper").lk;
+  LkParams params = io::load_preset(io::kDefaultPreset).lk;
   params.window = window;
   params.levels = levels;
   params.max_points = std::max(params.max_points, static_cast<int>(n));

@@ -42,8 +42,9 @@ bool looks_like_path(const std::string& s) {
 
 // The preset, its file checked first so that a missing file is an I/O error, not a bad preset.
 io::Preset preset_of(const char* name) {
-  const std::string arg = name == nullptr ? "paper" : name;
-  if (arg.empty()) fail(LS_BAD_PRESET, "preset name is empty (use \"paper\", \"ardrone2\" or a .toml path)");
+  const std::string arg = name == nullptr ? io::kDefaultPreset : name;
+  if (arg.empty())
+    fail(LS_BAD_PRESET, "preset name is empty (use \"landsight\", \"paper\", \"ardrone2\" or a .toml path)");
   if (looks_like_path(arg)) {
     std::ifstream in(arg, std::ios::binary);
     if (!in) fail(LS_IO_ERROR, "cannot read preset file '" + arg + "': " + std::strerror(errno));

@@ -34,7 +34,7 @@ void add_eval_command(CLI::App& app, Action& action);
 void add_demo_command(CLI::App& app, Action& action);
 
 struct PresetOptions {
-  std::string preset = "paper";
+  std::string preset = io::kDefaultPreset;
   std::vector<std::string> sets;
 };
 // --preset NAME|FILE and --set section.key=value (repeatable).

@@ -10,12 +10,14 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 
 #include <unistd.h>
 
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "cli/cli_common.h"
 #include "cli/overlay.h"
@@ -23,6 +25,7 @@
 #include "io/atomic_file.h"
 #include "io/segment_map.h"
 #include "landsight/error.h"
+#include "landsight/landing.h"
 #include "landsight/segment.h"
 #include "landsight/ssl_loop.h"
 #include "synth/builtin_scenes.h"
@@ -38,6 +41,36 @@ struct DemoOptions {
   PresetOptions preset;
   bool progress = false;
 };
+
+// Share of obstacle pixels of the renderer's mask in a cell.
+double cell_obstacle_share(const Image& mask, const CellRect& c) {
+  long hit = 0;
+  for (int y = c.y; y < c.y + c.height; ++y)
+    for (int x = c.x; x < c.x + c.width; ++x) hit += mask.at(x, y) != 0;
+  return static_cast<double>(hit) / (static_cast<double>(c.width) * c.height);
+}
+
+// The renderer's truth drawn over the landing picture: the obstacles' outlines in magenta, and
+// on the chosen cell whether it is free.
+void draw_truth(cv::Mat& picture, const Image& mask, const std::optional<CellRect>& chosen, bool free) {
+  cv::Mat m(mask.height(), mask.width(), CV_8UC1);
+  for (int y = 0; y < mask.height(); ++y)
+    for (int x = 0; x < mask.width(); ++x) m.at<std::uint8_t>(y, x) = mask.at(x, y) != 0 ? 255 : 0;
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(m, contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  const double sx = static_cast<double>(picture.cols) / mask.width();
+  const double sy = static_cast<double>(picture.rows) / mask.height();
+  for (auto& c : contours)
+    for (cv::Point& p : c) p = cv::Point(static_cast<int>(p.x * sx), static_cast<int>(p.y * sy));
+  cv::drawContours(picture, contours, -1, cv::Scalar(255, 0, 255), 1, cv::LINE_AA);
+  if (chosen) {
+    const std::string text = free ? "truth: free" : "truth: OBSTACLE";
+    cv::putText(picture, text,
+                {static_cast<int>((chosen->x + 3) * sx), static_cast<int>((chosen->y + chosen->height - 6) * sy)},
+                cv::FONT_HERSHEY_SIMPLEX, 0.4 * sx, free ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 1,
+                cv::LINE_AA);
+  }
+}
 
 std::string ms(double seconds, long n, int digits = 2) {
   return n > 0 ? fixed(1000.0 * seconds / static_cast<double>(n), digits) : std::string("-");
@@ -95,6 +128,8 @@ int run_demo(const DemoOptions& o) {
   synth::SynthFrame last_frame;
   double render_s = 0;
   int switched_at = -1, obstacles_flow = 0, obstacles_appearance = 0, learning = 0, appearance = 0;
+  // The appearance judgements against the renderer's truth (an obstacle in view or not).
+  int appearance_right = 0, appearance_obstacle_truth = 0, appearance_obstacle_right = 0;
   while (true) {
     const auto t0 = std::chrono::steady_clock::now();
     if (!flight.next(frame)) break;
@@ -115,6 +150,11 @@ int run_demo(const DemoOptions& o) {
     const SslDecision d = loop.process(in);
     (d.phase == SslPhase::learning ? learning : appearance)++;
     if (d.obstacle) (d.phase == SslPhase::learning ? obstacles_flow : obstacles_appearance)++;
+    if (d.phase == SslPhase::appearance) {
+      appearance_right += d.obstacle == frame.obstacle_in_view;
+      appearance_obstacle_truth += frame.obstacle_in_view;
+      appearance_obstacle_right += frame.obstacle_in_view && d.obstacle;
+    }
     if (d.switched && switched_at < 0) switched_at = frame.index;
     if (frame.index % 30 == 0 || d.switched || frame.index + 1 == flight.frame_count()) {
       char line[160];
@@ -167,6 +207,35 @@ int run_demo(const DemoOptions& o) {
   } else {
     std::cout << "no model was accepted (held-out NRMSE above " << params.max_nrmse << ").\n";
   }
+  if (appearance > 0) {
+    std::cout << "Renderer's truth: " << appearance_right << " of " << appearance
+              << " appearance judgements right (" << appearance_obstacle_truth
+              << " frames with an obstacle in view, " << appearance_obstacle_right
+              << " of them flagged; " << appearance - appearance_obstacle_truth
+              << " clear, " << (appearance_right - appearance_obstacle_right)
+              << " of them judged safe).\n";
+  }
+  std::optional<CellRect> chosen_cell;
+  bool chosen_free = false;
+  if (last.grid && !last.grid->no_safe_cell && last.grid->index >= 0) {
+    const std::vector<CellRect> cells =
+        grid_cells(scene.image.width, scene.image.height, params.grid_rows, params.grid_cols);
+    chosen_cell = cells[static_cast<std::size_t>(last.grid->index)];
+    const double share = cell_obstacle_share(previous.mask, *chosen_cell);
+    chosen_free = share == 0.0;
+    std::cout << "Renderer's truth: the landing cell is "
+              << (chosen_free ? std::string("free of obstacles")
+                              : "NOT free (" + fixed(100.0 * share, 1) + " % of it is an obstacle)")
+              << "; free cells in view:";
+    int free_cells = 0;
+    for (std::size_t c = 0; c < cells.size(); ++c) {
+      if (cell_obstacle_share(previous.mask, cells[c]) == 0.0) {
+        std::cout << " " << c;
+        ++free_cells;
+      }
+    }
+    std::cout << (free_cells == 0 ? " none" : "") << ".\n";
+  }
   if (last.grid) {
     if (last.grid->no_safe_cell) {
       std::cout << "Landing: every cell of the " << params.grid_rows << "x" << params.grid_cols
@@ -199,20 +268,25 @@ int run_demo(const DemoOptions& o) {
     std::vector<float> map(static_cast<std::size_t>(grid.rows) * grid.cols);
     stage->run(params.dictionary.format == PixelFormat::bgr ? last_frame.bgr.view() : last_frame.grey.view(), map);
     io::SegmentMapRender render;
-    render.high = 2 * last.threshold;
+    render.threshold = last.threshold;
+    render.mark_no_data = true;
     render.alpha = 0.6;
     const fs::path seg = fs::path(o.outdir) / "segmentation.png";
-    io::write_png_atomic(seg, io::render_segment_map(
-                                  map, io::SegmentMapGeometry{scene.image, grid, sp.window, sp.stride},
-                                  render, bgr));
+    const cv::Mat map_image = io::render_segment_map(
+        map, io::SegmentMapGeometry{scene.image, grid, sp.window, sp.stride}, render, bgr);
+    cv::Mat with_legend;
+    cv::vconcat(map_image, io::anchored_legend(last.threshold, map_image.cols), with_legend);
+    io::write_png_atomic(seg, with_legend);
     written.push_back(seg.string());
   }
   const fs::path landing = fs::path(o.outdir) / "landing.png";
-  io::write_png_atomic(landing, overlay_image(bgr,
-                                              params.dictionary.format == PixelFormat::bgr
-                                                  ? last_frame.bgr.view()
-                                                  : last_frame.grey.view(),
-                                              last_frame.index, last, loop.model(), params));
+  cv::Mat landing_picture = overlay_image(bgr,
+                                          params.dictionary.format == PixelFormat::bgr
+                                              ? last_frame.bgr.view()
+                                              : last_frame.grey.view(),
+                                          last_frame.index, last, loop.model(), params);
+  draw_truth(landing_picture, last_frame.mask, chosen_cell, chosen_free);
+  io::write_png_atomic(landing, landing_picture);
   written.push_back(landing.string());
   std::cout << "\nWrote";
   for (const std::string& w : written) std::cout << " " << w;
@@ -232,7 +306,10 @@ void add_demo_command(CLI::App& app, Action& action) {
       "appearance model from the flow's roughness while moving, then appearance alone while "
       "hovering), prints the decisions and the per-stage processing times beside the paper's, "
       "and writes OUTDIR/segmentation.png (sliding-window roughness of the last frame, light = "
-      "obstacle) and OUTDIR/landing.png (the 3x3 landing grid, chosen cell in green).");
+      "obstacle, on the scale anchored on the threshold, borders without a window hatched) and "
+      "OUTDIR/landing.png (the 3x3 landing grid, chosen cell in green, the renderer's obstacles "
+      "outlined in magenta). From the renderer's truth it prints how many appearance "
+      "judgements were right and whether the landing cell is free.");
   cmd->add_option("-o,--output", o->outdir, "Output folder (created if missing)")->capture_default_str();
   cmd->add_option("--scene", o->scene, "Scene file or built-in name")->capture_default_str();
   cmd->add_option("--backend", o->backend,

@@ -56,7 +56,7 @@ std::string command_line(const EvalCliOptions& o) {
   std::ostringstream s;
   s << "landsight eval";
   for (const std::string& sc : o.scenes) s << " " << sc;
-  if (o.preset.preset != "paper") s << " --preset " << o.preset.preset;
+  if (o.preset.preset != io::kDefaultPreset) s << " --preset " << o.preset.preset;
   for (const std::string& set : o.preset.sets) s << " --set " << set;
   if (o.patches != 1000) s << " --patches " << o.patches;
   if (o.frames != 0) s << " --frames " << o.frames;
@@ -125,9 +125,11 @@ Resolved resolve(const EvalCliOptions& o, int jobs, bool for_merge) {
   options.record.frames = o.frames;
   options.record.seed = static_cast<std::uint64_t>(o.seed);
   const SslParams ssl = preset.ssl_params();
-  options.appearance.dictionary = ssl.dictionary;
-  options.appearance.regression = ssl.regression;
-  options.appearance.naive_bayes = ssl.naive_bayes;
+  // The histograms count the preset's K patches per frame (the first K of the recorded ones).
+  require(ssl.texton_patches <= o.patches,
+          "--patches " + std::to_string(o.patches) + " records fewer patches per frame than the preset's " +
+              "ssl.texton_patches = " + std::to_string(ssl.texton_patches));
+  options.appearance = eval::appearance_options(ssl);
   options.kfold = o.kfold;
   options.kfold_seed = static_cast<std::uint64_t>(o.seed);
   options.train_fraction = o.train_fraction;
@@ -145,7 +147,7 @@ Resolved resolve(const EvalCliOptions& o, int jobs, bool for_merge) {
   r.ctx.command = command_line(o);
   r.ctx.preset = o.preset.preset;
   r.ctx.seed = static_cast<std::uint64_t>(o.seed);
-  r.ctx.appearance_patches = o.patches;
+  r.ctx.appearance_patches = ssl.texton_patches;
   r.ctx.kfold = o.kfold;
   r.ctx.train_fraction = o.train_fraction;
   return r;

@@ -43,6 +43,16 @@ const std::vector<float>& AtlasHistograms::histogram(const SceneRecord& record, 
   return histogram_;
 }
 
+AppearanceOptions appearance_options(const SslParams& ssl) {
+  AppearanceOptions o;
+  o.dictionary = ssl.dictionary;
+  o.regression = ssl.regression;
+  o.naive_bayes = ssl.naive_bayes;
+  o.train_patches = ssl.texton_patches;
+  o.test_patches = ssl.texton_patches;
+  return o;
+}
+
 std::vector<FrameRef> all_frames(const std::vector<SceneRecord>& records, int scene) {
   std::vector<FrameRef> out;
   const int n = static_cast<int>(records[static_cast<std::size_t>(scene)].frames.size());

@@ -74,6 +74,10 @@ struct AppearanceResult {
   std::vector<double> entropy;     // per test frame (NaN without a classifier)
 };
 
+// The appearance options of the loop's parameters: its dictionary, regression and classifier,
+// and its K (texton_patches) for the training and the test histograms.
+AppearanceOptions appearance_options(const SslParams& ssl);
+
 // Every frame of records[scene].
 std::vector<FrameRef> all_frames(const std::vector<SceneRecord>& records, int scene);
 // The paper's K-fold 1: each scene's frames dealt at random (a permutation drawn from `seed`

@@ -65,6 +65,28 @@ FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
                                       scoring == Scoring::all_strides);
     out.grid_landing = grid_landing(model, records, fold.test);
   }
+  if (scoring == Scoring::stride_one) {
+    auto point = [&](const AppearanceModel& m, int train_k) {
+      PatchSweepPoint p;
+      p.train_patches = train_k;
+      p.test_patches = m.test_patches;
+      p.auc = test_appearance(m, records, fold.test).auc;
+      for (const LandingScore& l : grid_landing(m, records, fold.test)) p.grid_landing.add(l);
+      out.patch_sweep.push_back(p);
+    };
+    const int atlas = records[static_cast<std::size_t>(fold.test.front().scene)].patches_per_frame;
+    const int trained = options.train_patches > 0 ? std::min(options.train_patches, atlas) : atlas;
+    for (int k : kPatchSweep) {
+      if (k > atlas) continue;
+      AppearanceModel m = model;
+      m.test_patches = k;
+      point(m, trained);
+    }
+    // The paper's: 25 patches when training too.
+    AppearanceOptions paper = options;
+    paper.train_patches = paper.test_patches = std::min(25, atlas);
+    point(train_appearance(records, fold.train, paper), paper.train_patches);
+  }
   if (keep) *keep = std::move(model);
   return out;
 }
@@ -93,6 +115,20 @@ Experiment aggregate(const std::string& name, const std::string& environment,
                                  .obstacle);
     }
     e.folds.push_back(std::move(r));
+  }
+  if (!e.folds.empty()) {
+    for (std::size_t p = 0; p < e.folds.front().patch_sweep.size(); ++p) {
+      PatchSweepPoint sum = e.folds.front().patch_sweep[p];
+      sum.grid_landing = {};
+      std::vector<double> v;
+      for (const FoldResult& f : e.folds) {
+        if (p >= f.patch_sweep.size()) continue;
+        v.push_back(f.patch_sweep[p].auc);
+        sum.grid_landing.add(f.patch_sweep[p].grid_landing);
+      }
+      sum.auc = mean_of_finite(v);
+      e.patch_sweep.push_back(sum);
+    }
   }
   e.mean_auc = mean_of_finite(aucs);
   e.mean_auc_vs_eps = mean_of_finite(aucs_vs_eps);
@@ -296,7 +332,13 @@ EvalResults analyse(std::vector<SceneRecord> records_in, RealSequenceResult real
                                         groups[g].folds, std::move(results[g])));
   }
   out.position_stride_ms.fill(kNaN);
+  out.patch_sweep_ms.fill(kNaN);
   if (!records.front().keyframes.empty()) {
+    for (std::size_t k = 0; k < kPatchSweep.size(); ++k) {
+      out.patch_sweep_ms[k] = time_texton_patches(out.per_scene_models.front().dictionary,
+                                                  records.front().keyframes.back().bgr,
+                                                  10 * kPatchSweep[k], 20);
+    }
     out.position_stride_ms = time_position_strides(
         out.per_scene_models.front(), records.front().keyframes.back().bgr,
         options.record.preset.segment, 5);

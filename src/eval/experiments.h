@@ -61,6 +61,17 @@ struct FlowAccuracyRow {
   double median = 0.0, p95 = 0.0, mean = 0.0;  // px
 };
 
+// The patches per frame the defaults table measures: histograms of K patches at test time under
+// the fold's model (trained with the preset's K), and the paper's 25 at training and test.
+inline constexpr std::array<int, 4> kPatchSweep = {25, 100, 250, 1000};
+
+struct PatchSweepPoint {
+  int train_patches = 0;
+  int test_patches = 0;
+  double auc = 0.0;           // of eps-hat against the ground truth, every test frame
+  LandingScore grid_landing;  // the hovering strategy, every test frame
+};
+
 struct FoldResult {
   std::string name;
   int train_frames = 0;
@@ -70,6 +81,8 @@ struct FoldResult {
   // scene (index = scene; empty elsewhere).
   std::vector<SegmentedScene> segmented;
   std::vector<LandingScore> grid_landing;
+  // K-fold 2 only: the appearance patches per frame measured (kPatchSweep).
+  std::vector<PatchSweepPoint> patch_sweep;
 };
 
 // Segmentation and landing scored against the renderer's truth (scoring.h), per scene.
@@ -91,6 +104,9 @@ struct Experiment {
   double mean_auc_vs_eps = 0.0;      // AUC against eps* > threshold, mean over folds
   std::vector<RocPoint> pooled_roc;  // ROC of every fold's test frames together
   double pooled_auc = 0.0;
+  // K-fold 2: per point of the folds' patch sweeps, the mean AUC over the folds and the
+  // landing scores summed.
+  std::vector<PatchSweepPoint> patch_sweep;
 };
 
 struct TransferRow {
@@ -119,6 +135,9 @@ struct EvalResults {
   // ms per frame of the exact map per position stride (kPositionStrides; scoring.h), NaN when
   // not measured.
   std::array<double, kPositionStrides.size()> position_stride_ms{};
+  // ms per frame of labelling the patches of a frame and its 3x3 cells (10 K) per K of
+  // kPatchSweep, NaN when not measured.
+  std::array<double, kPatchSweep.size()> patch_sweep_ms{};
   double render_seconds = 0.0;
   double total_seconds = 0.0;
 };

@@ -89,7 +89,14 @@ json fold_json(const FoldResult& f) {
 json experiment_json(const Experiment& e) {
   json folds = json::array();
   for (const FoldResult& f : e.folds) folds.push_back(fold_json(f));
-  return {{"name", e.name},           {"environment", e.environment},
+  json sweep = json::array();
+  for (const PatchSweepPoint& p : e.patch_sweep) {
+    sweep.push_back({{"train_patches", p.train_patches}, {"test_patches", p.test_patches},
+                     {"mean_auc", number(p.auc)},
+                     {"grid_landing", {{"chosen", p.grid_landing.chosen}, {"free", p.grid_landing.free},
+                                       {"rate", number(p.grid_landing.rate())}}}});
+  }
+  return {{"name", e.name},           {"patch_sweep", sweep},           {"environment", e.environment},
           {"mean_auc", number(e.mean_auc)}, {"mean_auc_vs_eps", number(e.mean_auc_vs_eps)},
           {"mean_nrmse", number(e.mean_nrmse)},
           {"mean_entropy", number(e.mean_entropy)}, {"pooled_auc", number(e.pooled_auc)},
@@ -307,10 +314,11 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
         "and the place below its middle frame. Free: no obstacle pixel in the landing footprint ("
      << fmt(options.record.landing_footprint_m, 1)
      << " m square) below the camera. Also once over the whole flight, as the paper flew it.\n"
-     << "- **Hovering, 3x3 grid from appearance** (paper Section VII-B): on every frame, eps-hat "
-        "of each cell from the histogram of the frame's appearance patches in that cell, the "
-        "lowest cell chosen; free: none of the cell's pixels sees an obstacle. Models of K-fold 1 "
-        "(the scene's other frames trained it) and K-fold 2 (an unseen flight).\n\n"
+     << "- **Hovering, 3x3 grid from appearance** (paper Section VII-B): on the same frames as "
+        "section 8, eps-hat of each cell from K random patches in the cell (`judge_frame`, as "
+        "`landsight predict --grid 3x3`), the lowest cell chosen; free: none of the cell's pixels "
+        "sees an obstacle. Models of K-fold 1 (the scene's other frames trained it) and K-fold 2 "
+        "(an unseen flight).\n\n"
      << "The share is free / chosen; \"chosen\" leaves out the decisions where the strategy found "
         "no place (no safe run) and the frames where no place was free.\n\n"
      << "| scene | env | eps* waypoint, per stretch | eps* waypoint, whole flight | grid, K-fold 1 | grid, K-fold 2 |\n"
@@ -331,6 +339,55 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
         "were successful and on flat/non-obstacle ground\", 4 of them rather close to obstacles; "
         "with the appearance grid 3 flights (two indoors at about 3.5 m, one outdoors at about "
         "7 m, trained in another environment), all landed on a place without obstacle.\n";
+}
+
+// Section 10: the appearance defaults measured (the K-fold 2 folds' patch sweep), and every
+// default of the preset with where it was measured.
+void defaults_section(std::ostringstream& md, const EvalResults& res, const EvalOptions& options,
+                      const ReportContext& ctx) {
+  md << "\n## 10. Defaults chosen by measurement\n\n"
+     << "Preset `" << ctx.preset << "`. Patches per frame for the histograms, on unseen flights "
+        "(K-fold 2, leave one scene out): the AUC of eps-hat against the ground truth (mean over "
+        "the folds) and the hovering landing's free share (section 9), for histograms of K "
+        "patches per frame under the fold's model, and for the paper's 25 patches at training "
+        "and at test. Cost: the loop labels K patches for the frame and K per cell of its 3x3 "
+        "grid (10 K per frame); the time of that is measured in `paper-experiments-timing.md` "
+        "and by `landsight_bench` (judge/ cases), beside the flow half (pipeline/ cases).\n\n"
+     << "| training patches | test patches | patches labelled per frame |";
+  for (const Experiment& e : res.kfold2) md << " AUC " << e.environment << " |";
+  for (const Experiment& e : res.kfold2) md << " grid landing free, " << e.environment << " |";
+  md << "\n|---|---|---|";
+  for (std::size_t k = 0; k < 2 * res.kfold2.size(); ++k) md << "---|";
+  md << "\n";
+  if (!res.kfold2.empty()) {
+    const std::size_t points = res.kfold2.front().patch_sweep.size();
+    for (std::size_t p = 0; p < points; ++p) {
+      const PatchSweepPoint& first = res.kfold2.front().patch_sweep[p];
+      md << "| " << first.train_patches << " | " << first.test_patches << " | "
+         << 10 * first.test_patches << " |";
+      for (const Experiment& e : res.kfold2)
+        md << " " << (p < e.patch_sweep.size() ? fmt(e.patch_sweep[p].auc, 3) : "–") << " |";
+      for (const Experiment& e : res.kfold2)
+        md << " " << (p < e.patch_sweep.size() ? rate_text(e.patch_sweep[p].grid_landing) : "–") << " |";
+      md << "\n";
+    }
+  }
+  const io::Preset& pr = options.record.preset;
+  const SslParams ssl = pr.ssl_params();
+  md << "\nEvery default of the preset, and where it is measured:\n\n"
+     << "| setting | this preset | paper | measured |\n|---|---|---|---|\n"
+     << "| corners | " << pr.select.max_corners << " over a " << pr.select.grid_cols << "x"
+     << pr.select.grid_rows << " grid | 25 strongest | the flow detector's TP/FP (section 1; "
+        "`presets/landsight.toml` has the 1x1 / 3x3 / 5x5 comparison on these scenes and on "
+        "scenes/hard) |\n"
+     << "| patches per frame (training and prediction) | " << ssl.texton_patches
+     << " | 25 | the table above |\n"
+     << "| textons | " << ssl.dictionary.textons << " | 30 | kept |\n"
+     << "| patch size | " << ssl.dictionary.patch_size << " px | 6 px | kept |\n"
+     << "| segmentation window / stride | " << pr.segment.window << " / " << pr.segment.stride
+     << " px | 50 / 4 px | kept; section 8 scores the map |\n"
+     << "| segmentation mode | " << segment_mode_name(pr.segment.mode)
+     << " | sampled (50 patches per window) | section 8 (exact; position strides 1-3) |\n";
 }
 
 std::string markdown(const EvalResults& res, const EvalOptions& options, const ReportContext& ctx,
@@ -373,7 +430,7 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
      << options.appearance.dictionary.patch_size << "x" << options.appearance.dictionary.patch_size
      << " " << pixel_format_name(options.appearance.dictionary.format) << " patches, "
      << ctx.appearance_patches << " random patches per frame for the histogram "
-     << "(the paper flew 25; see the notes). Ground truth: a frame shows an obstacle when at "
+     << "(the preset's `ssl.texton_patches`; the paper flew 25, `--preset paper`; see the notes). Ground truth: a frame shows an obstacle when at "
      << "least " << pct(recs.front().scene.detect.min_fraction, 0)
      << " % of its pixels see one (the renderer's mask).\n\n";
 
@@ -586,6 +643,7 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
         "2.01 ms per frame on the drone) and `results/<board>/` for the benchmarks.\n";
 
   scored_sections(md, res, options);
+  defaults_section(md, res, options, ctx);
 
   // --- Where and why we differ
   double tp_pool = 0, fp_pool = 0;
@@ -641,9 +699,10 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
         "track shows), and the floor of the threshold is the 90th percentile of flat-ground eps*, "
         "so about 10 % of flat frames exceed it by construction.\n"
      << "- **Appearance** (Tables III and IV). Histograms count " << ctx.appearance_patches
-     << " random patches per frame (`--patches`); the paper flew 25. On such scenes 25 patches "
-        "barely separate obstacle frames from flat ones (METHOD.md: AUC about 0.55), so the "
-        "K-fold AUCs with the flown setting would be far lower; `--patches 25` reproduces it. "
+     << " random patches per frame (`ssl.texton_patches`); the paper flew 25. On such scenes 25 "
+        "patches barely separate obstacle frames from flat ones (METHOD.md: AUC about 0.55; "
+        "section 10 measures it), so the K-fold AUCs with the flown setting are far lower; "
+        "`--preset paper` reproduces it. "
         "Our K-fold 1 mean AUC (random folds, as the paper; against the ground truth) is";
   for (const Experiment& e : res.kfold1) {
     const auto it = kPaperKfold.find("kfold1/" + e.environment + "/auc");
@@ -726,6 +785,14 @@ void write_timing(const std::filesystem::path& outdir, const EvalResults& res,
   md << "\n| ms per frame |";
   for (double v : res.position_stride_ms) md << " " << fmt(v, 2) << " |";
   md << "\n";
+  md << "\nLabelling 10 K random patches (a frame and its 3x3 cells, K per group) in one texton "
+        "run, fastest CPU backend, ms per frame (section 10 of the report):\n\n| K |";
+  for (int k : kPatchSweep) md << " " << k << " |";
+  md << "\n|---|";
+  for (std::size_t k = 0; k < kPatchSweep.size(); ++k) md << "---|";
+  md << "\n| ms per frame |";
+  for (double v : res.patch_sweep_ms) md << " " << fmt(v, 3) << " |";
+  md << "\n";
   json j;
   j["command"] = ctx.command;
   j["jobs"] = options.jobs;
@@ -739,6 +806,9 @@ void write_timing(const std::filesystem::path& outdir, const EvalResults& res,
   json stride_ms = json::array();
   for (double v : res.position_stride_ms) stride_ms.push_back(number(v));
   j["segment_position_stride_ms"] = stride_ms;
+  json sweep_ms = json::array();
+  for (double v : res.patch_sweep_ms) sweep_ms.push_back(number(v));
+  j["texton_10k_patches_ms"] = {{"k", kPatchSweep}, {"ms", sweep_ms}};
   io::write_file_atomic(outdir / "paper-experiments-timing.json", j.dump(1) + "\n");
   io::write_file_atomic(outdir / "paper-experiments-timing.md", md.str());
 }

@@ -31,7 +31,7 @@ struct RecordOptions {
   std::uint64_t seed = 1;          // added to the scene's seed (render noise) and the RNG seeds
   // Full frames kept with their obstacle masks (evenly spread over the flight): the
   // segmentation is scored on them, and the plots show one of them.
-  int keyframes = 16;
+  int keyframes = 24;
   // Side of the landing footprint on the ground, m: the eps* waypoint's place is free when the
   // square of this size below the camera (centred in the image) holds no obstacle pixel.
   double landing_footprint_m = 0.5;

@@ -9,6 +9,7 @@
 
 #include "landsight/backend.h"
 #include "landsight/error.h"
+#include "landsight/judge.h"
 #include "landsight/landing.h"
 #include "landsight/metrics.h"
 
@@ -191,65 +192,45 @@ std::vector<LandingScore> grid_landing(const AppearanceModel& model,
                                        const std::vector<SceneRecord>& records,
                                        const std::vector<FrameRef>& test) {
   std::vector<LandingScore> out(records.size());
-  AtlasHistograms histograms(model.dictionary, model.test_patches);
-  std::vector<PatchPosition> positions;
-  const int textons = model.dictionary.textons;
-  constexpr int kCells = kLandingGridRows * kLandingGridCols;
-  std::vector<float> cell_hist(static_cast<std::size_t>(textons));
-  for (const FrameRef& ref : test) {
-    const SceneRecord& rec = records[static_cast<std::size_t>(ref.scene)];
-    const FrameRecord& r = rec.frames[static_cast<std::size_t>(ref.frame)];
-    LandingScore& score = out[static_cast<std::size_t>(ref.scene)];
-    bool any_free = false;
-    for (float v : r.cell_obstacle) any_free = any_free || v == 0.0f;
-    if (!any_free) {
-      ++score.no_free_place;
-      continue;
-    }
-    ++score.decisions;
-    histograms.histogram(rec, ref.frame);
-    const std::vector<std::uint16_t>& labels = histograms.labels();
-    positions.resize(static_cast<std::size_t>(rec.patches_per_frame));
-    atlas_positions(rec, ref.frame, positions);
-    const Shape shape = rec.scene.image;
-    const std::vector<CellRect> cells = grid_cells(shape.width, shape.height, kLandingGridRows, kLandingGridCols);
-    std::vector<std::vector<std::uint32_t>> counts(kCells, std::vector<std::uint32_t>(static_cast<std::size_t>(textons), 0));
-    std::array<int, kCells> n{};
-    for (std::size_t i = 0; i < labels.size(); ++i) {
-      const double cx = positions[i].x + (rec.patch_size - 1) * 0.5;
-      const double cy = positions[i].y + (rec.patch_size - 1) * 0.5;
-      for (int c = 0; c < kCells; ++c) {
-        const CellRect& cell = cells[static_cast<std::size_t>(c)];
-        if (cx >= cell.x && cx < cell.x + cell.width && cy >= cell.y && cy < cell.y + cell.height) {
-          ++counts[static_cast<std::size_t>(c)][labels[i]];
-          ++n[static_cast<std::size_t>(c)];
-          break;
-        }
-      }
-    }
-    std::array<double, kCells> values{};
-    for (int c = 0; c < kCells; ++c) {
-      if (n[static_cast<std::size_t>(c)] == 0) {
-        values[static_cast<std::size_t>(c)] = kNaN;
+  std::vector<std::pair<int, int>> wanted;  // (scene, frame)
+  for (const FrameRef& r : test) wanted.emplace_back(r.scene, r.frame);
+  std::sort(wanted.begin(), wanted.end());
+  Model m;
+  m.dictionary = model.dictionary;
+  m.regression = model.regression;
+  m.naive_bayes = model.naive_bayes;
+  m.params.format = model.dictionary.format;
+  JudgeParams params;
+  params.grid_rows = kLandingGridRows;
+  params.grid_cols = kLandingGridCols;
+  params.threshold = model.threshold;
+  params.backend = fastest_cpu("texton");
+  for (std::size_t s = 0; s < records.size(); ++s) {
+    const SceneRecord& rec = records[s];
+    // K per group as the loop and `landsight predict` draw them (the model's K, at most what
+    // the recording kept per frame when that is fewer).
+    const int k = model.test_patches > 0 ? model.test_patches : rec.patches_per_frame;
+    m.params.patches_per_image = k;
+    params.patches = k;
+    params.camera = rec.scene.camera.resolved(rec.scene.image.width, rec.scene.image.height);
+    for (const KeyFrame& key : rec.keyframes) {
+      if (!std::binary_search(wanted.begin(), wanted.end(), std::make_pair(static_cast<int>(s), key.index)))
+        continue;
+      const FrameRecord& r = rec.frames[static_cast<std::size_t>(key.index)];
+      LandingScore& score = out[s];
+      bool any_free = false;
+      for (float v : r.cell_obstacle) any_free = any_free || v == 0.0f;
+      if (!any_free) {
+        ++score.no_free_place;
         continue;
       }
-      for (int t = 0; t < textons; ++t)
-        cell_hist[static_cast<std::size_t>(t)] =
-            static_cast<float>(counts[static_cast<std::size_t>(c)][static_cast<std::size_t>(t)]) /
-            static_cast<float>(n[static_cast<std::size_t>(c)]);
-      values[static_cast<std::size_t>(c)] = model.regression.predict(cell_hist);
+      ++score.decisions;
+      params.seed = rec.atlas_seed + static_cast<std::uint64_t>(key.index);
+      const FrameJudgement j = judge_frame(m, key.bgr.view(), params);
+      if (!j.landing || j.landing->index < 0) continue;
+      ++score.chosen;
+      score.free += r.cell_obstacle[static_cast<std::size_t>(j.landing->index)] == 0.0f;
     }
-    GridLandingParams gp;
-    gp.rows = kLandingGridRows;
-    gp.cols = kLandingGridCols;
-    gp.threshold = model.threshold;
-    const GridChoice choice =
-        choose_landing_cell(values, gp, shape.width, shape.height,
-                            rec.scene.camera.resolved(shape.width, shape.height),
-                            std::max(r.height, 0.1));
-    if (choice.index < 0) continue;
-    ++score.chosen;
-    score.free += r.cell_obstacle[static_cast<std::size_t>(choice.index)] == 0.0f;
   }
   return out;
 }
@@ -329,6 +310,21 @@ std::array<double, kPositionStrides.size()> time_position_strides(const Appearan
     out[i] = std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / repeats;
   }
   return out;
+}
+
+double time_texton_patches(const TextonDictionary& dictionary, const Image& bgr, int patches,
+                           int repeats) {
+  using Clock = std::chrono::steady_clock;
+  std::vector<PatchPosition> positions(static_cast<std::size_t>(patches));
+  draw_patch_positions(0, 0, bgr.width(), bgr.height(), dictionary.patch_size, 1, positions);
+  std::unique_ptr<TextonStage> texton = make_texton(fastest_cpu("texton"));
+  texton->configure(bgr.shape(), dictionary, patches);
+  std::vector<std::uint16_t> labels(positions.size());
+  std::vector<float> histogram(static_cast<std::size_t>(dictionary.textons));
+  texton->run(bgr.view(), positions, labels, histogram);
+  const auto t0 = Clock::now();
+  for (int r = 0; r < repeats; ++r) texton->run(bgr.view(), positions, labels, histogram);
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / repeats;
 }
 
 }  // namespace landsight::eval

@@ -15,9 +15,10 @@
 //    moving) and its middle frame's position. That place is free when the landing footprint
 //    below the camera in that frame holds no obstacle pixel (FrameRecord::footprint_obstacle).
 //    Also once over the whole flight, as the paper flew it.
-//  - Hovering (appearance, 3x3 grid, landing.h (b)): per frame, the atlas patches grouped by the
-//    cell that holds their centre, eps-hat per cell from the cell's histogram, the lowest cell
-//    chosen (choose_landing_cell). That cell is free when none of its pixels sees an obstacle.
+//  - Hovering (appearance, 3x3 grid, landing.h (b)): on each keyframe, judge_frame with the
+//    model's K patches for the frame and K per cell, the lowest cell chosen (choose_landing_cell,
+//    as `landsight predict --grid 3x3`). That cell is free when none of its pixels sees an
+//    obstacle.
 // A decision counts where a free place exists (some free footprint of a moving frame of the
 // stretch; some free cell of the frame).
 #pragma once
@@ -71,7 +72,7 @@ struct LandingScore {
   double rate() const;  // free / chosen (NaN for none)
 };
 
-// The hovering strategy on every frame of `test` with `model`, per scene (index = scene).
+// The hovering strategy on the keyframes among `test` with `model`, per scene (index = scene).
 std::vector<LandingScore> grid_landing(const AppearanceModel& model,
                                        const std::vector<SceneRecord>& records,
                                        const std::vector<FrameRef>& test);
@@ -90,5 +91,10 @@ std::array<double, kPositionStrides.size()> time_position_strides(const Appearan
                                                                   const Image& bgr,
                                                                   const SegmentParams& params,
                                                                   int repeats);
+
+// Measured ms per frame of labelling `patches` random patches of `bgr` in one texton run on the
+// fastest CPU backend (the appearance work of one frame). Varies from run to run.
+double time_texton_patches(const TextonDictionary& dictionary, const Image& bgr, int patches,
+                           int repeats);
 
 }  // namespace landsight::eval

@@ -64,7 +64,11 @@ struct Preset {
   void validate() const;
 };
 
-// Names of the embedded presets ("paper", "ardrone2", ...), sorted.
+// The preset every entry point uses when none is named (the CLI, the C API, Python, `eval`):
+// landsight's measured defaults. "paper" is the paper's settings, "ardrone2" the flown code's.
+inline constexpr const char* kDefaultPreset = "landsight";
+
+// Names of the embedded presets ("landsight", "paper", "ardrone2", ...), sorted.
 std::vector<std::string> preset_names();
 
 // `name_or_path`: an embedded preset's name, or a path to a .toml file (anything containing '/'
