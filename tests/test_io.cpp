@@ -183,6 +183,37 @@ TEST(FlightLog, ReadsTheRisMocapFile) {
 
 // --- preset_file ----------------------------------------------------------------------------
 
+// The paper's rule for the corners (the 25 strongest, no grid) and its 25 patches; the default
+// preset is landsight's measured one, which departs from the paper only where it measured so.
+TEST(Preset, PaperIsThePaperAndLandsightIsTheDefault) {
+  const io::Preset paper = io::load_preset("paper");
+  EXPECT_EQ(paper.select.grid_cols, 1);
+  EXPECT_EQ(paper.select.grid_rows, 1);
+  EXPECT_EQ(paper.ssl.texton_patches, 25);
+  EXPECT_EQ(paper.segment.mode, SegmentMode::sampled);
+  EXPECT_EQ(paper.segment.patches, 50);
+  EXPECT_STREQ(io::kDefaultPreset, "landsight");
+  const io::Preset def = io::load_preset(io::kDefaultPreset);
+  EXPECT_EQ(def.name, "landsight");
+  EXPECT_NO_THROW(def.validate());
+  EXPECT_EQ(def.select.max_corners, 25);
+  EXPECT_EQ(def.select.grid_cols, 5);
+  EXPECT_EQ(def.select.grid_rows, 5);
+  EXPECT_EQ(def.ssl.texton_patches, 250);
+  EXPECT_EQ(def.segment.mode, SegmentMode::exact);
+  // The rest is the paper's.
+  EXPECT_EQ(def.fast.threshold, paper.fast.threshold);
+  EXPECT_EQ(def.lk.window, paper.lk.window);
+  EXPECT_EQ(def.lk.levels, paper.lk.levels);
+  EXPECT_EQ(def.fit.model, paper.fit.model);
+  EXPECT_EQ(def.ssl.dictionary.textons, paper.ssl.dictionary.textons);
+  EXPECT_EQ(def.ssl.dictionary.patch_size, paper.ssl.dictionary.patch_size);
+  EXPECT_EQ(def.segment.window, paper.segment.window);
+  EXPECT_EQ(def.segment.stride, paper.segment.stride);
+  const auto names = io::preset_names();
+  EXPECT_NE(std::find(names.begin(), names.end(), "landsight"), names.end());
+}
+
 TEST(Preset, EmbeddedPaperMatchesMethod) {
   const io::Preset p = io::load_preset("paper");
   EXPECT_EQ(p.name, "paper");

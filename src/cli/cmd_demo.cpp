@@ -25,6 +25,7 @@
 #include "io/atomic_file.h"
 #include "io/segment_map.h"
 #include "landsight/error.h"
+#include "landsight/judge.h"
 #include "landsight/landing.h"
 #include "landsight/segment.h"
 #include "landsight/ssl_loop.h"
@@ -67,7 +68,7 @@ void draw_truth(cv::Mat& picture, const Image& mask, const std::optional<CellRec
     const std::string text = free ? "truth: free" : "truth: OBSTACLE";
     cv::putText(picture, text,
                 {static_cast<int>((chosen->x + 3) * sx), static_cast<int>((chosen->y + chosen->height - 6) * sy)},
-                cv::FONT_HERSHEY_SIMPLEX, 0.4 * sx, free ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 1,
+                cv::FONT_HERSHEY_SIMPLEX, 0.5 * sx, free ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 2,
                 cv::LINE_AA);
   }
 }
@@ -130,6 +131,9 @@ int run_demo(const DemoOptions& o) {
   int switched_at = -1, obstacles_flow = 0, obstacles_appearance = 0, learning = 0, appearance = 0;
   // The appearance judgements against the renderer's truth (an obstacle in view or not).
   int appearance_right = 0, appearance_obstacle_truth = 0, appearance_obstacle_right = 0;
+  // The hover's frames (too slow for eps*), kept to judge them by appearance should the loop
+  // not have switched by then.
+  std::vector<synth::SynthFrame> hover;
   while (true) {
     const auto t0 = std::chrono::steady_clock::now();
     if (!flight.next(frame)) break;
@@ -150,6 +154,7 @@ int run_demo(const DemoOptions& o) {
     const SslDecision d = loop.process(in);
     (d.phase == SslPhase::learning ? learning : appearance)++;
     if (d.obstacle) (d.phase == SslPhase::learning ? obstacles_flow : obstacles_appearance)++;
+    if (*in.speed < params.min_speed && d.phase == SslPhase::learning) hover.push_back(frame);
     if (d.phase == SslPhase::appearance) {
       appearance_right += d.obstacle == frame.obstacle_in_view;
       appearance_obstacle_truth += frame.obstacle_in_view;
@@ -174,6 +179,54 @@ int run_demo(const DemoOptions& o) {
   }
   if (show) std::fprintf(stderr, "\n");
   last_frame = previous;
+
+  // No model passed the loop's held-out check by the hover: train on every sample collected
+  // (the loop's forced training, as `landsight train` does) and judge the hover's frames with it,
+  // saying so, so that the hover is still judged by appearance alone.
+  std::optional<Model> forced;
+  std::vector<CellJudgement> forced_cells;  // the last hover frame's cells, when forced
+  if (!loop.model() && !hover.empty() && loop.samples() >= params.min_samples) {
+    try {
+      forced = loop.train_now();
+    } catch (const Error& e) {
+      std::cout << "\nCould not train a model for the hover: " << e.what() << "\n";
+    }
+  }
+  if (forced) {
+    std::cout << "\nNo model passed the loop's held-out check (NRMSE "
+              << fixed(loop.last_holdout_nrmse(), 2) << " > " << params.max_nrmse
+              << "); trained on all " << loop.samples() << " samples to judge the "
+              << hover.size() << " hover frames by appearance alone.\n";
+    JudgeParams jp;
+    jp.patches = params.texton_patches;
+    jp.grid_rows = params.grid_rows;
+    jp.grid_cols = params.grid_cols;
+    jp.camera = flight.camera();
+    jp.backend = params.texton_backend;
+    for (const synth::SynthFrame& h : hover) {
+      jp.seed = params.seed + static_cast<std::uint64_t>(h.index);
+      jp.height_m = h.state.pose.z;
+      const FrameJudgement j = judge_frame(
+          *forced, params.dictionary.format == PixelFormat::bgr ? h.bgr.view() : h.grey.view(), jp);
+      const bool obstacle = j.whole.obstacle.value_or(false);
+      ++appearance;
+      --learning;
+      if (obstacle) ++obstacles_appearance;
+      appearance_right += obstacle == h.obstacle_in_view;
+      appearance_obstacle_truth += h.obstacle_in_view;
+      appearance_obstacle_right += h.obstacle_in_view && obstacle;
+      last.phase = SslPhase::appearance;
+      last.have_model = true;
+      last.eps_hat = j.whole.eps_hat;
+      last.entropy = j.whole.entropy;
+      last.obstacle = obstacle;
+      last.threshold = j.threshold.value_or(last.threshold);
+      last.grid = j.landing;
+      forced_cells = j.cells;
+    }
+    last_frame = hover.back();
+  }
+  const std::optional<Model>& used_model = loop.model() ? loop.model() : forced;
 
   const StageTimes t = loop.times();
   // Frames that judge the grid label K patches per cell besides the frame's K (one texton run).
@@ -204,6 +257,9 @@ int run_demo(const DemoOptions& o) {
             << obstacles_appearance << " with an obstacle); ";
   if (switched_at >= 0) {
     std::cout << "the model was learned at frame " << switched_at << ".\n";
+  } else if (forced) {
+    std::cout << "no model passed the held-out check, the hover was judged with the model "
+                 "trained on all samples.\n";
   } else {
     std::cout << "no model was accepted (held-out NRMSE above " << params.max_nrmse << ").\n";
   }
@@ -221,7 +277,7 @@ int run_demo(const DemoOptions& o) {
     const std::vector<CellRect> cells =
         grid_cells(scene.image.width, scene.image.height, params.grid_rows, params.grid_cols);
     chosen_cell = cells[static_cast<std::size_t>(last.grid->index)];
-    const double share = cell_obstacle_share(previous.mask, *chosen_cell);
+    const double share = cell_obstacle_share(last_frame.mask, *chosen_cell);
     chosen_free = share == 0.0;
     std::cout << "Renderer's truth: the landing cell is "
               << (chosen_free ? std::string("free of obstacles")
@@ -229,7 +285,7 @@ int run_demo(const DemoOptions& o) {
               << "; free cells in view:";
     int free_cells = 0;
     for (std::size_t c = 0; c < cells.size(); ++c) {
-      if (cell_obstacle_share(previous.mask, cells[c]) == 0.0) {
+      if (cell_obstacle_share(last_frame.mask, cells[c]) == 0.0) {
         std::cout << " " << c;
         ++free_cells;
       }
@@ -259,8 +315,8 @@ int run_demo(const DemoOptions& o) {
   const cv::Mat bgr(last_frame.bgr.height(), last_frame.bgr.width(), CV_8UC3,
                     const_cast<std::uint8_t*>(last_frame.bgr.data()));
   std::vector<std::string> written;
-  if (loop.model()) {
-    const Model& model = *loop.model();
+  if (used_model) {
+    const Model& model = *used_model;
     auto stage = make_segment(segment_backend);
     SegmentParams sp = preset.segment;
     stage->configure(scene.image, model.dictionary, model.regression, sp);
@@ -280,11 +336,23 @@ int run_demo(const DemoOptions& o) {
     written.push_back(seg.string());
   }
   const fs::path landing = fs::path(o.outdir) / "landing.png";
+  // With the forced model the cells' values are judge_frame's (drawn below), not the overlay's
+  // own draw of patches.
   cv::Mat landing_picture = overlay_image(bgr,
-                                          params.dictionary.format == PixelFormat::bgr
+                                          forced ? ImageView{}
+                                          : params.dictionary.format == PixelFormat::bgr
                                               ? last_frame.bgr.view()
                                               : last_frame.grey.view(),
-                                          last_frame.index, last, loop.model(), params);
+                                          last_frame.index, last, used_model, params);
+  {
+    const double sx = static_cast<double>(landing_picture.cols) / scene.image.width;
+    const double sy = static_cast<double>(landing_picture.rows) / scene.image.height;
+    for (const CellJudgement& c : forced_cells) {
+      cv::putText(landing_picture, fixed(c.judgement.eps_hat, 3),
+                  {static_cast<int>((c.rect.x + 4) * sx), static_cast<int>((c.rect.y + 28) * sy)},
+                  cv::FONT_HERSHEY_SIMPLEX, 0.45 * sx, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+    }
+  }
   draw_truth(landing_picture, last_frame.mask, chosen_cell, chosen_free);
   io::write_png_atomic(landing, landing_picture);
   written.push_back(landing.string());
