@@ -2,7 +2,7 @@
 // --merge): the report and every plot must be byte-identical to a single run with one job,
 // and bad values and bad merges must fail with one clear line and no report. Kept small: two
 // built-in scenes (one per environment), 40 frames at 160x120, 50 patches per frame, 2 folds,
-// procedural textures, no real sequence: about a second per run.
+// procedural textures, no real sequence, 25 patches per histogram: about a second per run.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -26,7 +26,8 @@ using test::TempDir;
 const std::vector<std::string> kSweep = {"eval",       "meadow-cars", "office-tables", "--frames",
                                          "40",         "--size",      "160x120",       "--patches",
                                          "50",         "--kfold",     "2",             "--real",
-                                         "none",       "--textures",  "procedural"};
+                                         "none",       "--textures",  "procedural",    "--set",
+                                         "ssl.texton_patches=25"};
 
 std::vector<std::string> with(std::vector<std::string> args, const std::vector<std::string>& more) {
   args.insert(args.end(), more.begin(), more.end());

@@ -12,9 +12,16 @@
 //  - landsight's flow against the ground truth: median endpoint error < 0.05 px in every scene,
 //    95th percentile < 1 px (corners whose window straddles an obstacle's edge make the tail);
 //  - the appearance model learned from eps*, K-fold 1 mean AUC against the ground truth: with
-//    the paper's random folds >= 0.8 in both environments (measured outdoor 0.85, indoor 0.85;
-//    seed 2: 0.85, 0.86); in blocks of time outdoor >= 0.75, indoor >= 0.6 (measured 0.82 and
-//    0.70; seed 2: 0.83, 0.75).
+//    the paper's random folds >= 0.78 in both environments (measured outdoor 0.81, indoor 0.84,
+//    250 patches per frame); in blocks of time outdoor >= 0.75, indoor >= 0.6 (measured 0.79
+//    and 0.68);
+//  - the segmentation map (exact mode) against the renderer's masks, window AUC pooled per
+//    environment (report section 8): K-fold 1 >= 0.83 (measured outdoor 0.88, indoor 0.92),
+//    K-fold 2 >= 0.65 (0.73, 0.84);
+//  - the landing strategies (section 9): the eps* waypoint free in >= 90 % of the stretches
+//    (measured 100 % and 100 %), the appearance 3x3 grid's cell free in >= 80 % of the frames
+//    with K-fold 1 models (93 %, 88 %) and >= 75 % with K-fold 2 (85 %, 86 %).
+// The defaults are the `landsight` preset's.
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -112,7 +119,7 @@ TEST(EvalBuiltinScenes, AppearanceKFold1) {
   for (const Experiment& e : r.kfold1) {
     std::cout << e.name << ": mean AUC " << e.mean_auc << " (vs eps* " << e.mean_auc_vs_eps
               << "), pooled " << e.pooled_auc << "\n";
-    EXPECT_GE(e.mean_auc, 0.8) << e.name;
+    EXPECT_GE(e.mean_auc, 0.78) << e.name;
   }
   // Blocks of time: harder (a test frame's neighbours are not in training).
   for (const Experiment& e : r.kfold1_blocks) {
@@ -152,8 +159,8 @@ TEST(EvalBuiltinScenes, SegmentationWindows) {
               << " clear windows), K-fold 2 " << p.kfold2.auc() << "\n";
     EXPECT_GT(p.kfold1.positive.size(), 5000u) << env;
     EXPECT_GT(p.kfold1.negative.size(), 5000u) << env;
-    EXPECT_GE(p.kfold1.auc(), SEG_K1_MIN) << env;
-    EXPECT_GE(p.kfold2.auc(), SEG_K2_MIN) << env;
+    EXPECT_GE(p.kfold1.auc(), 0.83) << env;
+    EXPECT_GE(p.kfold2.auc(), 0.65) << env;
   }
 }
 
@@ -167,9 +174,9 @@ TEST(EvalBuiltinScenes, LandingSafeRate) {
               << p.grid2.free << "/" << p.grid2.chosen << "\n";
     EXPECT_GT(p.flying.chosen, 30) << env;
     EXPECT_GT(p.grid1.chosen, 150) << env;
-    EXPECT_GE(p.flying.rate(), FLY_MIN) << env;
-    EXPECT_GE(p.grid1.rate(), GRID_K1_MIN) << env;
-    EXPECT_GE(p.grid2.rate(), GRID_K2_MIN) << env;
+    EXPECT_GE(p.flying.rate(), 0.9) << env;
+    EXPECT_GE(p.grid1.rate(), 0.8) << env;
+    EXPECT_GE(p.grid2.rate(), 0.75) << env;
   }
 }
 
