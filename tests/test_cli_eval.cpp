@@ -133,7 +133,7 @@ TEST(CliEval, BadJobsShardsAndMergesFailClearly) {
   expect_error({"eval", "--merge", "a", "--seed", "3", "-o", "out"}, "drop --seed", tmp, cwd);
   expect_error({"eval", "--merge", "a", "--shard", "1/2", "-o", "out"}, "do not go together", tmp, cwd);
   fs::create_directories(cwd / "bad");
-  test::write_text(cwd / "bad" / "eval-part-1-of-1.lsev", "landsight eval part\n{\"format\": 1}\n");
+  test::write_text(cwd / "bad" / "eval-part-1-of-1.lsev", "landsight eval part\n{\"format\": 2}\n");
   expect_error({"eval", "--merge", "bad", "-o", "out"}, "has a broken header", tmp, cwd);
 }
 
