@@ -212,7 +212,7 @@ TEST(CApiFlow, AutoBackendEqualsThePipelineOnAutoBackends) {
   // Per stage what the command's stage_backend gives.
   FlowPipeline auto_pipe;
   {
-    io::Preset preset = io::load_preset("paper");
+    io::Preset preset = io::load_preset(io::kDefaultPreset);
     FlowConfig config;
     auto pick = [&](const char* stage) {
       if (req.is_auto()) return auto_backend(stage);
