@@ -394,7 +394,10 @@ void add_eval_command(CLI::App& app, Action& action) {
       "same report as one run.");
   cmd->add_option("SCENES", o->scenes, "Scene files, folders or built-in names (default: all built-in)");
   add_preset_options(*cmd, o->preset);
-  cmd->add_option("--patches", o->patches, "Appearance patches per frame for the histograms")
+  cmd->add_option("--patches", o->patches,
+                  "Appearance patches recorded per frame (at least the preset's "
+                  "ssl.texton_patches, which the histograms count; more feed the patch sweep "
+                  "of the defaults table)")
       ->capture_default_str();
   cmd->add_option("--frames", o->frames, "Frames per scene (0 = the whole flight)")->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed (render noise, patch positions, RANSAC, K-fold 1 folds)")->capture_default_str();
