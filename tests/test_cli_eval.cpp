@@ -2,7 +2,7 @@
 // --merge): the report and every plot must be byte-identical to a single run with one job,
 // and bad values and bad merges must fail with one clear line and no report. Kept small: two
 // built-in scenes (one per environment), 40 frames at 160x120, 50 patches per frame, 2 folds,
-// procedural textures, no real sequence: about a second per run.
+// procedural textures, no real sequence, 25 patches per histogram: about a second per run.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -26,7 +26,8 @@ using test::TempDir;
 const std::vector<std::string> kSweep = {"eval",       "meadow-cars", "office-tables", "--frames",
                                          "40",         "--size",      "160x120",       "--patches",
                                          "50",         "--kfold",     "2",             "--real",
-                                         "none",       "--textures",  "procedural"};
+                                         "none",       "--textures",  "procedural",    "--set",
+                                         "ssl.texton_patches=25"};
 
 std::vector<std::string> with(std::vector<std::string> args, const std::vector<std::string>& more) {
   args.insert(args.end(), more.begin(), more.end());
@@ -132,7 +133,7 @@ TEST(CliEval, BadJobsShardsAndMergesFailClearly) {
   expect_error({"eval", "--merge", "a", "--seed", "3", "-o", "out"}, "drop --seed", tmp, cwd);
   expect_error({"eval", "--merge", "a", "--shard", "1/2", "-o", "out"}, "do not go together", tmp, cwd);
   fs::create_directories(cwd / "bad");
-  test::write_text(cwd / "bad" / "eval-part-1-of-1.lsev", "landsight eval part\n{\"format\": 1}\n");
+  test::write_text(cwd / "bad" / "eval-part-1-of-1.lsev", "landsight eval part\n{\"format\": 2}\n");
   expect_error({"eval", "--merge", "bad", "-o", "out"}, "has a broken header", tmp, cwd);
 }
 
