@@ -112,6 +112,7 @@ add_library(landsight_core STATIC
   src/pipeline/ssl_loop.cpp
   src/learn/regression.cpp
   src/learn/naive_bayes.cpp
+  src/learn/novelty.cpp
   src/learn/metrics.cpp
   src/learn/model_file.cpp
   src/learn/paparazzi_format.cpp

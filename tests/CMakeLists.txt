@@ -25,6 +25,7 @@ add_executable(landsight_core_tests
   test_flow_pipeline.cpp
   test_regression.cpp
   test_naive_bayes.cpp
+  test_novelty.cpp
   test_metrics.cpp
   test_landing.cpp
   test_texton.cpp

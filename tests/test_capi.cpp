@@ -550,6 +550,11 @@ void expect_same_judgement(const ls_judgement& c, const Judgement& d, const char
   EXPECT_EQ(c.entropy, d.entropy) << what;
   EXPECT_EQ(c.patches, static_cast<int>(d.patches)) << what;
   EXPECT_EQ(c.obstacle, tri(d.obstacle)) << what;
+  if (d.novelty) {
+    EXPECT_EQ(c.novelty, *d.novelty) << what;
+  } else {
+    EXPECT_TRUE(std::isnan(c.novelty)) << what;
+  }
 }
 
 // Every field of the C result against the library's, cells included.

@@ -67,6 +67,9 @@ std::uint32_t get32(const std::string& s, std::size_t at) {
   for (int i = 0; i < 4; ++i) v |= std::uint32_t(static_cast<unsigned char>(s[at + i])) << (8 * i);
   return v;
 }
+std::uint64_t get64(const std::string& s, std::size_t at) {
+  return std::uint64_t(get32(s, at)) | (std::uint64_t(get32(s, at + 4)) << 32);
+}
 
 // The file layout as the header documents it, rebuilt by the test: header, sections, CRC.
 struct Section {
@@ -89,7 +92,7 @@ std::vector<Section> split_sections(const std::string& file) {
   }
   return out;
 }
-std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 1) {
+std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 2) {
   std::string out("LSMODEL\0", 8);
   out.append(16, '\0');
   put32(out, 8, version);
@@ -155,6 +158,7 @@ Model make_model(int textons, int patch, PixelFormat format, bool with_nb) {
     std::vector<bool> obstacle;
     for (int i = 0; i < 40; ++i) obstacle.push_back(i % 3 == 0);
     m.naive_bayes = NaiveBayes::train(h, obstacle);
+    m.novelty = NoveltyModel::fit(h);
     m.params.roughness_threshold = 0.7 / 3.0;
   }
   return m;
@@ -213,6 +217,20 @@ void expect_models_equal(const Model& a, const Model& b) {
       EXPECT_TRUE(same_bits(lx, ly)) << lx << " vs " << ly;
     }
   }
+  ASSERT_EQ(a.novelty.has_value(), b.novelty.has_value());
+  if (a.novelty) {
+    const NoveltyModel& x = *a.novelty;
+    const NoveltyModel& y = *b.novelty;
+    ASSERT_EQ(x.features(), y.features());
+    EXPECT_EQ(x.samples(), y.samples());
+    EXPECT_TRUE(same_bits(x.reference_distance(), y.reference_distance()));
+    EXPECT_TRUE(same_bits(x.reference_quantile(), y.reference_quantile()));
+    expect_same_bits(x.mean(), y.mean(), "novelty mean");
+    expect_same_bits(x.precision(), y.precision(), "novelty precision");
+    for (const auto& h : some_histograms(x.features(), 20, 12)) {
+      EXPECT_TRUE(same_bits(x.score(h), y.score(h)));
+    }
+  }
 }
 
 // Runs `f`, which must throw landsight::Error; returns its message.
@@ -264,7 +282,7 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   const Model m = make_model(2, 2, PixelFormat::grey, false);
   const std::string b = serialize_model(m);
   EXPECT_EQ(b.substr(0, 8), std::string("LSMODEL\0", 8));
-  EXPECT_EQ(get32(b, 8), 1u);
+  EXPECT_EQ(get32(b, 8), 2u);
   EXPECT_EQ(get32(b, 12), 0u);
   EXPECT_EQ(get32(b, 16), b.size());
   EXPECT_EQ(get32(b, b.size() - 4), reference_crc(b.substr(0, b.size() - 4)));
@@ -277,6 +295,83 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   EXPECT_EQ(sections[2].payload.size(), 4u + 8 + 2 * 8);
   // The test's own writer of the documented layout gives the library's bytes.
   EXPECT_EQ(join_sections(sections), b);
+  // With the classifier and the novelty: NBAY, then NOVL = features, reference distance,
+  // quantile, samples, m means, m * m precision values.
+  const Model full = make_model(3, 2, PixelFormat::grey, true);
+  const auto s2 = split_sections(serialize_model(full));
+  ASSERT_EQ(s2.size(), 5u);
+  EXPECT_EQ(s2[3].tag, "NBAY");
+  EXPECT_EQ(s2[4].tag, "NOVL");
+  EXPECT_EQ(s2[4].flags, 1u);
+  EXPECT_EQ(s2[4].payload.size(), 4u + 8 + 8 + 8 + 3 * 8 + 9 * 8);
+  EXPECT_EQ(get32(s2[4].payload, 0), 3u);
+  EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 4)), full.novelty->reference_distance());
+  EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 12)), full.novelty->reference_quantile());
+  EXPECT_EQ(get64(s2[4].payload, 20), 40u);
+  EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 28)), full.novelty->mean()[0]);
+  EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 28 + 3 * 8 + 8)), full.novelty->precision()[1]);
+}
+
+TEST(ModelFile, Version1FilesStillLoad) {
+  // A version 1 file (no NOVL section) as the previous release wrote it: same sections, version 1.
+  const Model m = make_model(3, 2, PixelFormat::grey, true);
+  auto sections = split_sections(serialize_model(m));
+  ASSERT_EQ(sections.back().tag, "NOVL");
+  sections.pop_back();
+  const Model old = deserialize_model(join_sections(sections, 1), "v1.lsm");
+  EXPECT_FALSE(old.novelty.has_value());
+  ASSERT_TRUE(old.naive_bayes.has_value());
+  Model expected = m;
+  expected.novelty.reset();
+  expect_models_equal(expected, old);
+  // NOVL is no section of version 1: refused as an unknown mandatory one.
+  const std::string msg = error_of([&] {
+    (void)deserialize_model(join_sections(split_sections(serialize_model(m)), 1), "v1n.lsm");
+  });
+  EXPECT_TRUE(contains(msg, "unknown mandatory section 'NOVL'")) << msg;
+}
+
+TEST(ModelFile, InconsistentNoveltyIsRefused) {
+  const Model m = make_model(3, 2, PixelFormat::grey, true);
+  const auto sections = split_sections(serialize_model(m));
+  auto load = [&](const std::vector<Section>& s) {
+    return error_of([&] { (void)deserialize_model(join_sections(s), "nov.lsm"); });
+  };
+  {  // feature count disagreeing with the length
+    auto s = sections;
+    put32(s[4].payload, 0, 4);
+    const std::string msg = load(s);
+    EXPECT_TRUE(contains(msg, "NOVL") && contains(msg, "4 features")) << msg;
+  }
+  {  // a consistent NOVL of 2 features in a 3-texton model
+    auto s = sections;
+    std::string p = s[4].payload.substr(0, 28);
+    put32(p, 0, 2);
+    for (int i = 0; i < 2 + 4; ++i) {
+      std::string v(8, '\0');
+      put64(v, 0, std::bit_cast<std::uint64_t>(i == 2 || i == 5 ? 1.0 : (i < 2 ? 0.5 : 0.0)));
+      p += v;
+    }
+    s[4].payload = p;
+    const std::string msg = load(s);
+    EXPECT_TRUE(contains(msg, "inconsistent contents") && contains(msg, "novelty has 2 features")) << msg;
+  }
+  {  // asymmetric precision
+    auto s = sections;
+    put64(s[4].payload, 28 + 3 * 8 + 8, std::bit_cast<std::uint64_t>(12345.0));
+    const std::string msg = load(s);
+    EXPECT_TRUE(contains(msg, "NOVL") && contains(msg, "symmetric")) << msg;
+  }
+  {  // reference distance 0, sample count 0, quantile 1, NaN mean
+    for (auto [offset, value] : std::vector<std::pair<std::size_t, double>>{{4, 0.0}, {12, 1.0}, {28, NAN}}) {
+      auto s = sections;
+      put64(s[4].payload, offset, std::bit_cast<std::uint64_t>(value));
+      EXPECT_TRUE(contains(load(s), "NOVL")) << load(s);
+    }
+    auto s = sections;
+    put64(s[4].payload, 20, 0);
+    EXPECT_TRUE(contains(load(s), "sample count")) << load(s);
+  }
 }
 
 TEST(ModelFile, TruncationAtEveryOffsetIsAnError) {
@@ -351,11 +446,14 @@ TEST(ModelFile, WrongMagicAndForeignFiles) {
 
 TEST(ModelFile, FutureVersionIsRefusedByTheVersionCheck) {
   std::string b = serialize_model(make_model(2, 2, PixelFormat::grey, false));
-  put32(b, 8, 2);
-  reseal(b);  // a well-formed version-2 file: only the version check can refuse it
+  put32(b, 8, 3);
+  reseal(b);  // a well-formed version-3 file: only the version check can refuse it
   const std::string msg = error_of([&] { (void)deserialize_model(b, "future.lsm"); });
-  EXPECT_TRUE(contains(msg, "unsupported format version 2")) << msg;
-  EXPECT_TRUE(contains(msg, "version 1")) << msg;
+  EXPECT_TRUE(contains(msg, "unsupported format version 3")) << msg;
+  EXPECT_TRUE(contains(msg, "versions 1 to 2")) << msg;
+  put32(b, 8, 0);
+  reseal(b);
+  EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(b, "zero.lsm"); }), "unsupported format version 0"));
   EXPECT_FALSE(contains(msg, "checksum")) << msg;
 }
 
@@ -541,7 +639,7 @@ TEST(ModelFile, DescribeModel) {
   Model m = make_model(30, 6, PixelFormat::uyvy, true);
   m.params.source = "unit test";
   const std::string text = describe_model(m);
-  for (const char* part : {"LSMODEL version 1", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
+  for (const char* part : {"LSMODEL version 2", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
                            "intercept 2294.5", "30 weights in [", "naive bayes: ", "50 patches per image",
                            "decaying", "source: unit test"}) {
     EXPECT_TRUE(contains(text, part)) << part << "\n" << text;

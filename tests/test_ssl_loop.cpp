@@ -9,7 +9,7 @@
 // The log: height 1 m, speed 0.5 m/s (so eq. 8 gives ~0.16 px/frame); fx 200 px, 20 fps.
 // The flight: a moving part (learning, then appearance), a hovering part (speed 0, no flow
 // parallax: only appearance can see the obstacle), then a moving part over a third, unseen
-// texture (stripes) to exercise the entropy fallback.
+// texture (stripes): the novelty rule must send the loop back to learning there, and only there.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -234,15 +234,17 @@ void check_flight(PixelFormat format) {
       if (d[i].flow_valid && !frames[i].jump) hover_eps_max = std::max(hover_eps_max, d[i].eps_star);
     }
   }
-  // Entropy on the known scene (appearance frames) and on the unseen texture.
-  double entropy_known = 0, entropy_unseen = 0;
+  // Entropy and novelty on the known scene (appearance frames) and on the unseen texture.
+  double entropy_known = 0, entropy_unseen = 0, novelty_known = 0, novelty_unseen = 0;
+  double novelty_known_max = 0;
   int n_known = 0, n_unseen = 0;
   for (std::size_t i = 0; i < d.size(); ++i) {
     if (!d[i].have_model) continue;
     if (frames[i].unseen) {
-      entropy_unseen += d[i].entropy, ++n_unseen;
+      entropy_unseen += d[i].entropy, novelty_unseen += d[i].novelty, ++n_unseen;
     } else if (d[i].phase == SslPhase::appearance) {
-      entropy_known += d[i].entropy, ++n_known;
+      entropy_known += d[i].entropy, novelty_known += d[i].novelty, ++n_known;
+      novelty_known_max = std::max(novelty_known_max, d[i].novelty);
     }
   }
   const double hat_auc = hat_all.size() > 1 ? auc(hat_all, truth_all) : 0.0;
@@ -253,13 +255,16 @@ void check_flight(PixelFormat format) {
       "threshold %.3f); back to learning after frame %d\n"
       "  eps-hat AUC %.3f over %zu appearance frames, %.3f over %zu hovering frames (max hover "
       "eps* %.3f px)\n"
-      "  mean entropy %.3f bits on the known scene, %.3f on the unseen texture\n",
+      "  mean entropy %.3f bits on the known scene, %.3f on the unseen texture\n"
+      "  mean novelty %.2f on the known scene (max %.2f), %.2f on the unseen texture\n",
       name, flow_conf.tp_rate(), flow_conf.fp_rate(), flow_auc, labelled, obstacle_frames,
       to_appearance, to_appearance >= 0 ? d[to_appearance].samples : -1, run.nrmse,
       run.model && run.model->naive_bayes ? "yes" : "no",
       run.model && run.model->params.roughness_threshold ? *run.model->params.roughness_threshold : -1.0,
       to_learning, hat_auc, hat_all.size(), hover_auc, hat_hover.size(), hover_eps_max,
-      n_known ? entropy_known / n_known : 0.0, n_unseen ? entropy_unseen / n_unseen : 0.0);
+      n_known ? entropy_known / n_known : 0.0, n_unseen ? entropy_unseen / n_unseen : 0.0,
+      n_known ? novelty_known / n_known : 0.0, novelty_known_max,
+      n_unseen ? novelty_unseen / n_unseen : 0.0);
 
   EXPECT_GE(flow_conf.tp_rate(), 0.8);
   EXPECT_LE(flow_conf.fp_rate(), 0.25);
@@ -273,12 +278,20 @@ void check_flight(PixelFormat format) {
   EXPECT_GE(hover_auc, 0.8);
   // While hovering the flow sees nothing: the obstacle frames are flat to it.
   EXPECT_LT(hover_eps_max, 0.3);
-  // The unseen stripes: this Gaussian Naive Bayes is over-confident out of distribution (both
-  // class likelihoods are tiny, but their ratio is extreme), so the entropy stays ~0 and the
-  // loop does NOT fall back by itself here. Asserted as measured; the fallback mechanism is
-  // tested with a maximally uncertain classifier below.
+  // The unseen stripes: the Gaussian Naive Bayes is over-confident out of distribution (both
+  // class likelihoods are tiny, but their ratio is extreme), so the entropy stays ~0 and would
+  // never send the loop back; the novelty does, as early as it can: after entropy_frames
+  // consecutive unfamiliar frames from the first stripe frame on, and not before (the known
+  // scene, hovering included, stays familiar).
+  ASSERT_TRUE(run.model->novelty.has_value());
   EXPECT_LT(n_unseen ? entropy_unseen / n_unseen : 0.0, 0.8);
-  EXPECT_LT(to_learning, 0);
+  EXPECT_LT(novelty_known / std::max(1, n_known), 1.5);
+  EXPECT_LT(novelty_known_max, ssl_params(format).max_novelty);  // measured 1.18
+  EXPECT_GT(novelty_unseen / std::max(1, n_unseen), 1.2 * ssl_params(format).max_novelty);  // measured 2.9
+  const int first_unseen = kMovingFrames + kHoverSpots * kHoverFramesPerSpot;
+  EXPECT_EQ(to_learning, first_unseen + ssl_params(format).entropy_frames - 1);
+  ASSERT_GE(to_learning, 0);
+  EXPECT_TRUE(d[static_cast<std::size_t>(to_learning)].unfamiliar);
   // Grid choice in the appearance phase (height known).
   for (std::size_t i = 0; i < d.size(); ++i) {
     if (d[i].phase == SslPhase::appearance) {

@@ -1,6 +1,6 @@
 // Judging one still image with a model (the hovering case, `landsight predict`): the texton
 // histogram of the whole image and, optionally, of each cell of a grid; eps-hat, the Naive Bayes
-// entropy and the obstacle flag of each; the landing cell.
+// entropy, the novelty and the obstacle flag of each; the landing cell.
 //
 // Every histogram of a call comes from one texton run: the positions of the whole image and of
 // every cell are labelled together (on OpenCL one upload of positions and one wait), and each
@@ -79,6 +79,9 @@ struct Judgement {
   std::vector<float> histogram;  // textons values, sum 1 (0 for no patches)
   double eps_hat = 0.0;          // regression
   double entropy = 0.0;          // bits; 0 without a classifier
+  // How unlike the training histograms this one is (landsight/novelty.h: 1 = the 95th
+  // percentile of held-out training frames); unknown for a model without a novelty section.
+  std::optional<double> novelty;
   std::size_t patches = 0;
   std::optional<bool> obstacle;  // eps_hat > threshold; unknown without a threshold
 };

@@ -203,6 +203,7 @@ typedef struct ls_model_info {
   int patch_size;         /* px: the smallest frame (and grid cell) side it can judge */
   int patches_per_image;  /* K: patch positions drawn per image (and per cell) */
   int has_classifier;     /* 1 when the model has a Naive Bayes classifier (entropy) */
+  int has_novelty;        /* 1 when the model has the novelty of its training histograms */
   int has_threshold;      /* 1 when the model carries the roughness threshold */
   double threshold;       /* eps-hat threshold (px per frame); NaN when has_threshold = 0 */
 } ls_model_info;
@@ -240,6 +241,9 @@ typedef struct ls_judgement {
   double entropy;   /* bits, of the Naive Bayes posterior; 0 without a classifier */
   int patches;      /* patch positions the histogram counted */
   int obstacle;     /* 1 = eps_hat > threshold, 0 = not, LS_UNKNOWN = no threshold */
+  double novelty;   /* distance of the histogram to the model's training histograms, 1 = the
+                       95th percentile of held-out training frames (above ~1: unfamiliar, learn
+                       again); NaN for a model without one (format version 1, imported) */
 } ls_judgement;
 
 typedef struct ls_landing {

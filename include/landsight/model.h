@@ -2,13 +2,13 @@
 // optionally the Naive Bayes classifier) and the parameters it was learned with, in one file.
 //
 // ---------------------------------------------------------------------------------------------
-// File format ("LSMODEL", version 1). All integers little-endian, unsigned unless noted; floats
+// File format ("LSMODEL", version 2; version 1 files are read too). All integers little-endian, unsigned unless noted; floats
 // and doubles are their IEEE 754 bit patterns (binary32 / binary64) stored as uint32 / uint64, so
 // a value reads back bit for bit on any machine.
 //
 //   offset  size  field
 //   0       8     magic "LSMODEL\0"
-//   8       4     format version (uint32): 1
+//   8       4     format version (uint32): 2 (written), 1 or 2 (read)
 //   12      4     reserved, 0
 //   16      8     file size in bytes (uint64), the checksum included: detects truncation
 //   24      ...   sections, back to back, until file size - 4
@@ -17,7 +17,8 @@
 // A section: tag (4 ASCII bytes), flags (uint32; bit 0 = mandatory: a reader that does not know
 // the tag must refuse the file; an unknown section without the bit is skipped; other bits are 0),
 // payload length (uint32), payload. Strings inside payloads: uint32 byte count, then UTF-8 bytes.
-// Version 1 sections (each at most once; PARM, DICT and LREG required, all written mandatory):
+// Sections (each at most once; PARM, DICT and LREG required, all written mandatory; version 1
+// has all but NOVL, version 2 adds NOVL):
 //
 //   PARM  model parameters (ModelParams below), in this order:
 //           uint32 pixel format code (0 grey, 1 bgr, 2 yuv, 3 uyvy; equals the dictionary's)
@@ -32,6 +33,9 @@
 //   LREG  linear regression: uint32 n (= textons), f64 intercept, n f64 weights
 //   NBAY  Naive Bayes: uint32 features (= textons), then per class (C1 = obstacle, C2):
 //         f64 prior, int64 count, features f64 means, features f64 variances (floor included)
+//   NOVL  novelty (landsight/novelty.h): uint32 features (= textons), f64 reference distance,
+//         f64 reference quantile, int64 samples, features f64 means, then
+//         features * features f64 precision values (row-major)
 //
 // Loading checks, in this order, and throws landsight::Error naming the file: missing/unreadable
 // file; too short or wrong magic ("not a landsight model"); unsupported version (says which, and
@@ -51,12 +55,14 @@
 
 #include "landsight/dictionary_learning.h"
 #include "landsight/naive_bayes.h"
+#include "landsight/novelty.h"
 #include "landsight/regression.h"
 #include "landsight/texton.h"
 
 namespace landsight {
 
-inline constexpr std::uint32_t kModelFormatVersion = 1;  // the version save_model writes
+inline constexpr std::uint32_t kModelFormatVersion = 2;  // the version save_model writes
+inline constexpr std::uint32_t kModelOldestFormatVersion = 1;  // the oldest load_model reads
 
 // How the model was learned, and what prediction needs besides the dictionary and weights.
 struct ModelParams {
@@ -87,6 +93,9 @@ struct Model {
   TextonDictionary dictionary;
   LinearRegression regression;           // weights.size() == dictionary.textons
   std::optional<NaiveBayes> naive_bayes;  // features() == dictionary.textons when present
+  // Novelty of a histogram against the training histograms (absent in version 1 files and in
+  // models imported from the flown code); features() == dictionary.textons when present.
+  std::optional<NoveltyModel> novelty;
   ModelParams params;
 
   // Throws Error (naming the field) unless the parts are consistent: the dictionary validates,

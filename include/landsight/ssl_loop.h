@@ -16,9 +16,11 @@
 //  appearance phase (hovering is fine):
 //   - eps-hat = regression(histogram), entropy from the Naive Bayes posterior; obstacle when
 //     eps-hat > threshold; per-cell eps-hat on a grid gives the landing choice;
-//   - when the entropy stays above max_entropy for entropy_frames consecutive frames, the
-//     appearance is unfamiliar: back to the learning phase (samples are kept, new ones added,
-//     and the model is retrained by the same rule).
+//   - a frame looks unfamiliar when its novelty (landsight/novelty.h: distance of its histogram
+//     to the training histograms, 1 = the 95th percentile of held-out training frames) is above
+//     max_novelty, or its entropy above max_entropy (the paper's rule); after entropy_frames
+//     consecutive unfamiliar frames: back to the learning phase (samples are kept, new ones
+//     added, and the model is retrained by the same rule).
 // Landing: in the learning phase the longest run of safe frames (SafeRunTracker) with the
 // log's positions; in the appearance phase the grid choice (choose_landing_cell).
 // Deterministic: the same frames, log and params give the same output. Buffers of the flow and
@@ -63,6 +65,7 @@
 #include "landsight/landing.h"
 #include "landsight/model.h"
 #include "landsight/naive_bayes.h"
+#include "landsight/novelty.h"
 #include "landsight/judge.h"
 #include "landsight/regression.h"
 #include "landsight/stage_times.h"
@@ -77,8 +80,14 @@ struct SslParams {
   int retrain_interval = 25;         // samples between attempts
   double holdout_fraction = 0.2;     // tail of the samples held out for the NRMSE check
   double max_nrmse = 0.25;           // accept the model when the held-out NRMSE is at most this
-  double max_entropy = 0.8;          // bits; above it the appearance is unfamiliar
-  int entropy_frames = 15;           // consecutive unfamiliar frames before going back
+  double max_entropy = 0.8;          // bits; above it the appearance is unfamiliar (1 = never)
+  // Novelty above it: the appearance is unfamiliar (0 = the novelty rule is off, the paper's
+  // entropy rule alone). The entropy falls, rather than rises, on unfamiliar ground (measured,
+  // landsight/novelty.h), so the novelty is the rule that works. Default measured on the rendered
+  // scenes (landsight eval, section "Novelty").
+  double max_novelty = 2.0;
+  int entropy_frames = 15;           // consecutive unfamiliar frames (either rule) before going back
+  NoveltyParams novelty;             // how a trained model's novelty is fitted
   double min_speed = 0.3;            // m/s: learn from flow only when moving at least this fast
   double fixed_threshold = 0.4;      // px/frame: eps threshold when height/speed are unknown
   // px/frame: the least threshold, whatever eq. 8 says. A real camera's flat-ground roughness
@@ -133,6 +142,8 @@ struct SslDecision {
   bool have_model = false;      // eps_hat/entropy computed
   double eps_hat = 0.0;
   double entropy = 0.0;         // bits in [0, 1] (0 when no classifier)
+  double novelty = 0.0;         // landsight/novelty.h score (0 when the model has none)
+  bool unfamiliar = false;      // appearance phase: this frame counted as unfamiliar
   bool obstacle = false;        // from eps* (learning) or eps-hat (appearance)
   int samples = 0;              // training samples collected so far
   bool switched = false;        // the phase changed after this frame's decision (phase() now

@@ -38,6 +38,7 @@ class CellJudgement(TypedDict):
     col: int
     eps_hat: float
     entropy: float
+    novelty: Optional[float]
     obstacle: Optional[bool]
 
 class Landing(TypedDict, total=False):
@@ -54,6 +55,7 @@ class Landing(TypedDict, total=False):
 class Prediction(TypedDict, total=False):
     eps_hat: float
     entropy: float
+    novelty: Optional[float]
     classifier: bool
     threshold: Optional[float]
     obstacle: Optional[bool]

@@ -146,6 +146,7 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
   py::dict d;
   d["eps_hat"] = whole.eps_hat;
   d["entropy"] = whole.entropy;
+  d["novelty"] = whole.novelty ? py::object(py::float_(*whole.novelty)) : py::object(py::none());
   d["classifier"] = model.naive_bayes.has_value();
   d["threshold"] = judged.threshold ? py::object(py::float_(*judged.threshold)) : py::object(py::none());
   d["obstacle"] = optional_bool(whole.obstacle);
@@ -161,6 +162,7 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
       cell["col"] = c.col;
       cell["eps_hat"] = c.judgement.eps_hat;
       cell["entropy"] = c.judgement.entropy;
+      cell["novelty"] = c.judgement.novelty ? py::object(py::float_(*c.judgement.novelty)) : py::object(py::none());
       cell["obstacle"] = optional_bool(c.judgement.obstacle);
       cells.append(cell);
     }
@@ -214,7 +216,7 @@ void register_model(py::module_& m) {
            "threshold on eps_hat (None: the model's); height in m (adds the landing move); "
            "preset and camera give the focal lengths and principal point of the landing "
            "offsets. Returns a dict: eps_hat, entropy, classifier, threshold, obstacle, "
-           "patches, histogram, and with a grid cells [{row, col, eps_hat, entropy, obstacle}] "
+           "patches, histogram, and with a grid cells [{row, col, eps_hat, entropy, novelty, obstacle}] "
            "and landing {row, col, index, eps_hat, safe, offset_x_px, offset_y_px[, move_x_m, "
            "move_y_m]}.")
       .def("describe", [](const PyModel& p) { return describe_model(p.model()); },

@@ -130,6 +130,7 @@ ls_judgement judgement_of(const Judgement& j) {
   out.entropy = j.entropy;
   out.patches = static_cast<int>(j.patches);
   out.obstacle = tristate(j.obstacle);
+  out.novelty = j.novelty ? *j.novelty : std::numeric_limits<double>::quiet_NaN();
   return out;
 }
 
@@ -171,6 +172,7 @@ ls_status ls_model_get_info(const ls_model* model, ls_model_info* info) {
     r.patch_size = md.dictionary.patch_size;
     r.patches_per_image = md.params.patches_per_image;
     r.has_classifier = md.naive_bayes ? 1 : 0;
+    r.has_novelty = md.novelty ? 1 : 0;
     r.has_threshold = md.params.roughness_threshold ? 1 : 0;
     r.threshold = md.params.roughness_threshold ? *md.params.roughness_threshold : kNaN;
     *info = r;

@@ -107,6 +107,7 @@ int run_predict(const PredictOptions& o) {
     nlohmann::json j;
     j["eps_hat"] = whole.eps_hat;
     j["entropy"] = whole.entropy;
+    j["novelty"] = whole.novelty ? nlohmann::json(*whole.novelty) : nlohmann::json(nullptr);
     j["classifier"] = model.naive_bayes.has_value();
     j["threshold"] = threshold ? nlohmann::json(*threshold) : nlohmann::json(nullptr);
     j["obstacle"] = threshold ? nlohmann::json(whole.eps_hat > *threshold) : nlohmann::json(nullptr);
@@ -118,6 +119,7 @@ int run_predict(const PredictOptions& o) {
         const std::optional<bool>& ob = c.judgement.obstacle;
         arr.push_back({{"row", c.row}, {"col", c.col}, {"eps_hat", c.judgement.eps_hat},
                        {"entropy", c.judgement.entropy},
+                       {"novelty", c.judgement.novelty ? nlohmann::json(*c.judgement.novelty) : nlohmann::json(nullptr)},
                        {"obstacle", ob ? nlohmann::json(*ob) : nlohmann::json(nullptr)}});
       }
       j["cells"] = arr;
@@ -147,6 +149,13 @@ int run_predict(const PredictOptions& o) {
     } else {
       out << "entropy 0 (no classifier)\n";
     }
+    if (whole.novelty) {
+      out << "novelty " << fixed(*whole.novelty, 3) << " (1 = the 95th percentile of held-out training frames; "
+          << (*whole.novelty > preset.ssl.max_novelty && preset.ssl.max_novelty > 0 ? "unfamiliar" : "familiar")
+          << " at ssl.max_novelty " << number_text(preset.ssl.max_novelty) << ")\n";
+    } else {
+      out << "novelty unknown (the model has none: trained before format version 2, or imported)\n";
+    }
     out << "patches " << whole.patches << (k ? " (random, seed " + std::to_string(o.seed) + ")" : std::string(" (every position)"))
         << ", " << model.dictionary.textons << " textons\n";
     if (choice) {
@@ -175,14 +184,16 @@ void add_predict_command(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand("predict", "Roughness eps-hat of one still image from a model");
   cmd->footer(
       "Texton histogram of IMAGE (K random patches, or every patch position with --patches all), "
-      "eps_hat = intercept + sum w_k h_k, the Naive Bayes entropy (bits, 0 without a classifier) "
-      "and obstacle = eps_hat > threshold (--threshold, else the model's roughness threshold; a "
+      "eps_hat = intercept + sum w_k h_k, the Naive Bayes entropy (bits, 0 without a classifier), "
+      "the novelty (distance of the histogram to the model's training histograms; 1 = the 95th "
+      "percentile of held-out training frames, above ssl.max_novelty = unfamiliar: learn again; "
+      "unknown / null for a model without one) and obstacle = eps_hat > threshold (--threshold, else the model's roughness threshold; a "
       "model without one, e.g. an imported on-board model, reports obstacle as unknown / null). "
       "With --grid RxC the same per cell (cell i draws from seed + 1 + i) and the landing cell: "
       "the lowest eps_hat; with --height the move in m that brings the camera over it "
       "(d = offset_px * height / f, f from the preset's camera). --json prints one object: "
-      "eps_hat, entropy, classifier, threshold, obstacle, patches, histogram, and with --grid "
-      "cells [{row, col, eps_hat, entropy, obstacle}] and landing {row, col, index, eps_hat, "
+      "eps_hat, entropy, novelty, classifier, threshold, obstacle, patches, histogram, and with --grid "
+      "cells [{row, col, eps_hat, entropy, novelty, obstacle}] and landing {row, col, index, eps_hat, "
       "safe, offset_x_px, offset_y_px, move_x_m, move_y_m}.");
   cmd->add_option("IMAGE", o->image, "Image file, or a raw UYVY frame (*.uyvy or --pixel-format uyvy, with --size)")
       ->required();

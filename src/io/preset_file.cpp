@@ -118,6 +118,7 @@ const std::vector<Param>& params() {
        [](Preset& p, const Value& v) { p.ssl.holdout_fraction = std::get<double>(v); }},
       {"ssl", "max_nrmse", Kind::real, [](Preset& p, const Value& v) { p.ssl.max_nrmse = std::get<double>(v); }},
       {"ssl", "max_entropy", Kind::real, [](Preset& p, const Value& v) { p.ssl.max_entropy = std::get<double>(v); }},
+      {"ssl", "max_novelty", Kind::real, [](Preset& p, const Value& v) { p.ssl.max_novelty = std::get<double>(v); }},
       {"ssl", "entropy_frames", Kind::integer,
        [](Preset& p, const Value& v) { p.ssl.entropy_frames = to_int(v, "ssl.entropy_frames"); }},
       {"ssl", "min_speed", Kind::real, [](Preset& p, const Value& v) { p.ssl.min_speed = std::get<double>(v); }},

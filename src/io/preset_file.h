@@ -15,7 +15,7 @@
 //   [ssl]       the self-supervised loop (landsight/ssl_loop.h SslParams), flat keys:
 //               texton_patches (K per image and per grid cell), dictionary_frames, min_samples,
 //               retrain_interval, holdout_fraction, max_nrmse, max_entropy (bits),
-//               entropy_frames, min_speed (m/s), fixed_threshold (px/frame), min_threshold
+//               max_novelty (0 = off), entropy_frames, min_speed (m/s), fixed_threshold (px/frame), min_threshold
 //               (px/frame), flow_in_appearance (bool), grid_rows,
 //               grid_cols, seed; dictionary learning: format ("grey" | "bgr" | "yuv" | "uyvy"),
 //               textons, patch_size (px), patches_per_image, patch_budget, schedule

@@ -37,6 +37,7 @@ constexpr char kTagParams[4] = {'P', 'A', 'R', 'M'};
 constexpr char kTagDictionary[4] = {'D', 'I', 'C', 'T'};
 constexpr char kTagRegression[4] = {'L', 'R', 'E', 'G'};
 constexpr char kTagNaiveBayes[4] = {'N', 'B', 'A', 'Y'};
+constexpr char kTagNovelty[4] = {'N', 'O', 'V', 'L'};
 
 // Codes written in the file: fixed here, independent of the enums' underlying values.
 std::uint32_t format_code(PixelFormat f) {
@@ -162,6 +163,17 @@ std::string naive_bayes_payload(const NaiveBayes& nb) {
     for (double v : nb.mean(c)) w.f64(v);
     for (double v : nb.variance(c)) w.f64(v);
   }
+  return std::move(w.data());
+}
+
+std::string novelty_payload(const NoveltyModel& nm) {
+  Writer w;
+  w.u32(static_cast<std::uint32_t>(nm.features()));
+  w.f64(nm.reference_distance());
+  w.f64(nm.reference_quantile());
+  w.i64(static_cast<std::int64_t>(nm.samples()));
+  for (double v : nm.mean()) w.f64(v);
+  for (double v : nm.precision()) w.f64(v);
   return std::move(w.data());
 }
 
@@ -340,6 +352,33 @@ NaiveBayesParts read_naive_bayes(Reader& r) {
   return parts;
 }
 
+NoveltyModel read_novelty(Reader& r) {
+  const std::uint32_t n = r.u32("feature count");
+  const double reference = r.f64("reference distance");
+  const double quantile = r.f64("reference quantile");
+  const std::int64_t samples = r.i64("sample count");
+  if (samples < 1 || samples > std::numeric_limits<long>::max()) {
+    r.fail("sample count " + std::to_string(samples) + " (must be >= 1)");
+  }
+  // By division, so that no product overflows whatever n says.
+  const std::uint64_t values = r.left() / 8;
+  if (r.left() % 8 != 0 || n == 0 || values / (std::uint64_t(n) + 1) != n ||
+      values % (std::uint64_t(n) + 1) != 0) {
+    r.fail(std::to_string(n) + " features need " + std::to_string(n) + " + " + std::to_string(n) +
+           "^2 values, the section holds " + std::to_string(r.left()) + " bytes");
+  }
+  std::vector<double> mean(n), precision(std::size_t(n) * n);
+  for (double& v : mean) v = r.f64("means");
+  for (double& v : precision) v = r.f64("precision");
+  r.expect_end();
+  try {
+    return NoveltyModel::from_parameters(std::move(mean), std::move(precision), reference,
+                                         quantile, static_cast<long>(samples));
+  } catch (const Error& e) {
+    r.fail(std::string("inconsistent contents: ") + e.what());
+  }
+}
+
 NaiveBayes rebuild_naive_bayes(const NaiveBayesParts& p, const std::string& context) {
   try {
     return NaiveBayes::from_parameters(p.prior, p.count, p.mean, p.variance);
@@ -389,6 +428,11 @@ void Model::validate() const {
       }
     }
   }
+  if (novelty) {
+    require(novelty->features() == dictionary.textons,
+            "model: novelty has " + std::to_string(novelty->features()) + " features, the dictionary " +
+                std::to_string(dictionary.textons) + " textons (must be equal)");
+  }
   require(params.patches_per_image >= 1,
           "model: params.patches_per_image " + std::to_string(params.patches_per_image) +
               " (must be >= 1)");
@@ -421,6 +465,7 @@ std::string serialize_model(const Model& model) {
   if (model.naive_bayes) {
     w.section(kTagNaiveBayes, kFlagMandatory, naive_bayes_payload(*model.naive_bayes));
   }
+  if (model.novelty) w.section(kTagNovelty, kFlagMandatory, novelty_payload(*model.novelty));
   std::string& out = w.data();
   const std::uint64_t size = out.size() + kChecksumSize;
   for (int i = 0; i < 8; ++i) out[16 + i] = static_cast<char>((size >> (8 * i)) & 0xFFu);
@@ -443,9 +488,10 @@ Model deserialize_model(std::string_view data, const std::string& name) {
                 " bytes, ends inside the header (the version is at offset 8)");
   }
   const std::uint32_t version = le32(data, 8);
-  if (version != kModelFormatVersion) {
+  if (version < kModelOldestFormatVersion || version > kModelFormatVersion) {
     throw Error(file + ": unsupported format version " + std::to_string(version) +
-                " (this build reads version " + std::to_string(kModelFormatVersion) + ")");
+                " (this build reads versions " + std::to_string(kModelOldestFormatVersion) +
+                " to " + std::to_string(kModelFormatVersion) + ")");
   }
   if (size < kHeaderSize + kChecksumSize) {
     throw Error(file + ": truncated: " + std::to_string(size) + " bytes, shorter than the " +
@@ -534,6 +580,8 @@ Model deserialize_model(std::string_view data, const std::string& name) {
       have_regression = true;
     } else if (std::memcmp(tag, kTagNaiveBayes, 4) == 0) {
       nb_parts = read_naive_bayes(r);
+    } else if (std::memcmp(tag, kTagNovelty, 4) == 0 && version >= 2) {
+      model.novelty = read_novelty(r);
     } else if ((flags & kFlagMandatory) != 0) {
       throw Error(file + ": unknown mandatory section '" + tag_name + "' at offset " +
                   std::to_string(pos) + " (written by a newer landsight?)");
@@ -617,6 +665,13 @@ std::string describe_model(const Model& model) {
         << nb.count(1) << " samples)\n";
   } else {
     out << "naive bayes: no\n";
+  }
+  if (model.novelty) {
+    out << "novelty: yes, " << model.novelty->features() << " features, " << model.novelty->samples()
+        << " training histograms; 1 = distance " << model.novelty->reference_distance() << " (the "
+        << model.novelty->reference_quantile() << " quantile of held-out training frames)\n";
+  } else {
+    out << "novelty: no\n";
   }
   out << "roughness threshold: ";
   if (p.roughness_threshold) {

@@ -107,6 +107,7 @@ Judgement judgement_of(const Model& model, std::span<const float> histogram, std
   j.histogram.assign(histogram.begin(), histogram.end());
   j.eps_hat = model.regression.predict(j.histogram);
   if (model.naive_bayes) j.entropy = entropy(model.naive_bayes->posterior(j.histogram));
+  if (model.novelty) j.novelty = model.novelty->score(j.histogram);
   j.patches = patches;
   if (threshold) j.obstacle = j.eps_hat > *threshold;
   return j;

@@ -63,6 +63,8 @@ void SslParams::validate() const {
   check(std::isfinite(max_nrmse) && max_nrmse > 0, "max_nrmse", max_nrmse, "must be > 0");
   check(std::isfinite(max_entropy) && max_entropy >= 0 && max_entropy <= 1, "max_entropy",
         max_entropy, "must be in [0, 1] bits (1 = never fall back)");
+  check(std::isfinite(max_novelty) && max_novelty >= 0, "max_novelty", max_novelty,
+        "must be >= 0 (0 = the novelty rule is off)");
   check(entropy_frames >= 1, "entropy_frames", entropy_frames, "must be >= 1");
   check(std::isfinite(min_speed) && min_speed >= 0, "min_speed", min_speed, "must be >= 0 m/s");
   check(std::isfinite(fixed_threshold) && fixed_threshold > 0, "fixed_threshold",
@@ -76,6 +78,7 @@ void SslParams::validate() const {
   threshold.validate();
   dictionary.validate();
   naive_bayes.validate();
+  novelty.validate();
 }
 
 std::string_view ssl_phase_name(SslPhase phase) {
@@ -263,6 +266,7 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
     ++times_.appearance_frames;
     times_.texton_patches += patches;
     d.entropy = model_->naive_bayes ? entropy(model_->naive_bayes->posterior(frame_histogram())) : 0.0;
+    d.novelty = model_->novelty ? model_->novelty->score(frame_histogram()) : 0.0;
   }
 
   if (phase_ == SslPhase::learning) {
@@ -298,7 +302,9 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
           cell_values_, GridLandingParams{params_.grid_rows, params_.grid_cols, d.threshold},
           shape_.width, shape_.height, camera_, *frame.height);
     }
-    unfamiliar_run_ = d.entropy > params_.max_entropy ? unfamiliar_run_ + 1 : 0;
+    d.unfamiliar = d.entropy > params_.max_entropy ||
+                   (params_.max_novelty > 0 && model_->novelty && d.novelty > params_.max_novelty);
+    unfamiliar_run_ = d.unfamiliar ? unfamiliar_run_ + 1 : 0;
     if (unfamiliar_run_ >= params_.entropy_frames) {
       phase_ = SslPhase::learning;
       unfamiliar_run_ = 0;
@@ -339,6 +345,10 @@ Model SelfSupervisedLoop::build_model(bool require_classifier) const {
   // Without both classes there is no classifier: entropy is then reported as 0 and the
   // entropy fallback never triggers (a one-class "classifier" would be certain everywhere).
   if (both_classes) m.naive_bayes = NaiveBayes::train(histograms_, obstacle, params_.naive_bayes);
+  // The novelty needs a few samples per calibration block; fewer (only with a tiny min_samples)
+  // leave the model without one, and the novelty rule then never triggers.
+  if (histograms_.size() >= 2 * static_cast<std::size_t>(params_.novelty.calibration_blocks))
+    m.novelty = NoveltyModel::fit(histograms_, params_.novelty);
 
   m.params = dictionary_origin_;
   m.params.format = m.dictionary.format;
