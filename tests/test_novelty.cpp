@@ -12,15 +12,15 @@
 namespace landsight {
 namespace {
 
-// Histograms mu + s * (+-e_i), i = 0..m-1, the 2m points repeated in
-// every calibration block. Their mean is mu and their covariance (s^2 / m) I exactly, so with any
+// Histograms mu + s * (+-e_i), i = 0..m-1, the 2m points repeated `copies` times (4 per
+// calibration block: one full star in every stretch the calibration holds out). Their mean is mu and their covariance (s^2 / m) I exactly, so with any
 // shrinkage (the diagonal is already uniform) the precision is (m / s^2) I: the squared distance
 // of q = mu + t e_j is m t^2 / s^2, every held-out training point lies at sqrt(m), and the
 // score of mu + t e_j is |t| / s.
-std::vector<std::vector<float>> star_histograms(const std::vector<double>& mu, double s, int blocks) {
+std::vector<std::vector<float>> star_histograms(const std::vector<double>& mu, double s, int copies) {
   std::vector<std::vector<float>> out;
   const std::size_t m = mu.size();
-  for (int b = 0; b < blocks; ++b) {
+  for (int b = 0; b < copies; ++b) {
     for (std::size_t i = 0; i < m; ++i) {
       for (double sign : {-1.0, 1.0}) {
         std::vector<float> q(m);
@@ -46,9 +46,9 @@ TEST(Novelty, StarOfPointsHasTheAnalyticDistance) {
   for (double shrinkage : {0.0, 0.1, 0.7}) {
     NoveltyParams p;
     p.shrinkage = shrinkage;
-    const NoveltyModel nm = NoveltyModel::fit(star_histograms(mu, s, p.calibration_blocks), p);
+    const NoveltyModel nm = NoveltyModel::fit(star_histograms(mu, s, 4 * p.calibration_blocks), p);
     ASSERT_EQ(nm.features(), 4);
-    EXPECT_EQ(nm.samples(), 8 * p.calibration_blocks);
+    EXPECT_EQ(nm.samples(), 8 * 4 * p.calibration_blocks);
     // float storage of q limits the agreement to ~1e-6 relative.
     EXPECT_NEAR(nm.reference_distance(), 2.0, 1e-4);  // sqrt(m)
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(nm.mean()[i], mu[i], 1e-6);
@@ -70,8 +70,8 @@ TEST(Novelty, StarOfPointsHasTheAnalyticDistance) {
 TEST(Novelty, ScaleOfTheTrainingSpreadCancels) {
   // The same star at 10x the spread, probed 10x further: the same score.
   const std::vector<double> mu = {0.5, 0.5, 0.5};
-  const NoveltyModel a = NoveltyModel::fit(star_histograms(mu, 0.01, 5));
-  const NoveltyModel b = NoveltyModel::fit(star_histograms(mu, 0.1, 5));
+  const NoveltyModel a = NoveltyModel::fit(star_histograms(mu, 0.01, 20));
+  const NoveltyModel b = NoveltyModel::fit(star_histograms(mu, 0.1, 20));
   EXPECT_NEAR(a.score(as_float({0.53, 0.5, 0.5})), 3.0, 1e-3);
   EXPECT_NEAR(b.score(as_float({0.8, 0.5, 0.5})), 3.0, 1e-3);
 }

@@ -286,8 +286,8 @@ void check_flight(PixelFormat format) {
   ASSERT_TRUE(run.model->novelty.has_value());
   EXPECT_LT(n_unseen ? entropy_unseen / n_unseen : 0.0, 0.8);
   EXPECT_LT(novelty_known / std::max(1, n_known), 1.5);
-  EXPECT_LT(novelty_known_max, ssl_params(format).max_novelty);  // measured 1.18
-  EXPECT_GT(novelty_unseen / std::max(1, n_unseen), 1.2 * ssl_params(format).max_novelty);  // measured 2.9
+  EXPECT_LT(novelty_known_max, ssl_params(format).max_novelty);  // measured 1.65
+  EXPECT_GT(novelty_unseen / std::max(1, n_unseen), 1.2 * ssl_params(format).max_novelty);  // measured 4.1
   const int first_unseen = kMovingFrames + kHoverSpots * kHoverFramesPerSpot;
   EXPECT_EQ(to_learning, first_unseen + ssl_params(format).entropy_frames - 1);
   ASSERT_GE(to_learning, 0);

@@ -19,8 +19,9 @@
 // no better with 1000 patches and worse with 25 (0.89 against 0.94), so the bins are used as
 // they are. The distance is normalised
 // by the `reference_quantile` of the distances of *held-out* training histograms (the samples
-// cut into `calibration_blocks` contiguous blocks in time; each block scored by the Gaussian of
-// the others, so neighbouring, nearly identical frames never score each other):
+// cut into 4 * `calibration_blocks` contiguous stretches in time, stretch k in fold
+// k % calibration_blocks; each fold scored by the Gaussian of the others, so that a frame is
+// never scored by a model of its own, nearly identical, neighbours):
 //   novelty(q) = d(q) / d_ref,
 // 1 at the reference quantile of the training environment's own unseen frames, whatever the
 // environment or the number of textons: one threshold works everywhere.
@@ -36,8 +37,8 @@ struct NoveltyParams {
   double shrinkage = 0.5;
   // Quantile in (0, 1) of the held-out training distances that scores 1.
   double reference_quantile = 0.95;
-  // Contiguous blocks of the samples (in the order given, time order) for the held-out
-  // distances; >= 2.
+  // Folds of the held-out distances (each of 4 contiguous stretches of the samples, in the
+  // order given: time order); >= 2.
   int calibration_blocks = 5;
   void validate() const;  // throws Error naming the field
 };

@@ -253,6 +253,7 @@ EvalResults analyse(std::vector<SceneRecord> records_in, RealSequenceResult real
   }
   for (std::vector<TransferRow>& rows : transfer)
     for (TransferRow& r : rows) out.transfer.push_back(std::move(r));
+  out.novelty = novelty_experiments(records, options, options.record.preset.ssl.max_novelty);
   return out;
 }
 

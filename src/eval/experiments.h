@@ -22,6 +22,7 @@
 
 #include "eval/appearance_eval.h"
 #include "eval/real_sequence.h"
+#include "eval/novelty_eval.h"
 #include "eval/scene_record.h"
 
 namespace landsight::eval {
@@ -95,6 +96,7 @@ struct EvalResults {
   std::vector<Experiment> kfold1, kfold2;  // kfold1: random folds (the paper's)
   std::vector<Experiment> kfold1_blocks;   // K-fold 1 in blocks of time
   std::vector<TransferRow> transfer;
+  std::vector<NoveltyRow> novelty;  // the entropy and the novelty as detectors (novelty_eval.h)
   std::vector<FlowAccuracyRow> flow_accuracy;
   RealSequenceResult real;
   // Measured, so different in every run (the report keeps them in their own file):

@@ -429,7 +429,8 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
        << pct(t.result.naive_bayes_error, 2) << " | " << fmt(t.result.mean_entropy, 3) << " | "
        << fmt(t.result.auc, 2) << " | " << pct(t.training_label_error, 1) << " |\n";
   }
-  md << "\nPaper: 4.67 % on the training environment, 11.37 % on the other.\n";
+  md << "\nPaper: 4.67 % on the training environment, 11.37 % on the other.\n\n";
+  md << novelty_markdown(res.novelty, options.record.preset.ssl.max_novelty);
 
   // --- Flow accuracy
   md << "\n## 5. Flow accuracy against the renderer's ground truth\n\n"
@@ -721,6 +722,7 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
   j["kfold_seed"] = options.kfold_seed;
   j["kfold2"] = k2;
   j["two_environments"] = tr;
+  j["novelty"] = novelty_json(res.novelty, options.record.preset.ssl.max_novelty);
   const RealSequenceResult& r = res.real;
   j["real"] = {{"available", r.available}, {"reason", r.reason}, {"pairs", r.pairs},
                {"valid", r.valid}, {"compared", r.compared},

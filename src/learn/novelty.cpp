@@ -18,21 +18,21 @@ struct Gaussian {
   Eigen::MatrixXd precision;
 };
 
-// Fit on rows [begin, end) of z except [skip_begin, skip_end).
-Gaussian fit_gaussian(const Eigen::MatrixXd& z, Eigen::Index skip_begin, Eigen::Index skip_end,
+// Fit on the rows of z whose fold is not `skip` (fold[r] < 0: every row is used).
+Gaussian fit_gaussian(const Eigen::MatrixXd& z, const std::vector<int>& fold, int skip,
                       double shrinkage) {
   const Eigen::Index n = z.rows(), m = z.cols();
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(m);
   Eigen::Index used = 0;
   for (Eigen::Index r = 0; r < n; ++r) {
-    if (r >= skip_begin && r < skip_end) continue;
+    if (fold[static_cast<std::size_t>(r)] == skip) continue;
     mean += z.row(r).transpose();
     ++used;
   }
   mean /= static_cast<double>(used);
   Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(m, m);
   for (Eigen::Index r = 0; r < n; ++r) {
-    if (r >= skip_begin && r < skip_end) continue;
+    if (fold[static_cast<std::size_t>(r)] == skip) continue;
     const Eigen::VectorXd d = z.row(r).transpose() - mean;
     cov.noalias() += d * d.transpose();
   }
@@ -105,19 +105,27 @@ NoveltyModel NoveltyModel::fit(std::span<const std::vector<float>> histograms,
         throw Error("novelty: histogram " + std::to_string(r) + " has a non-finite bin");
     z.row(static_cast<Eigen::Index>(r)) = embed(histograms[r]).transpose();
   }
-  // Held-out distances: block b (contiguous in time) scored by the Gaussian of the others.
+  // Held-out distances: the samples cut into blocks * kSegmentsPerBlock contiguous segments,
+  // segment k in fold k % blocks; each fold scored by the Gaussian of the others. Interleaved
+  // short segments, not a few long blocks: samples from several flights or scenes back to back
+  // would otherwise hold out whole scenes, and "unfamiliar" would be calibrated on unseen
+  // scenes rather than on unseen frames of the familiar ones.
+  constexpr std::size_t kSegmentsPerBlock = 4;
+  const auto blocks = static_cast<std::size_t>(params.calibration_blocks);
+  const std::size_t segments = std::min(n, blocks * kSegmentsPerBlock);
+  std::vector<int> fold(n);
+  for (std::size_t r = 0; r < n; ++r) fold[r] = static_cast<int>(((r * segments) / n) % blocks);
   std::vector<double> held_out;
   held_out.reserve(n);
-  const int blocks = params.calibration_blocks;
-  for (int b = 0; b < blocks; ++b) {
-    const auto begin = static_cast<Eigen::Index>((n * static_cast<std::size_t>(b)) / static_cast<std::size_t>(blocks));
-    const auto end = static_cast<Eigen::Index>((n * static_cast<std::size_t>(b + 1)) / static_cast<std::size_t>(blocks));
-    const Gaussian g = fit_gaussian(z, begin, end, params.shrinkage);
-    for (Eigen::Index r = begin; r < end; ++r) {
-      held_out.push_back(std::sqrt(mahalanobis2(g.mean, g.precision, z.row(r).transpose())));
+  for (int b = 0; b < params.calibration_blocks; ++b) {
+    const Gaussian g = fit_gaussian(z, fold, b, params.shrinkage);
+    for (std::size_t r = 0; r < n; ++r) {
+      if (fold[r] != b) continue;
+      const Eigen::VectorXd x = z.row(static_cast<Eigen::Index>(r)).transpose();
+      held_out.push_back(std::sqrt(mahalanobis2(g.mean, g.precision, x)));
     }
   }
-  const Gaussian all = fit_gaussian(z, 0, 0, params.shrinkage);
+  const Gaussian all = fit_gaussian(z, fold, -1, params.shrinkage);
   double ref = quantile_of(std::move(held_out), params.reference_quantile);
   // All held-out frames exactly on the mean (identical training histograms): any distance is
   // news; keep the score finite.
