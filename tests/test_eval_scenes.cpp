@@ -14,7 +14,9 @@
 //  - the appearance model learned from eps*, K-fold 1 mean AUC against the ground truth: with
 //    the paper's random folds >= 0.8 in both environments (measured outdoor 0.85, indoor 0.85;
 //    seed 2: 0.85, 0.86); in blocks of time outdoor >= 0.75, indoor >= 0.6 (measured 0.82 and
-//    0.70; seed 2: 0.83, 0.75).
+//    0.70; seed 2: 0.83, 0.75);
+//  - the novelty (landsight/novelty.h) as a detector of the other environment: AUC >= 0.9
+//    (measured 0.97 and 0.96).
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -122,6 +124,30 @@ TEST(EvalBuiltinScenes, AppearanceKFold1) {
     std::cout << e.name << ": mean AUC " << e.mean_auc << ", pooled " << e.pooled_auc << "\n";
     EXPECT_GE(e.mean_auc, e.environment == "outdoor" ? 0.75 : 0.6) << e.name;
   }
+}
+
+// "Somewhere new": the novelty separates the other environment's frames from held-out frames
+// of the training environment (measured AUC 0.97 indoor-trained, 0.96 outdoor-trained; the
+// issue's target 0.8), where the paper's entropy points the wrong way (measured 0.17 and 0.35:
+// it falls on unfamiliar ground). Unseen scenes of the same environment are harder (K-fold 2,
+// measured 0.64 in both): asserted only to lie above chance.
+TEST(EvalBuiltinScenes, NoveltyDetectsTheOtherEnvironment) {
+  REQUIRE_PHOTOS();
+  const EvalResults& r = builtin_evaluation().results;
+  ASSERT_EQ(r.novelty.size(), 4u);
+  int other = 0;
+  for (const NoveltyRow& row : r.novelty) {
+    std::cout << row.train_environment << " / " << row.test << ": AUC novelty " << row.auc_novelty
+              << ", entropy " << row.auc_entropy << "\n";
+    if (row.test.rfind("other environment", 0) == 0) {
+      ++other;
+      EXPECT_GE(row.auc_novelty, 0.9) << row.train_environment;
+      EXPECT_GT(row.auc_novelty, row.auc_entropy + 0.3) << row.train_environment;
+    } else {
+      EXPECT_GE(row.auc_novelty, 0.55) << row.train_environment;
+    }
+  }
+  EXPECT_EQ(other, 2);
 }
 
 }  // namespace

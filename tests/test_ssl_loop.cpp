@@ -285,8 +285,10 @@ void check_flight(PixelFormat format) {
   // scene, hovering included, stays familiar).
   ASSERT_TRUE(run.model->novelty.has_value());
   EXPECT_LT(n_unseen ? entropy_unseen / n_unseen : 0.0, 0.8);
-  EXPECT_LT(novelty_known / std::max(1, n_known), 1.5);
-  EXPECT_LT(novelty_known_max, ssl_params(format).max_novelty);  // measured 1.65
+  EXPECT_LT(novelty_known / std::max(1, n_known), 1.0);  // measured 0.67
+  // Single frames of the known scene may pass max_novelty (measured max 1.65), never a run of
+  // entropy_frames of them (the first fallback is in the unseen part, asserted below).
+  EXPECT_LT(novelty_known_max, 2.0);
   EXPECT_GT(novelty_unseen / std::max(1, n_unseen), 1.2 * ssl_params(format).max_novelty);  // measured 4.1
   const int first_unseen = kMovingFrames + kHoverSpots * kHoverFramesPerSpot;
   EXPECT_EQ(to_learning, first_unseen + ssl_params(format).entropy_frames - 1);

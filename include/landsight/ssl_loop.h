@@ -85,7 +85,7 @@ struct SslParams {
   // entropy rule alone). The entropy falls, rather than rises, on unfamiliar ground (measured,
   // landsight/novelty.h), so the novelty is the rule that works. Default measured on the rendered
   // scenes (landsight eval, section "Novelty").
-  double max_novelty = 2.0;
+  double max_novelty = 1.2;
   int entropy_frames = 15;           // consecutive unfamiliar frames (either rule) before going back
   NoveltyParams novelty;             // how a trained model's novelty is fitted
   double min_speed = 0.3;            // m/s: learn from flow only when moving at least this fast
