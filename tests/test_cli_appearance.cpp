@@ -151,6 +151,7 @@ TEST(CliAppearance, ImportedOnBoardModelPredictsTheOnBoardFormula) {
   EXPECT_LE(rel, 1e-6);
   EXPECT_EQ(j.at("entropy").get<double>(), 0.0);  // no classifier in an on-board model
   EXPECT_TRUE(j.at("obstacle").is_null());         // and no threshold
+  EXPECT_TRUE(j.at("novelty").is_null());          // nor training histograms
   EXPECT_EQ(j.at("histogram").size(), 30u);
   EXPECT_EQ(j.at("patches").get<long>(), static_cast<long>(uyvy.width() - 5) * (uyvy.height() - 5));
 
@@ -275,9 +276,15 @@ TEST(CliAppearance, TrainPredictSegmentRunOnTheSampleFlight) {
   EXPECT_TRUE(j.at("obstacle").is_boolean());
   EXPECT_GE(j.at("entropy").get<double>(), 0.0);
   EXPECT_LE(j.at("entropy").get<double>(), 1.0);
+  // A frame of the training flight: familiar (novelty well under the fallback's 1.2), cells too.
+  ASSERT_TRUE(j.at("novelty").is_number());
+  EXPECT_GE(j.at("novelty").get<double>(), 0.0);
+  EXPECT_LT(j.at("novelty").get<double>(), 1.2);
+  for (const auto& c : j.at("cells")) EXPECT_TRUE(c.at("novelty").is_number());
   r = run_cli({"predict", image, "--model", dir / "model.lsm"}, dir);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("eps_hat"), std::string::npos);
+  EXPECT_NE(r.out.find("novelty "), std::string::npos) << r.out;
 
   r = run_cli({"segment", image, "--model", dir / "model.lsm", "-o", dir / "map.png", "--overlay", "--csv", dir / "map.csv"}, dir);
   ASSERT_EQ(r.code, 0) << r.err;

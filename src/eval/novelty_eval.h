@@ -8,6 +8,12 @@
 //  - Unseen scenes (K-fold 2): per environment and scene, a model trained on the first
 //    train_fraction of the environment's other scenes judges the rest of them (negatives) and
 //    every frame of the left-out scene (positives); AUCs averaged over the scenes.
+// Measured (18 built-in scenes, paper preset, seed 1, 1000 patches per frame):
+//   trained on  unfamiliar            AUC entropy  AUC novelty  novelty > 1.2: held-out / unfamiliar
+//   indoor      outdoor frames        0.17         0.97         0.0 % / 59.5 %
+//   indoor      unseen scenes (K2)    0.45         0.64         0.1 % / 22.3 %
+//   outdoor     indoor frames         0.35         0.96         0.0 % / 74.5 %
+//   outdoor     unseen scenes (K2)    0.59         0.64         0.3 % / 10.9 %
 // Positives score high when a detector works: the entropy and the novelty both rise on
 // unfamiliar ground by design, so an AUC under 0.5 means the signal points the wrong way.
 #pragma once
