@@ -113,6 +113,7 @@ add_library(landsight_core STATIC
   src/pipeline/ssl_loop.cpp
   src/learn/regression.cpp
   src/learn/naive_bayes.cpp
+  src/learn/novelty.cpp
   src/learn/metrics.cpp
   src/learn/model_file.cpp
   src/learn/paparazzi_format.cpp
@@ -212,6 +213,7 @@ if(LANDSIGHT_HAVE_OPENCV AND NOT LANDSIGHT_BUILD_FUZZERS)
     src/eval/plot.cpp
     src/eval/report.cpp
     src/eval/eval_parts.cpp
+    src/eval/novelty_eval.cpp
   )
   target_link_libraries(landsight_eval PUBLIC landsight_synth nlohmann_json::nlohmann_json)
   landsight_set_warnings(landsight_eval)

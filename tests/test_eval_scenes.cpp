@@ -21,6 +21,8 @@
 //  - the landing strategies (section 9): the eps* waypoint free in >= 90 % of the stretches
 //    (measured 100 % and 100 %), the appearance 3x3 grid's cell free in >= 80 % of the frames
 //    with K-fold 1 models (93 %, 88 %) and >= 75 % with K-fold 2 (85 %, 86 %).
+//  - the novelty (landsight/novelty.h) as a detector of the other environment: AUC >= 0.9
+//    (measured 0.97 and 0.96 with 1000 patches per frame).
 // The defaults are the `landsight` preset's.
 #include <gtest/gtest.h>
 
@@ -178,6 +180,30 @@ TEST(EvalBuiltinScenes, LandingSafeRate) {
     EXPECT_GE(p.grid1.rate(), 0.8) << env;
     EXPECT_GE(p.grid2.rate(), 0.75) << env;
   }
+}
+
+// "Somewhere new": the novelty separates the other environment's frames from held-out frames
+// of the training environment (measured AUC 0.97 indoor-trained, 0.96 outdoor-trained; the
+// issue's target 0.8), where the paper's entropy points the wrong way (measured 0.17 and 0.35:
+// it falls on unfamiliar ground). Unseen scenes of the same environment are harder (K-fold 2,
+// measured 0.64 in both): asserted only to lie above chance.
+TEST(EvalBuiltinScenes, NoveltyDetectsTheOtherEnvironment) {
+  REQUIRE_PHOTOS();
+  const EvalResults& r = builtin_evaluation().results;
+  ASSERT_EQ(r.novelty.size(), 4u);
+  int other = 0;
+  for (const NoveltyRow& row : r.novelty) {
+    std::cout << row.train_environment << " / " << row.test << ": AUC novelty " << row.auc_novelty
+              << ", entropy " << row.auc_entropy << "\n";
+    if (row.test.rfind("other environment", 0) == 0) {
+      ++other;
+      EXPECT_GE(row.auc_novelty, 0.9) << row.train_environment;
+      EXPECT_GT(row.auc_novelty, row.auc_entropy + 0.3) << row.train_environment;
+    } else {
+      EXPECT_GE(row.auc_novelty, 0.55) << row.train_environment;
+    }
+  }
+  EXPECT_EQ(other, 2);
 }
 
 }  // namespace
