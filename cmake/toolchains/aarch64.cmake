@@ -1,11 +1,8 @@
 # Cross build for 64-bit ARM boards (AArch64, NEON always present). Tests run under qemu-aarch64.
-set(CMAKE_SYSTEM_NAME Linux)
+# With the arm64 sysroot of `scripts/install-deps.sh --cross arm64`: the full build (CLI,
+# landsight_bench, C API, OpenCL backend); without it, the core library and its tests.
 set(CMAKE_SYSTEM_PROCESSOR aarch64)
-set(CMAKE_C_COMPILER aarch64-linux-gnu-gcc)
-set(CMAKE_CXX_COMPILER aarch64-linux-gnu-g++)
-set(CMAKE_FIND_ROOT_PATH /usr/aarch64-linux-gnu)
-set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
-set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
-set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
-set(CMAKE_FIND_ROOT_PATH_MODE_PACKAGE BOTH)
-set(CMAKE_CROSSCOMPILING_EMULATOR qemu-aarch64;-L;/usr/aarch64-linux-gnu)
+set(LANDSIGHT_TRIPLET aarch64-linux-gnu)
+set(LANDSIGHT_DEB_ARCH arm64)
+set(LANDSIGHT_QEMU qemu-aarch64)
+include(${CMAKE_CURRENT_LIST_DIR}/sysroot.cmake)
