@@ -3,9 +3,11 @@
 // (scalar, the SIMD ports, opencl; opencl runs device-resident). The frames are visited forth
 // and back (0, 1, ..., N-1, N-2, ..., 0, 1, ...), so every call's prev is the last call's next,
 // as in a flight: the steady state. Counter waits_per_frame: the host waits for the device per
-// frame pair (FlowPipeline::device_waits(); 0 on the CPU backends).
+// frame pair (FlowPipeline::device_waits(); 0 on the CPU backends). The CPU ports are checked
+// against the scalar pipeline first (compare_with_scalar); a mismatch is an error, not a time.
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -68,8 +70,37 @@ const Sequence& sequence() {
   return seq;
 }
 
+// Empty when `backend`'s pipeline gives pipeline/scalar's corners, tracked points, fit inliers
+// and eps (within fit's 1e-4 px) on the sequence's first pairs, else what differs. CPU backends
+// only: their fast and lk are bit-exact with scalar, so the whole pipeline is; opencl's lk has
+// a tolerance (lk/opencl checks it), under which the fit may pick other inliers.
+std::string compare_with_scalar(Backend backend, const Sequence& seq) {
+  FlowPipeline mine, reference;
+  FlowConfig config;
+  config.fast_backend = config.lk_backend = config.fit_backend = backend;
+  mine.configure(seq.frames[0].shape(), config);
+  reference.configure(seq.frames[0].shape(), FlowConfig{});  // every stage scalar
+  for (std::size_t i = 0; i + 1 < seq.frames.size() && i < 4; ++i) {
+    const FramePairFlow a = reference.process(seq.frames[i].view(), seq.frames[i + 1].view(), 1.0 / 30,
+                                              std::nullopt, i);
+    const FramePairFlow b = mine.process(seq.frames[i].view(), seq.frames[i + 1].view(), 1.0 / 30,
+                                         std::nullopt, i);
+    if (a.corners != b.corners || a.tracked != b.tracked) return "corners or tracked points differ from pipeline/scalar";
+    if (a.fit.valid != b.fit.valid || a.fit.inliers_u != b.fit.inliers_u || a.fit.inliers_v != b.fit.inliers_v)
+      return "fit validity or inliers differ from pipeline/scalar";
+    if (!(std::abs(a.fit.eps - b.fit.eps) <= 1e-4)) return "fit eps differs from pipeline/scalar by > 1e-4 px";
+  }
+  return {};
+}
+
 void pipeline_backend(benchmark::State& state, Backend backend) {
   const Sequence& seq = sequence();
+  if (backend != Backend::scalar && backend != Backend::opencl) {
+    if (const std::string why = compare_with_scalar(backend, seq); !why.empty()) {
+      state.SkipWithError(why.c_str());
+      return;
+    }
+  }
   const auto count = static_cast<std::ptrdiff_t>(seq.frames.size());
   FlowConfig config;
   config.fast_backend = config.lk_backend = config.fit_backend = backend;
