@@ -258,6 +258,9 @@ if(LANDSIGHT_BUILD_BENCH AND LANDSIGHT_HAVE_BENCHMARK)
   add_subdirectory(bench)
 endif()
 
+# The board bundle of the ARM presets (`--target bundle`).
+include(cmake/bundle.cmake)
+
 # Install rules (library, headers, CMake package, pkg-config file), after every target exists.
 # Not in the Python module's build: its wheel holds the module alone (python/CMakeLists.txt).
 if(NOT LANDSIGHT_BUILD_PYTHON)
