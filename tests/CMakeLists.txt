@@ -125,7 +125,31 @@ if(LANDSIGHT_HAVE_OPENCV)
                         nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(landsight_cli_tests PRIVATE
     LANDSIGHT_CLI="$<TARGET_FILE:landsight>")
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _runner)
+    target_compile_definitions(landsight_cli_tests PRIVATE LANDSIGHT_CLI_RUNNER="${_runner}")
+  endif()
   add_dependencies(landsight_cli_tests landsight)
   landsight_set_warnings(landsight_cli_tests)
   gtest_discover_tests(landsight_cli_tests DISCOVERY_TIMEOUT 120)
+
+  # The command itself (under the emulator in the ARM builds): its version, and its backends
+  # with what `auto` picks: the build's SIMD port for every stage.
+  add_test(NAME cli.version COMMAND landsight --version)
+  set_tests_properties(cli.version PROPERTIES
+                       PASS_REGULAR_EXPRESSION "^landsight ${PROJECT_VERSION} \\(git [^)]+\\)\n.*target: ${CMAKE_SYSTEM_PROCESSOR}")
+  add_test(NAME cli.backends COMMAND landsight backends)
+  if(LANDSIGHT_HAVE_NEON)
+    set(_port neon)
+  elseif(LANDSIGHT_HAVE_AVX2)
+    set(_port "(avx2|sse41|scalar)")  # avx2 only where the CPU has it
+  else()
+    set(_port scalar)
+  endif()
+  set(_picks "")
+  foreach(stage IN ITEMS fast lk fit texton segment)
+    string(APPEND _picks "  ${stage} +${_port} .*")
+  endforeach()
+  set_tests_properties(cli.backends PROPERTIES
+                       PASS_REGULAR_EXPRESSION "scalar +yes +yes +fast,lk,fit,texton,segment .*auto picks[^\n]*\n${_picks}")
 endif()

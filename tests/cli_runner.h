@@ -35,6 +35,10 @@ inline CliResult run_cli(const std::vector<std::string>& args, const TempDir& di
   // command line) can then be compared between runs in different folders.
   std::string cmd = cwd.empty() ? "" : "cd " + shell_quote(cwd.string()) + " && ";
   if (!env.empty()) cmd.append(env).append(1, ' ');
+#ifdef LANDSIGHT_CLI_RUNNER
+  // A cross build's tests run under an emulator, and so must the command they start.
+  cmd.append(LANDSIGHT_CLI_RUNNER).append(1, ' ');
+#endif
   cmd += shell_quote(LANDSIGHT_CLI);
   // append() rather than "literal" + std::string: GCC 12 warns falsely (-Wrestrict) on that.
   for (const auto& a : args) cmd.append(1, ' ').append(shell_quote(a));
