@@ -67,9 +67,9 @@ fetch_textures() {
 # The package list is resolved by apt itself against an empty package database of the target
 # architecture (its own lists, cache and status under <sysroot>/.apt), so the sysroot holds the
 # whole dependency closure (glibc, libstdc++ and all) and nothing else.
-# Measured (Debian 12 mirror, 2 cores, --no-install-recommends): arm64 sysroot 228 MB downloaded,
-# armhf 210 MB, unpacked ~1.0 GB each; the download and unpacking take about 2 min per
-# architecture on a fast mirror (see the figures in the commit that added them).
+# Measured (deb.debian.org, 2 shared cores, --no-install-recommends): arm64 177 MB downloaded,
+# 670 MB unpacked, 46-69 s; armhf 173 MB downloaded, 530 MB unpacked, 88 s. Without --cross
+# none of it is downloaded.
 cross_packages_for() {
   local arch="$1"
   local p=(
@@ -85,8 +85,9 @@ cross_packages_for() {
 cross_sysroot() {
   local arch="$1" root="${LANDSIGHT_SYSROOTS:-/opt/landsight/sysroot}/$1"
   local want
-  # The stamp names the layout too (2: without the C library's headers), so a change rebuilds.
-  want="layout 2: $(cross_packages_for "$arch")"
+  # The stamp names the layout too (3: without the C library's headers, with the BLAS and
+  # LAPACK links), so a change rebuilds.
+  want="layout 3: $(cross_packages_for "$arch")"
   if [ -f "$root/.landsight-packages" ] && [ "$(cat "$root/.landsight-packages")" = "$want" ]; then
     return 0
   fi
@@ -122,6 +123,13 @@ cross_sysroot() {
   find "$root" -type l -lname '/*' | while read -r link; do
     target="$(readlink "$link")"
     ln -sfn "$(realpath -m --relative-to="$(dirname "$link")" "$root$target")" "$link"
+  done
+  # What the packages' maintainer scripts would have done: the BLAS and LAPACK alternatives
+  # (libblas.so.3 -> blas/libblas.so.3), which OpenCV's core links.
+  for alt in blas/libblas.so.3 lapack/liblapack.so.3; do
+    for f in "$root"/usr/lib/*/"$alt"; do
+      [ -e "$f" ] && ln -sfn "$alt" "$(dirname "$(dirname "$f")")/$(basename "$alt")"
+    done
   done
   rm -rf "$state/cache/archives/"*.deb "$state/lists"
   echo "$want" >"$root/.landsight-packages"
