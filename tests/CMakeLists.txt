@@ -46,7 +46,8 @@ if(LANDSIGHT_HAVE_OPENCL)
   target_sources(landsight_core_tests PRIVATE test_opencl_runtime.cpp)
   target_include_directories(landsight_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/backends)
 endif()
-gtest_discover_tests(landsight_core_tests DISCOVERY_TIMEOUT 120)
+# Label "core": the suite the ARM CI runs under qemu (scripts/ci-arm.sh --core).
+gtest_discover_tests(landsight_core_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS core)
 
 # Its own binary, not part of landsight_core_tests: the ThreadSanitizer build (preset `tsan`,
 # scripts/ci-tsan.sh) compiles only it and what it links, and it decodes the real frames it runs
@@ -60,7 +61,7 @@ else()
   target_compile_definitions(landsight_thread_tests PRIVATE LANDSIGHT_TEST_IMAGE_IO=0)
 endif()
 landsight_set_warnings(landsight_thread_tests)
-gtest_discover_tests(landsight_thread_tests DISCOVERY_TIMEOUT 120)
+gtest_discover_tests(landsight_thread_tests DISCOVERY_TIMEOUT 120 PROPERTIES LABELS core)
 
 add_executable(landsight_alloc_tests test_no_alloc.cpp)
 target_link_libraries(landsight_alloc_tests PRIVATE landsight_test_support)
@@ -73,7 +74,7 @@ landsight_set_warnings(landsight_alloc_tests)
 # their own allocation with it (PoCL's compiler) then look mismatched to AddressSanitizer,
 # so that one check is off here; the sanitizer build's other checks stay on.
 gtest_discover_tests(landsight_alloc_tests DISCOVERY_TIMEOUT 120
-  PROPERTIES ENVIRONMENT "ASAN_OPTIONS=alloc_dealloc_mismatch=0:detect_leaks=0")
+  PROPERTIES LABELS core ENVIRONMENT "ASAN_OPTIONS=alloc_dealloc_mismatch=0:detect_leaks=0")
 
 if(LANDSIGHT_HAVE_OPENCV)
   add_executable(landsight_reference_tests
@@ -126,7 +127,32 @@ if(LANDSIGHT_HAVE_OPENCV)
                         nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(landsight_cli_tests PRIVATE
     LANDSIGHT_CLI="$<TARGET_FILE:landsight>")
+  if(CMAKE_CROSSCOMPILING_EMULATOR)
+    list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " _runner)
+    target_compile_definitions(landsight_cli_tests PRIVATE LANDSIGHT_CLI_RUNNER="${_runner}")
+  endif()
   add_dependencies(landsight_cli_tests landsight)
   landsight_set_warnings(landsight_cli_tests)
   gtest_discover_tests(landsight_cli_tests DISCOVERY_TIMEOUT 120)
+
+  # The command itself (under the emulator in the ARM builds): its version, and its backends
+  # with what `auto` picks: the build's SIMD port for every stage.
+  add_test(NAME cli.version COMMAND landsight --version)
+  set_tests_properties(cli.version PROPERTIES
+                       PASS_REGULAR_EXPRESSION "^landsight ${PROJECT_VERSION} \\(git [^)]+\\)\n.*target: ${CMAKE_SYSTEM_PROCESSOR}")
+  add_test(NAME cli.backends COMMAND landsight backends)
+  if(LANDSIGHT_HAVE_NEON)
+    set(_port neon)
+  elseif(LANDSIGHT_HAVE_AVX2)
+    set(_port "(avx2|sse41|scalar)")  # avx2 only where the CPU has it
+  else()
+    set(_port scalar)
+  endif()
+  set(_picks "")
+  foreach(stage IN ITEMS fast lk fit texton segment)
+    string(APPEND _picks "  ${stage} +${_port} .*")
+  endforeach()
+  set_tests_properties(cli.version cli.backends PROPERTIES LABELS core)
+  set_tests_properties(cli.backends PROPERTIES
+                       PASS_REGULAR_EXPRESSION "scalar +yes +yes +fast,lk,fit,texton,segment .*auto picks[^\n]*\n${_picks}")
 endif()
