@@ -98,7 +98,8 @@ def test_model_file(cli, flight, tmp_path):
     _, models = flight
     model = landsight.Model.load(models["bgr"])
     assert model.describe() == run_cli(cli, "model", "info", models["bgr"])
-    assert (model.textons, model.channels, model.patches_per_image) == (30, 3, 25)
+    # Trained with the default preset (landsight: 30 textons, 250 patches per image), bgr frames.
+    assert (model.textons, model.channels, model.patches_per_image) == (30, 3, 250)
     assert model.roughness_threshold is not None and model.roughness_threshold > 0
     model.save(tmp_path / "copy.lsm")
     assert (tmp_path / "copy.lsm").read_bytes() == models["bgr"].read_bytes()
