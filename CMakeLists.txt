@@ -214,6 +214,7 @@ if(LANDSIGHT_HAVE_OPENCV AND NOT LANDSIGHT_BUILD_FUZZERS)
     src/eval/report.cpp
     src/eval/eval_parts.cpp
     src/eval/novelty_eval.cpp
+    src/eval/height_eval.cpp
   )
   target_link_libraries(landsight_eval PUBLIC landsight_synth nlohmann_json::nlohmann_json)
   landsight_set_warnings(landsight_eval)

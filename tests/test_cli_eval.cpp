@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cli_runner.h"
 #include "test_support.h"
 
@@ -135,6 +137,38 @@ TEST(CliEval, BadJobsShardsAndMergesFailClearly) {
   fs::create_directories(cwd / "bad");
   test::write_text(cwd / "bad" / "eval-part-1-of-1.lsev", "landsight eval part\n{\"format\": 2}\n");
   expect_error({"eval", "--merge", "bad", "-o", "out"}, "has a broken header", tmp, cwd);
+}
+
+// --heights: the same flights at 1x and at each factor, a row per environment and factor, the
+// heights of the test frames scaled exactly (the first 40 frames of both scenes are a pass at
+// constant height); bad factors and combinations fail with one line and no report.
+TEST(CliEval, HeightsReportARowPerEnvironmentAndFactor) {
+  TempDir tmp;
+  const fs::path cwd = tmp.path() / "w";
+  run_ok(with(kSweep, {"--heights", "1.5", "-o", "out"}), tmp, cwd);
+  ASSERT_TRUE(fs::exists(cwd / "out" / "height-experiments.md"));
+  EXPECT_FALSE(fs::exists(cwd / "out" / "paper-experiments.md")) << "--heights runs the height experiment alone";
+  const nlohmann::json j = nlohmann::json::parse(test::read_text(cwd / "out" / "height-experiments.json"));
+  ASSERT_EQ(j.at("rows").size(), 4u);
+  std::map<std::string, double> height_1x;
+  for (const nlohmann::json& row : j.at("rows")) {
+    const std::string env = row.at("environment").get<std::string>();
+    const double factor = row.at("factor").get<double>();
+    const double height = row.at("median_height_m").get<double>();
+    if (factor == 1.0) {
+      height_1x[env] = height;
+    } else {
+      EXPECT_DOUBLE_EQ(factor, 1.5);
+      ASSERT_TRUE(height_1x.count(env)) << "factor 1 comes first";
+      EXPECT_NEAR(height, 1.5 * height_1x[env], 1e-6) << env;
+    }
+    EXPECT_EQ(row.at("frames").get<int>(), 8) << "the last 20 % of 40 frames";
+  }
+  EXPECT_EQ(height_1x.size(), 2u);
+  expect_error(with(kSweep, {"--heights", "0.3", "-o", "out2"}), "scene 'office-tables': at height factor 0.3", tmp, cwd);
+  expect_error(with(kSweep, {"--heights", "2", "--shard", "1/2", "-o", "out2"}), "does not go with --shard", tmp, cwd);
+  expect_error(with(kSweep, {"--heights", "0", "-o", "out2"}), "--heights", tmp, cwd);
+  EXPECT_FALSE(fs::exists(cwd / "out2" / "height-experiments.md"));
 }
 
 }  // namespace

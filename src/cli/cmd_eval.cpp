@@ -19,6 +19,7 @@
 #include "cli/synth_common.h"
 #include "eval/eval_parts.h"
 #include "eval/experiments.h"
+#include "eval/height_eval.h"
 #include "eval/report.h"
 #include "io/sequence.h"
 #include "landsight/config.h"
@@ -43,6 +44,7 @@ struct EvalCliOptions {
   bool jobs_given = false;
   std::string shard;          // "I/N"
   std::vector<std::string> merge;
+  std::vector<double> heights;  // --heights: the height experiment instead of the paper's
   std::vector<std::string> given_settings;  // the settings options given on the command line
   bool progress = false;
 };
@@ -350,12 +352,50 @@ int run_merge(const EvalCliOptions& o, int jobs) {
   return 0;
 }
 
+// --heights F,...: every scene flown at 1x and at each factor, the height experiment
+// (eval/height_eval.h) into OUTDIR/height-experiments.md and .json.
+int run_heights(const EvalCliOptions& o, int jobs) {
+  require(o.shard.empty() && o.merge.empty(),
+          "--heights runs the height experiment alone; it does not go with --shard or --merge");
+  const auto start = Clock::now();
+  std::vector<eval::SceneInput> inputs = resolve_inputs(o);
+  require(!inputs.empty(), "eval: no scenes");
+  const Resolved r = resolve(o, jobs, false);
+  std::vector<double> factor_of(inputs.size(), 1.0);
+  const std::size_t base = inputs.size();
+  for (double f : o.heights) {
+    if (f == 1.0) continue;
+    for (std::size_t i = 0; i < base; ++i) {
+      inputs.push_back({eval::scale_flight_height(inputs[i].scene, f), inputs[i].file});
+      factor_of.push_back(f);
+    }
+  }
+  std::vector<int> all(inputs.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  const eval::Progress progress = progress_printer(o);
+  const std::vector<eval::SceneRecord> records = eval::record_scenes(inputs, all, r.options, progress);
+  const std::vector<eval::HeightRow> rows =
+      eval::height_experiment(records, factor_of, o.heights, r.options);
+  if (o.progress || ::isatty(STDERR_FILENO) == 1) std::fprintf(stderr, "\n");
+  std::filesystem::create_directories(o.outdir);
+  std::ostringstream command;
+  command << command_line(o).substr(0, command_line(o).rfind(" -o ")) << " --heights ";
+  for (std::size_t i = 0; i < o.heights.size(); ++i) command << (i ? "," : "") << o.heights[i];
+  command << " -o " << o.outdir;
+  eval::write_height_report(o.outdir, rows, records, factor_of, command.str());
+  std::cerr << "eval: " << base << " scenes at " << records.size() / base
+            << " heights in " << fixed(seconds_since(start), 0) << " s -> '"
+            << (std::filesystem::path(o.outdir) / "height-experiments.md").string() << "'\n";
+  return 0;
+}
+
 int run_eval(const EvalCliOptions& o) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (o.jobs_given)
     require(o.jobs >= 1, "--jobs " + std::to_string(o.jobs) + " must be >= 1 (default: one per core, " +
                              std::to_string(cores) + " here)");
   const int jobs = o.jobs_given ? o.jobs : cores;
+  if (!o.heights.empty()) return run_heights(o, jobs);
   if (!o.merge.empty()) return run_merge(o, jobs);
   if (!o.shard.empty()) return run_shard(o, jobs);
 
@@ -422,6 +462,14 @@ void add_eval_command(CLI::App& app, Action& action) {
                   "in OUTDIR; the settings come from the parts")
       ->type_name("DIR")
       ->expected(1, -1);
+  cmd->add_option("--heights", o->heights,
+                  "The height experiment instead of the paper's: every scene flown again with "
+                  "its flight's heights times each factor; models trained at 1x judge them "
+                  "(eps*, and eps* relative to eq. 8); writes OUTDIR/height-experiments.md and "
+                  ".json")
+      ->type_name("F,...")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber);
   cmd->add_option("-o,--output", o->outdir, "Output folder (created if missing)")
       ->required()
       ->type_name("OUTDIR");

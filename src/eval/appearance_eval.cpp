@@ -8,6 +8,7 @@
 #include <random>
 
 #include "landsight/backend.h"
+#include "landsight/flow_geometry.h"
 #include "eval/statistics.h"
 #include "landsight/error.h"
 
@@ -20,6 +21,25 @@ bool regression_sample(const FrameRecord& r) { return r.flow_valid && r.moving; 
 
 
 }  // namespace
+
+double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame) {
+  RoughnessThresholdParams params;
+  params.dh = record.scene.detect.dh;
+  if (!(frame.height > params.dh) || !(frame.speed > 0)) return 0.0;
+  return roughness_threshold(frame.speed, frame.height, record.scene.camera.fx, record.scene.fps,
+                             params);
+}
+
+double appearance_target(const SceneRecord& record, const FrameRecord& frame, bool relative) {
+  if (!relative) return frame.eps_star;
+  const double du = eq8_px_per_frame(record, frame);
+  require(du > 0, [&] {
+    return "eval: frame " + std::to_string(frame.index) + " of '" + record.name +
+           "' has no eq. 8 value (speed " + std::to_string(frame.speed) + " m/s, height " +
+           std::to_string(frame.height) + " m) to learn eps* relative to";
+  });
+  return frame.eps_star / du;
+}
 
 AtlasHistograms::AtlasHistograms(const TextonDictionary& dictionary, int patches)
     : dictionary_(dictionary), patches_(patches), stage_(make_texton(Backend::scalar)) {
@@ -168,8 +188,11 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
     const FrameRecord& r = rec.frames[static_cast<std::size_t>(ref.frame)];
     if (!regression_sample(r)) continue;
     q.push_back(histograms.histogram(rec, ref.frame));
-    eps.push_back(r.eps_star);
-    thresholds.push_back(r.threshold);
+    const double target = appearance_target(rec, r, options.relative_target);
+    eps.push_back(target);
+    // In the target's units: eps* > threshold is target > threshold * target / eps*.
+    thresholds.push_back(options.relative_target ? r.threshold / eq8_px_per_frame(rec, r)
+                                                 : r.threshold);
     obstacle.push_back(r.eps_star > r.threshold);
   }
   require(q.size() >= 2, [&] {
@@ -180,6 +203,7 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
   model.threshold = median(thresholds);
   model.samples = static_cast<int>(q.size());
   model.test_patches = options.test_patches;
+  model.relative_target = options.relative_target;
   const bool both = std::find(obstacle.begin(), obstacle.end(), true) != obstacle.end() &&
                     std::find(obstacle.begin(), obstacle.end(), false) != obstacle.end();
   if (both) model.naive_bayes = NaiveBayes::train(q, obstacle, options.naive_bayes);
@@ -212,7 +236,7 @@ AppearanceResult test_appearance(const AppearanceModel& model,
     }
     if (regression_sample(r)) {
       moving_pred.push_back(eps_hat);
-      moving_eps.push_back(r.eps_star);
+      moving_eps.push_back(appearance_target(rec, r, model.relative_target));
       moving_label.push_back(r.eps_star > r.threshold);
     }
   }

@@ -48,6 +48,12 @@ struct AppearanceOptions {
   // the atlas's (random positions, so any prefix is a random sample); 0 = every atlas patch.
   int train_patches = 0;
   int test_patches = 0;
+  // Learn eps* relative to eq. 8 (eps* / du, du = V f dh / (h (h - dh)) per frame, unfloored,
+  // the scene's dh) instead of eps* itself: for an obstacle of height H much lower than the
+  // camera, eps* / du is about H / dh whatever the height and speed (height_eval.h measures
+  // whether that carries a model to another height). eps-hat, the threshold and the NRMSE are
+  // then in units of du.
+  bool relative_target = false;
 };
 
 struct AppearanceModel {
@@ -57,7 +63,14 @@ struct AppearanceModel {
   double threshold = 0.0;                 // px/frame, median of the training thresholds
   int samples = 0;                        // regression samples
   int test_patches = 0;                   // AppearanceOptions::test_patches, for testing
+  bool relative_target = false;           // AppearanceOptions::relative_target
 };
+
+// The regression's target for a frame: eps*, or with `relative` eps* / eq. 8 (see
+// AppearanceOptions::relative_target); the frame must be moving (speed > 0, height > dh).
+double appearance_target(const SceneRecord& record, const FrameRecord& frame, bool relative);
+// The frame's eq. 8 value without the floor, px/frame (0 when hovering or at or below dh).
+double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame);
 
 struct AppearanceResult {
   int frames = 0;          // test frames

@@ -13,6 +13,7 @@
 
 #include "eval/plot.h"
 #include "eval/statistics.h"
+#include "eval/format.h"
 #include "io/atomic_file.h"
 #include "io/segment_map.h"
 #include "landsight/error.h"
@@ -41,21 +42,11 @@ const std::map<std::string, std::vector<double>> kPaperKfold = {
     {"kfold2/indoor/nrmse", {30.0, 29.1, 34.8, 22.2, 83.3, 24.1, 28.9, 72.1, 27.6}},
 };
 
-std::string fmt(double v, int decimals) {
-  if (!std::isfinite(v)) return "–";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
+std::string fmt(double v, int decimals) { return report_fixed(v, decimals); }
 std::string pct(double fraction, int decimals = 1) { return fmt(100.0 * fraction, decimals); }
 
 // Six significant digits: the report's numbers, without the file size of full doubles.
-json number(double v) {
-  if (!std::isfinite(v)) return json(nullptr);
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return json(std::strtod(buf, nullptr));
-}
+json number(double v) { return report_number(v); }
 
 json confusion_json(const Confusion& c) {
   return {{"tp", c.tp}, {"fp", c.fp}, {"tn", c.tn}, {"fn", c.fn},

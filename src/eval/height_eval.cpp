@@ -1,0 +1,199 @@
+// The height experiment (see height_eval.h).
+#include "eval/height_eval.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "eval/format.h"
+#include "eval/parallel.h"
+#include "eval/statistics.h"
+#include "io/atomic_file.h"
+#include "landsight/error.h"
+#include "landsight/metrics.h"
+
+namespace landsight::eval {
+namespace {
+
+// 1.5 -> "1.5", 2 -> "2", 0.75 -> "0.75".
+std::string factor_text(double factor) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", factor);
+  return buf;
+}
+
+// The scenes of one environment flown at one factor, in record order.
+std::vector<int> scenes_at(const std::vector<SceneRecord>& records, const std::vector<double>& factor_of,
+                           const std::string& env, double factor) {
+  std::vector<int> out;
+  for (std::size_t i = 0; i < records.size(); ++i)
+    if (records[i].environment == env && factor_of[i] == factor) out.push_back(static_cast<int>(i));
+  return out;
+}
+
+HeightRow height_row(const std::vector<SceneRecord>& records, const std::vector<int>& base,
+                     const std::vector<int>& here, const std::string& env, double factor,
+                     const EvalOptions& options) {
+  HeightRow row;
+  row.environment = env;
+  row.factor = factor;
+  const Fold trained_1x = time_split(records, base, options.train_fraction, env);
+  const Fold at_factor = time_split(records, here, options.train_fraction, env);
+  std::vector<double> heights;
+  for (const FrameRef& ref : at_factor.test)
+    heights.push_back(records[static_cast<std::size_t>(ref.scene)].frames[static_cast<std::size_t>(ref.frame)].height);
+  row.median_height = median(heights);
+  std::vector<bool> decided, truth;
+  for (int s : here) {
+    for (const FrameRecord& r : records[static_cast<std::size_t>(s)].frames) {
+      if (!(r.flow_valid && r.moving)) continue;
+      decided.push_back(r.eps_star > r.threshold);
+      truth.push_back(r.obstacle);
+    }
+  }
+  row.flow = confusion(decided, truth);
+  row.trained_here = test_appearance(train_appearance(records, at_factor.train, options.appearance),
+                                     records, at_factor.test);
+  row.plain = test_appearance(train_appearance(records, trained_1x.train, options.appearance),
+                              records, at_factor.test);
+  AppearanceOptions relative = options.appearance;
+  relative.relative_target = true;
+  row.relative = test_appearance(train_appearance(records, trained_1x.train, relative), records,
+                                 at_factor.test);
+  return row;
+}
+
+std::string tp_fp(const AppearanceResult& r) {
+  return report_fixed(r.confusion.tp_rate(), 2) + " / " + report_fixed(r.confusion.fp_rate(), 2);
+}
+
+nlohmann::json result_json(const AppearanceResult& r) {
+  return {{"auc", report_number(r.auc)},
+          {"nrmse", report_number(r.nrmse)},
+          {"tp_rate", report_number(r.confusion.tp_rate())},
+          {"fp_rate", report_number(r.confusion.fp_rate())}};
+}
+
+}  // namespace
+
+synth::Scene scale_flight_height(const synth::Scene& scene, double factor) {
+  require(std::isfinite(factor) && factor > 0, [&] {
+    return "scene '" + scene.name + "': height factor " + std::to_string(factor) + " must be > 0";
+  });
+  synth::Scene out = scene;
+  out.flight.start_z *= factor;
+  double lowest = out.flight.start_z;
+  for (synth::FlightSegment& seg : out.flight.segments) {
+    if (seg.kind == synth::SegmentKind::vertical || seg.kind == synth::SegmentKind::move) {
+      seg.to_z *= factor;
+      lowest = std::min(lowest, seg.to_z);
+    }
+  }
+  double tallest = 0.0;
+  for (const synth::Obstacle& o : scene.obstacles) tallest = std::max(tallest, o.height);
+  require(lowest >= tallest + kHeightClearance, [&] {
+    return "scene '" + scene.name + "': at height factor " + factor_text(factor) +
+           " the flight's lowest point (" + report_fixed(lowest, 2) + " m) comes within " +
+           report_fixed(kHeightClearance, 1) + " m of its tallest obstacle (" +
+           report_fixed(tallest, 2) + " m); use a larger factor";
+  });
+  out.name = scene.name + "@" + factor_text(factor) + "x";
+  return out;
+}
+
+std::vector<HeightRow> height_experiment(const std::vector<SceneRecord>& records,
+                                         const std::vector<double>& factor_of,
+                                         const std::vector<double>& factors,
+                                         const EvalOptions& options) {
+  require(records.size() == factor_of.size(), "eval: one height factor per record");
+  std::vector<std::string> envs;
+  for (const SceneRecord& r : records)
+    if (std::find(envs.begin(), envs.end(), r.environment) == envs.end()) envs.push_back(r.environment);
+  std::sort(envs.begin(), envs.end());
+  std::vector<double> all = {1.0};
+  for (double f : factors)
+    if (std::find(all.begin(), all.end(), f) == all.end()) all.push_back(f);
+  struct Item {
+    std::string env;
+    double factor;
+    std::vector<int> base, here;
+  };
+  std::vector<Item> items;
+  for (const std::string& env : envs) {
+    const std::vector<int> base = scenes_at(records, factor_of, env, 1.0);
+    require(!base.empty(), "eval: the height experiment has no " + env + " scene at factor 1");
+    for (double f : all) {
+      const std::vector<int> here = scenes_at(records, factor_of, env, f);
+      require(here.size() == base.size(), [&] {
+        return "eval: " + std::to_string(here.size()) + " " + env + " scenes at height factor " +
+               factor_text(f) + ", " + std::to_string(base.size()) + " at factor 1";
+      });
+      items.push_back({env, f, base, here});
+    }
+  }
+  std::vector<HeightRow> rows(items.size());
+  parallel_for(static_cast<int>(items.size()), options.jobs, [&](int i) {
+    const Item& it = items[static_cast<std::size_t>(i)];
+    rows[static_cast<std::size_t>(i)] = height_row(records, it.base, it.here, it.env, it.factor, options);
+  });
+  return rows;
+}
+
+void write_height_report(const std::filesystem::path& outdir, const std::vector<HeightRow>& rows,
+                         const std::vector<SceneRecord>& records,
+                         const std::vector<double>& factor_of, const std::string& command) {
+  std::ostringstream md;
+  md << "# Height: a model trained at one height, judging frames at another\n\n"
+        "Produced by `" << command << "`.\n\n"
+        "Every scene is flown again with its flight's heights multiplied by the factor (same "
+        "path, speed, obstacles, textures and render seed). Per environment, a model trained on "
+        "the first part of every scene at 1x judges the rest of every scene flown at the factor "
+        "(`src/eval/height_eval.h`). eps* scales with the height (eq. 8: about V f H / h^2 for an "
+        "obstacle of height H), and the ground's texture shrinks in the image as the camera "
+        "climbs. AUC: eps-hat against the renderer's truth (threshold-free: it measures the "
+        "histograms); TP / FP: eps-hat above the training threshold (what the loop decides); "
+        "NRMSE against that flight's eps*. \"Relative\" learns eps* / du (eq. 8 without its floor, "
+        "about H / dh at any height and speed) and decides against the training threshold in du. "
+        "\"Trained here\": a model trained on the first part of the flights at that factor, the "
+        "reference for what the height itself allows.\n\n"
+        "| environment | height factor | median height (m) | test frames (obstacle) | flow TP / FP "
+        "| AUC trained here | AUC trained at 1x | TP / FP trained at 1x | NRMSE % trained at 1x "
+        "| AUC relative | TP / FP relative |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  nlohmann::json jrows = nlohmann::json::array();
+  for (const HeightRow& r : rows) {
+    md << "| " << r.environment << " | " << factor_text(r.factor) << " | "
+       << report_fixed(r.median_height, 1) << " | " << r.plain.frames << " (" << r.plain.positives
+       << ") | " << report_fixed(r.flow.tp_rate(), 2) << " / " << report_fixed(r.flow.fp_rate(), 2)
+       << " | " << report_fixed(r.trained_here.auc, 2) << " | " << report_fixed(r.plain.auc, 2)
+       << " | " << tp_fp(r.plain) << " | " << report_fixed(100 * r.plain.nrmse, 1) << " | "
+       << report_fixed(r.relative.auc, 2) << " | " << tp_fp(r.relative) << " |\n";
+    jrows.push_back({{"environment", r.environment},
+                     {"factor", r.factor},
+                     {"median_height_m", report_number(r.median_height)},
+                     {"frames", r.plain.frames},
+                     {"positives", r.plain.positives},
+                     {"flow_tp_rate", report_number(r.flow.tp_rate())},
+                     {"flow_fp_rate", report_number(r.flow.fp_rate())},
+                     {"trained_here", result_json(r.trained_here)},
+                     {"trained_1x", result_json(r.plain)},
+                     {"trained_1x_relative", result_json(r.relative)}});
+  }
+  md << "\nScenes:";
+  nlohmann::json jscenes = nlohmann::json::array();
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    if (factor_of[i] != 1.0) continue;
+    md << (jscenes.empty() ? " " : ", ") << records[i].name;
+    jscenes.push_back(records[i].name);
+  }
+  md << ".\n";
+  const nlohmann::json j = {{"command", command}, {"scenes", jscenes}, {"rows", jrows}};
+  io::write_file_atomic(outdir / "height-experiments.json", j.dump(1) + "\n");
+  io::write_file_atomic(outdir / "height-experiments.md", md.str());
+}
+
+}  // namespace landsight::eval
