@@ -156,6 +156,13 @@ TEST(EvalHeight, ExperimentHasARowPerEnvironmentAndFactor) {
     EXPECT_DOUBLE_EQ(r.trained_here.auc, 1.0) << i;
     EXPECT_DOUBLE_EQ(r.plain.auc, 1.0) << i;
     EXPECT_DOUBLE_EQ(r.relative.auc, 1.0) << i;
+    // The flights at 2x show the very patches of those at 1x: the novelty cannot tell them
+    // apart (every score tied, AUC 1/2); at 1x the frames are the held-out ones themselves.
+    if (r.factor == 1.0) {
+      EXPECT_TRUE(std::isnan(r.novelty_auc)) << i;
+    } else {
+      EXPECT_DOUBLE_EQ(r.novelty_auc, 0.5) << i;
+    }
   }
   // A factor with no flights is an error naming it.
   EXPECT_THROW(height_experiment(records, factor_of, {3.0}, options), Error);

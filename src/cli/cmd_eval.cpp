@@ -382,7 +382,8 @@ int run_heights(const EvalCliOptions& o, int jobs) {
   command << command_line(o).substr(0, command_line(o).rfind(" -o ")) << " --heights ";
   for (std::size_t i = 0; i < o.heights.size(); ++i) command << (i ? "," : "") << o.heights[i];
   command << " -o " << o.outdir;
-  eval::write_height_report(o.outdir, rows, records, factor_of, command.str());
+  eval::write_height_report(o.outdir, rows, records, factor_of, command.str(),
+                            r.options.record.preset.ssl.max_novelty);
   std::cerr << "eval: " << base << " scenes at " << records.size() / base
             << " heights in " << fixed(seconds_since(start), 0) << " s -> '"
             << (std::filesystem::path(o.outdir) / "height-experiments.md").string() << "'\n";

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eval/format.h"
+#include "eval/novelty_eval.h"
 #include "eval/parallel.h"
 #include "eval/statistics.h"
 #include "io/atomic_file.h"
@@ -64,6 +65,9 @@ HeightRow height_row(const std::vector<SceneRecord>& records, const std::vector<
   relative.relative_target = true;
   row.relative = test_appearance(train_appearance(records, trained_1x.train, relative), records,
                                  at_factor.test);
+  const NoveltyScores n = novelty_scores(records, trained_1x.train, trained_1x.test, at_factor.test, options);
+  row.novelty_auc = factor == 1.0 ? std::nan("") : separation_auc(n.novelty_own, n.novelty_novel);
+  row.novelty_above = share_above(n.novelty_novel, options.record.preset.ssl.max_novelty);
   return row;
 }
 
@@ -145,7 +149,8 @@ std::vector<HeightRow> height_experiment(const std::vector<SceneRecord>& records
 
 void write_height_report(const std::filesystem::path& outdir, const std::vector<HeightRow>& rows,
                          const std::vector<SceneRecord>& records,
-                         const std::vector<double>& factor_of, const std::string& command) {
+                         const std::vector<double>& factor_of, const std::string& command,
+                         double max_novelty) {
   std::ostringstream md;
   md << "# Height: a model trained at one height, judging frames at another\n\n"
         "Produced by `" << command << "`.\n\n"
@@ -159,11 +164,13 @@ void write_height_report(const std::filesystem::path& outdir, const std::vector<
         "NRMSE against that flight's eps*. \"Relative\" learns eps* / du (eq. 8 without its floor, "
         "about H / dh at any height and speed) and decides against the training threshold in du. "
         "\"Trained here\": a model trained on the first part of the flights at that factor, the "
-        "reference for what the height itself allows.\n\n"
+        "reference for what the height itself allows. Novelty: the loop's \"learn again\" signal "
+        "under the 1x model, the AUC of telling the frames at the factor from the held-out 1x "
+        "frames, and the share above `ssl.max_novelty` (at 1x: of the held-out frames).\n\n"
         "| environment | height factor | median height (m) | test frames (obstacle) | flow TP / FP "
         "| AUC trained here | AUC trained at 1x | TP / FP trained at 1x | NRMSE % trained at 1x "
-        "| AUC relative | TP / FP relative |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "| AUC relative | TP / FP relative | novelty AUC | novelty > " << report_fixed(max_novelty, 2) << " |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json jrows = nlohmann::json::array();
   for (const HeightRow& r : rows) {
     md << "| " << r.environment << " | " << factor_text(r.factor) << " | "
@@ -171,7 +178,8 @@ void write_height_report(const std::filesystem::path& outdir, const std::vector<
        << ") | " << report_fixed(r.flow.tp_rate(), 2) << " / " << report_fixed(r.flow.fp_rate(), 2)
        << " | " << report_fixed(r.trained_here.auc, 2) << " | " << report_fixed(r.plain.auc, 2)
        << " | " << tp_fp(r.plain) << " | " << report_fixed(100 * r.plain.nrmse, 1) << " | "
-       << report_fixed(r.relative.auc, 2) << " | " << tp_fp(r.relative) << " |\n";
+       << report_fixed(r.relative.auc, 2) << " | " << tp_fp(r.relative) << " | "
+       << report_fixed(r.novelty_auc, 2) << " | " << report_fixed(100 * r.novelty_above, 1) << " % |\n";
     jrows.push_back({{"environment", r.environment},
                      {"factor", r.factor},
                      {"median_height_m", report_number(r.median_height)},
@@ -181,7 +189,9 @@ void write_height_report(const std::filesystem::path& outdir, const std::vector<
                      {"flow_fp_rate", report_number(r.flow.fp_rate())},
                      {"trained_here", result_json(r.trained_here)},
                      {"trained_1x", result_json(r.plain)},
-                     {"trained_1x_relative", result_json(r.relative)}});
+                     {"trained_1x_relative", result_json(r.relative)},
+                     {"novelty_auc", report_number(r.novelty_auc)},
+                     {"novelty_above", report_number(r.novelty_above)}});
   }
   md << "\nScenes:";
   nlohmann::json jscenes = nlohmann::json::array();
@@ -191,7 +201,7 @@ void write_height_report(const std::filesystem::path& outdir, const std::vector<
     jscenes.push_back(records[i].name);
   }
   md << ".\n";
-  const nlohmann::json j = {{"command", command}, {"scenes", jscenes}, {"rows", jrows}};
+  const nlohmann::json j = {{"command", command}, {"scenes", jscenes}, {"max_novelty", max_novelty}, {"rows", jrows}};
   io::write_file_atomic(outdir / "height-experiments.json", j.dump(1) + "\n");
   io::write_file_atomic(outdir / "height-experiments.md", md.str());
 }

@@ -15,7 +15,8 @@
 //    about H / dh for any height and speed), decided against the training threshold in du;
 //  - the reference: trained and judged at the factor (the first part / the rest of those
 //    flights), what a model learnt at that height gives;
-//  - the flow's own detection at that height (eps* > that frame's threshold).
+//  - the flow's own detection at that height (eps* > that frame's threshold);
+//  - the novelty (the loop's "learn again" signal) of those frames under the 1x model.
 #pragma once
 
 #include <filesystem>
@@ -47,6 +48,11 @@ struct HeightRow {
   AppearanceResult trained_here;  // trained and tested at this factor
   AppearanceResult plain;         // trained at 1x, eps* as the target
   AppearanceResult relative;      // trained at 1x, eps* / eq. 8 as the target
+  // Does the loop see that it should learn again? The novelty under the 1x model (the loop's
+  // signal, novelty_eval.h): the AUC of telling these test frames from the held-out 1x frames
+  // (NaN at 1x, where they are the same frames), and the share of them above ssl.max_novelty.
+  double novelty_auc = 0.0;
+  double novelty_above = 0.0;
 };
 
 // `records[i]` was flown at height factor `factor_of[i]`; every scene is there at factor 1 and at
@@ -57,9 +63,11 @@ std::vector<HeightRow> height_experiment(const std::vector<SceneRecord>& records
                                          const std::vector<double>& factors,
                                          const EvalOptions& options);
 
-// OUTDIR/height-experiments.md and .json, each written atomically. `command`: the command line.
+// OUTDIR/height-experiments.md and .json, each written atomically. `command`: the command line;
+// `max_novelty`: the preset's ssl.max_novelty (the novelty column's threshold).
 void write_height_report(const std::filesystem::path& outdir, const std::vector<HeightRow>& rows,
                          const std::vector<SceneRecord>& records,
-                         const std::vector<double>& factor_of, const std::string& command);
+                         const std::vector<double>& factor_of, const std::string& command,
+                         double max_novelty);
 
 }  // namespace landsight::eval

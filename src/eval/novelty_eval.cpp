@@ -19,13 +19,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// One model's scores: own held-out frames, then the unfamiliar ones.
-struct FoldScores {
-  std::vector<double> entropy_own, entropy_novel, novelty_own, novelty_novel;
-  bool classifier = false;
-};
+}  // namespace
 
-FoldScores score_fold(const std::vector<SceneRecord>& records, const std::vector<FrameRef>& train,
+NoveltyScores novelty_scores(const std::vector<SceneRecord>& records, const std::vector<FrameRef>& train,
                       const std::vector<FrameRef>& own, const std::vector<FrameRef>& novel,
                       const EvalOptions& options) {
   const AppearanceModel model = train_appearance(records, train, options.appearance);
@@ -39,7 +35,7 @@ FoldScores score_fold(const std::vector<SceneRecord>& records, const std::vector
     if (r.flow_valid && r.moving) q.push_back(histograms.histogram(rec, ref.frame));
   }
   const NoveltyModel novelty = NoveltyModel::fit(q, options.record.preset.ssl.novelty);
-  FoldScores s;
+  NoveltyScores s;
   s.classifier = model.naive_bayes.has_value();
   auto judge = [&](const std::vector<FrameRef>& frames, std::vector<double>& h, std::vector<double>& n) {
     for (const FrameRef& ref : frames) {
@@ -71,6 +67,8 @@ double share_above(const std::vector<double>& v, double threshold) {
   return static_cast<double>(n) / static_cast<double>(v.size());
 }
 
+namespace {
+
 double mean_finite(const std::vector<double>& v) {
   double s = 0;
   long n = 0;
@@ -80,13 +78,13 @@ double mean_finite(const std::vector<double>& v) {
 }
 
 NoveltyRow make_row(const std::string& env, const std::string& test,
-                    const std::vector<FoldScores>& folds, double threshold) {
+                    const std::vector<NoveltyScores>& folds, double threshold) {
   NoveltyRow row;
   row.train_environment = env;
   row.test = test;
   row.folds = static_cast<int>(folds.size());
   std::vector<double> auc_h, auc_n, h_own, h_novel, n_own, n_novel;
-  for (const FoldScores& f : folds) {
+  for (const NoveltyScores& f : folds) {
     if (f.classifier) auc_h.push_back(separation_auc(f.entropy_own, f.entropy_novel));
     auc_n.push_back(separation_auc(f.novelty_own, f.novelty_novel));
     h_own.insert(h_own.end(), f.entropy_own.begin(), f.entropy_own.end());
@@ -163,14 +161,14 @@ std::vector<NoveltyRow> novelty_experiments(const std::vector<SceneRecord>& reco
       }
     }
   }
-  std::vector<FoldScores> scores(items.size());
+  std::vector<NoveltyScores> scores(items.size());
   parallel_for(static_cast<int>(items.size()), options.jobs, [&](int i) {
     const Item& it = items[static_cast<std::size_t>(i)];
-    scores[static_cast<std::size_t>(i)] = score_fold(records, it.train, it.own, it.novel, options);
+    scores[static_cast<std::size_t>(i)] = novelty_scores(records, it.train, it.own, it.novel, options);
   });
   std::vector<NoveltyRow> rows;
   for (const auto& [env, idx] : by_env) {
-    std::vector<FoldScores> other, unseen;
+    std::vector<NoveltyScores> other, unseen;
     std::string other_names;
     for (std::size_t i = 0; i < items.size(); ++i) {
       if (items[i].env != env) continue;

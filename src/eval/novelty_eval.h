@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "eval/appearance_eval.h"
 #include "eval/scene_record.h"
 
 namespace landsight::eval {
@@ -43,6 +44,22 @@ struct NoveltyRow {
   double own_above = 0.0;      // share of own held-out frames with novelty > threshold
   double novel_above = 0.0;    // share of novel frames with novelty > threshold
 };
+
+// One model's signals (trained on `train`, as the loop's model: the appearance options and the
+// preset's ssl.novelty): the entropy and the novelty of the held-out familiar frames `own` and of
+// the unfamiliar frames `novel`, in frame order.
+struct NoveltyScores {
+  std::vector<double> entropy_own, entropy_novel, novelty_own, novelty_novel;
+  bool classifier = false;  // the entropies are NaN without one
+};
+NoveltyScores novelty_scores(const std::vector<SceneRecord>& records, const std::vector<FrameRef>& train,
+                             const std::vector<FrameRef>& own, const std::vector<FrameRef>& novel,
+                             const EvalOptions& options);
+// The AUC of telling `novel` (positives) from `own` by the score; NaN when either is empty or a
+// score is not finite.
+double separation_auc(const std::vector<double>& own, const std::vector<double>& novel);
+// The share of `v` above `threshold` (NaN for none).
+double share_above(const std::vector<double>& v, double threshold);
 
 // Both experiments for every environment (K-fold 2 where it has at least 3 scenes); `threshold`
 // is the novelty the shares count above (the preset's ssl.max_novelty). options.jobs models at a
