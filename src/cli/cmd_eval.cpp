@@ -1,5 +1,6 @@
 // `landsight eval -o OUTDIR`: the paper's experiments on the rendered scenes and the real
 // sequence, reported beside the paper's numbers (src/eval/).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -68,6 +69,7 @@ std::string command_line(const EvalCliOptions& o) {
   if (!o.textures.empty()) s << " --textures " << o.textures;
   if (!o.size.empty()) s << " --size " << o.size;
   if (o.real != "auto") s << " --real " << o.real;
+  for (std::size_t i = 0; i < o.heights.size(); ++i) s << (i ? "," : " --heights ") << o.heights[i];
   s << " -o " << o.outdir;
   return s.str();
 }
@@ -363,8 +365,10 @@ int run_heights(const EvalCliOptions& o, int jobs) {
   const Resolved r = resolve(o, jobs, false);
   std::vector<double> factor_of(inputs.size(), 1.0);
   const std::size_t base = inputs.size();
+  std::vector<double> flown = {1.0};  // each factor once
   for (double f : o.heights) {
-    if (f == 1.0) continue;
+    if (std::find(flown.begin(), flown.end(), f) != flown.end()) continue;
+    flown.push_back(f);
     for (std::size_t i = 0; i < base; ++i) {
       inputs.push_back({eval::scale_flight_height(inputs[i].scene, f), inputs[i].file});
       factor_of.push_back(f);
@@ -378,11 +382,7 @@ int run_heights(const EvalCliOptions& o, int jobs) {
       eval::height_experiment(records, factor_of, o.heights, r.options);
   if (o.progress || ::isatty(STDERR_FILENO) == 1) std::fprintf(stderr, "\n");
   std::filesystem::create_directories(o.outdir);
-  std::ostringstream command;
-  command << command_line(o).substr(0, command_line(o).rfind(" -o ")) << " --heights ";
-  for (std::size_t i = 0; i < o.heights.size(); ++i) command << (i ? "," : "") << o.heights[i];
-  command << " -o " << o.outdir;
-  eval::write_height_report(o.outdir, rows, records, factor_of, command.str(),
+  eval::write_height_report(o.outdir, rows, records, factor_of, command_line(o),
                             r.options.record.preset.ssl.max_novelty);
   std::cerr << "eval: " << base << " scenes at " << records.size() / base
             << " heights in " << fixed(seconds_since(start), 0) << " s -> '"

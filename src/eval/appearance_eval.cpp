@@ -8,7 +8,6 @@
 #include <random>
 
 #include "landsight/backend.h"
-#include "landsight/flow_geometry.h"
 #include "eval/statistics.h"
 #include "landsight/error.h"
 
@@ -21,14 +20,6 @@ bool regression_sample(const FrameRecord& r) { return r.flow_valid && r.moving; 
 
 
 }  // namespace
-
-double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame) {
-  RoughnessThresholdParams params;
-  params.dh = record.scene.detect.dh;
-  if (!(frame.height > params.dh) || !(frame.speed > 0)) return 0.0;
-  return roughness_threshold(frame.speed, frame.height, record.scene.camera.fx, record.scene.fps,
-                             params);
-}
 
 double appearance_target(const SceneRecord& record, const FrameRecord& frame, bool relative) {
   if (!relative) return frame.eps_star;

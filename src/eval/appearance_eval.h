@@ -69,8 +69,6 @@ struct AppearanceModel {
 // The regression's target for a frame: eps*, or with `relative` eps* / eq. 8 (see
 // AppearanceOptions::relative_target); the frame must be moving (speed > 0, height > dh).
 double appearance_target(const SceneRecord& record, const FrameRecord& frame, bool relative);
-// The frame's eq. 8 value without the floor, px/frame (0 when hovering or at or below dh).
-double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame);
 
 struct AppearanceResult {
   int frames = 0;          // test frames

@@ -36,13 +36,30 @@ std::vector<int> scenes_at(const std::vector<SceneRecord>& records, const std::v
   return out;
 }
 
-HeightRow height_row(const std::vector<SceneRecord>& records, const std::vector<int>& base,
+// An environment's models trained at 1x (the first train_fraction of every scene), shared by its
+// rows: eps* as the target, and eps* relative to eq. 8.
+struct BaseModels {
+  Fold split;
+  AppearanceModel plain, relative;
+};
+
+BaseModels train_base(const std::vector<SceneRecord>& records, const std::vector<int>& base,
+                      const std::string& env, const EvalOptions& options) {
+  BaseModels m;
+  m.split = time_split(records, base, options.train_fraction, env);
+  m.plain = train_appearance(records, m.split.train, options.appearance);
+  AppearanceOptions relative = options.appearance;
+  relative.relative_target = true;
+  m.relative = train_appearance(records, m.split.train, relative);
+  return m;
+}
+
+HeightRow height_row(const std::vector<SceneRecord>& records, const BaseModels& base,
                      const std::vector<int>& here, const std::string& env, double factor,
                      const EvalOptions& options) {
   HeightRow row;
   row.environment = env;
   row.factor = factor;
-  const Fold trained_1x = time_split(records, base, options.train_fraction, env);
   const Fold at_factor = time_split(records, here, options.train_fraction, env);
   std::vector<double> heights;
   for (const FrameRef& ref : at_factor.test)
@@ -57,15 +74,15 @@ HeightRow height_row(const std::vector<SceneRecord>& records, const std::vector<
     }
   }
   row.flow = confusion(decided, truth);
-  row.trained_here = test_appearance(train_appearance(records, at_factor.train, options.appearance),
-                                     records, at_factor.test);
-  row.plain = test_appearance(train_appearance(records, trained_1x.train, options.appearance),
-                              records, at_factor.test);
-  AppearanceOptions relative = options.appearance;
-  relative.relative_target = true;
-  row.relative = test_appearance(train_appearance(records, trained_1x.train, relative), records,
-                                 at_factor.test);
-  const NoveltyScores n = novelty_scores(records, trained_1x.train, trained_1x.test, at_factor.test, options);
+  // At 1x the flights are the base's: the model trained here is the base's plain model.
+  row.trained_here =
+      factor == 1.0 ? test_appearance(base.plain, records, at_factor.test)
+                    : test_appearance(train_appearance(records, at_factor.train, options.appearance),
+                                      records, at_factor.test);
+  row.plain = test_appearance(base.plain, records, at_factor.test);
+  row.relative = test_appearance(base.relative, records, at_factor.test);
+  const NoveltyScores n =
+      novelty_scores(records, base.plain, base.split.train, base.split.test, at_factor.test, options);
   row.novelty_auc = factor == 1.0 ? std::nan("") : separation_auc(n.novelty_own, n.novelty_novel);
   row.novelty_above = share_above(n.novelty_novel, options.record.preset.ssl.max_novelty);
   return row;
@@ -122,27 +139,36 @@ std::vector<HeightRow> height_experiment(const std::vector<SceneRecord>& records
   for (double f : factors)
     if (std::find(all.begin(), all.end(), f) == all.end()) all.push_back(f);
   struct Item {
-    std::string env;
+    std::size_t env;
     double factor;
-    std::vector<int> base, here;
+    std::vector<int> here;
   };
+  std::vector<std::vector<int>> bases;
   std::vector<Item> items;
-  for (const std::string& env : envs) {
-    const std::vector<int> base = scenes_at(records, factor_of, env, 1.0);
+  for (std::size_t e = 0; e < envs.size(); ++e) {
+    const std::string& env = envs[e];
+    bases.push_back(scenes_at(records, factor_of, env, 1.0));
+    const std::vector<int>& base = bases.back();
     require(!base.empty(), "eval: the height experiment has no " + env + " scene at factor 1");
     for (double f : all) {
-      const std::vector<int> here = scenes_at(records, factor_of, env, f);
+      std::vector<int> here = scenes_at(records, factor_of, env, f);
       require(here.size() == base.size(), [&] {
         return "eval: " + std::to_string(here.size()) + " " + env + " scenes at height factor " +
                factor_text(f) + ", " + std::to_string(base.size()) + " at factor 1";
       });
-      items.push_back({env, f, base, here});
+      items.push_back({e, f, std::move(here)});
     }
   }
+  std::vector<BaseModels> models(envs.size());
+  parallel_for(static_cast<int>(envs.size()), options.jobs, [&](int e) {
+    models[static_cast<std::size_t>(e)] =
+        train_base(records, bases[static_cast<std::size_t>(e)], envs[static_cast<std::size_t>(e)], options);
+  });
   std::vector<HeightRow> rows(items.size());
   parallel_for(static_cast<int>(items.size()), options.jobs, [&](int i) {
     const Item& it = items[static_cast<std::size_t>(i)];
-    rows[static_cast<std::size_t>(i)] = height_row(records, it.base, it.here, it.env, it.factor, options);
+    rows[static_cast<std::size_t>(i)] =
+        height_row(records, models[it.env], it.here, envs[it.env], it.factor, options);
   });
   return rows;
 }

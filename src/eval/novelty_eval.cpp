@@ -24,7 +24,13 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 NoveltyScores novelty_scores(const std::vector<SceneRecord>& records, const std::vector<FrameRef>& train,
                       const std::vector<FrameRef>& own, const std::vector<FrameRef>& novel,
                       const EvalOptions& options) {
-  const AppearanceModel model = train_appearance(records, train, options.appearance);
+  return novelty_scores(records, train_appearance(records, train, options.appearance), train, own,
+                        novel, options);
+}
+
+NoveltyScores novelty_scores(const std::vector<SceneRecord>& records, const AppearanceModel& model,
+                             const std::vector<FrameRef>& train, const std::vector<FrameRef>& own,
+                             const std::vector<FrameRef>& novel, const EvalOptions& options) {
   AtlasHistograms histograms(model.dictionary);
   // The novelty learns from what the regression learned from (the loop's samples), in time
   // order scene by scene, so its calibration blocks are stretches of flight.

@@ -55,6 +55,10 @@ struct NoveltyScores {
 NoveltyScores novelty_scores(const std::vector<SceneRecord>& records, const std::vector<FrameRef>& train,
                              const std::vector<FrameRef>& own, const std::vector<FrameRef>& novel,
                              const EvalOptions& options);
+// The same under `model`, already trained on `train` with options.appearance.
+NoveltyScores novelty_scores(const std::vector<SceneRecord>& records, const AppearanceModel& model,
+                             const std::vector<FrameRef>& train, const std::vector<FrameRef>& own,
+                             const std::vector<FrameRef>& novel, const EvalOptions& options);
 // The AUC of telling `novel` (positives) from `own` by the score; NaN when either is empty or a
 // score is not finite.
 double separation_auc(const std::vector<double>& own, const std::vector<double>& novel);

@@ -46,6 +46,14 @@ double obstacle_share(const Image& mask, int x0, int y0, int x1, int y1) {
 
 }  // namespace
 
+double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame) {
+  RoughnessThresholdParams params;
+  params.dh = record.scene.detect.dh;
+  if (!(frame.height > params.dh) || !(frame.speed > 0)) return 0.0;
+  return roughness_threshold(frame.speed, frame.height, record.scene.camera.fx, record.scene.fps,
+                             params);
+}
+
 ImageView atlas_row(const SceneRecord& record, int frame) {
   return record.atlas.view().sub(0, frame * record.patch_size,
                                  record.patches_per_frame * record.patch_size, record.patch_size);
@@ -136,11 +144,7 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
     }
     // Eq. 8 with the scene's smallest obstacle height (the height is always known here), never
     // below the rendered camera's floor (the scene's; the preset's floor is a real camera's).
-    RoughnessThresholdParams tp;
-    tp.dh = scene.detect.dh;
-    const double threshold =
-        r.height > tp.dh ? roughness_threshold(r.speed, r.height, camera.fx, scene.fps, tp)
-                         : ssl.fixed_threshold;
+    const double threshold = r.height > scene.detect.dh ? eq8_px_per_frame(rec, r) : ssl.fixed_threshold;
     r.threshold = std::max(threshold, scene.detect.min_threshold);
 
     if (have_previous) {

@@ -91,6 +91,10 @@ struct SceneRecord {
 SceneRecord record_scene(const synth::Scene& scene, const std::string& file,
                          const synth::TextureSearch& textures, const RecordOptions& options);
 
+// The frame's eq. 8 value without the floor, px/frame, with the scene's dh and camera: 0 when
+// hovering or at or below dh (the record's threshold is this, at least the scene's floor).
+double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame);
+
 // The view of frame f's atlas row (patches_per_frame patches side by side).
 ImageView atlas_row(const SceneRecord& record, int frame);
 // Where frame f's atlas patches came from in the frame (top-left corners, atlas order);
