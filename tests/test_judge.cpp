@@ -104,6 +104,27 @@ TEST(Judge, ThresholdAndHeightOptional) {
   EXPECT_TRUE(t.landing->no_safe_cell);
 }
 
+TEST(Judge, AppearanceThresholdBeforeRoughnessThreshold) {
+  // The image's eps-hat: 3/4 black (0.2) + 1/4 white (0.9) of every patch position on average;
+  // with every position (deterministic) it is between 0.2 and 0.9, so thresholds on either side
+  // of it decide the flag.
+  Model model = black_white_model();
+  const Image img = quarter_image();
+  JudgeParams p;
+  p.every_position = true;
+  const double eps_hat = judge_frame(model, img.view(), p).whole.eps_hat;
+  ASSERT_GT(eps_hat, 0.2);
+  ASSERT_LT(eps_hat, 0.5);  // below the roughness threshold 0.5: clear by that rule
+  model.params.appearance_threshold = eps_hat - 0.05;  // the model's own obstacle threshold
+  const FrameJudgement j = judge_frame(model, img.view(), p);
+  ASSERT_TRUE(j.threshold.has_value());
+  EXPECT_EQ(*j.threshold, eps_hat - 0.05);
+  EXPECT_TRUE(*j.whole.obstacle);
+  // The caller's threshold still comes first.
+  p.threshold = 0.5;
+  EXPECT_FALSE(*judge_frame(model, img.view(), p).whole.obstacle);
+}
+
 TEST(Judge, RejectsBadInputWithClearErrors) {
   const Model model = black_white_model();
   const Image img = quarter_image();

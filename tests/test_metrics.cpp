@@ -137,6 +137,28 @@ TEST(Metrics, RatesAndNaiveBayesErrorAtThreshold) {
   EXPECT_THROW(confusion({true}, {true, false}), Error);
 }
 
+TEST(Metrics, RateMatchingThresholdHandComputed) {
+  // 2 negatives of 4: halfway between the 2nd and 3rd lowest scores, whatever the labels' order.
+  EXPECT_DOUBLE_EQ(rate_matching_threshold(std::vector<double>{1, 4, 2, 5}, {false, true, false, true}), 3.0);
+  EXPECT_DOUBLE_EQ(rate_matching_threshold(std::vector<double>{1, 4, 2, 5}, {true, false, false, true}), 3.0);
+  // A compressed score: labels eps* > 1 on eps* = 0.2 0.5 0.9 1.2 2.0 3.0 (3 positive); its
+  // estimate 0.8 + 0.05 eps* is never above 1, so "estimate > 1" would call none positive.
+  const std::vector<double> eps = {0.2, 0.5, 0.9, 1.2, 2.0, 3.0};
+  std::vector<double> hat;
+  std::vector<bool> label;
+  for (double e : eps) hat.push_back(0.8 + 0.05 * e), label.push_back(e > 1.0);
+  const double t = rate_matching_threshold(hat, label);
+  EXPECT_NEAR(t, (0.845 + 0.86) / 2, 1e-12);  // between the 3rd and 4th lowest
+  const Confusion c = confusion_at(hat, label, t);
+  EXPECT_EQ(c.tp, 3);  // as many called positive as are positive: here exactly those
+  EXPECT_EQ(c.fp, 0);
+  EXPECT_EQ(confusion_at(hat, label, 1.0).tp + confusion_at(hat, label, 1.0).fp, 0);
+  // Ties across the cut stay below it: 1 negative, scores {2, 2, 3}: t = 2, and only 3 is above.
+  EXPECT_DOUBLE_EQ(rate_matching_threshold(std::vector<double>{2, 2, 3}, {false, true, true}), 2.0);
+  EXPECT_THROW(rate_matching_threshold(std::vector<double>{1, 2}, {true, true}), Error);
+  EXPECT_THROW(rate_matching_threshold(std::vector<double>{1, std::nan("")}, {true, false}), Error);
+}
+
 TEST(Metrics, PearsonHandComputed) {
   const std::vector<double> x = {1.0, 2.0, 3.0, 4.0};
   const std::vector<double> y = {2.0, 4.0, 6.0, 8.0};

@@ -92,7 +92,7 @@ std::vector<Section> split_sections(const std::string& file) {
   }
   return out;
 }
-std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 2) {
+std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 3) {
   std::string out("LSMODEL\0", 8);
   out.append(16, '\0');
   put32(out, 8, version);
@@ -160,6 +160,7 @@ Model make_model(int textons, int patch, PixelFormat format, bool with_nb) {
     m.naive_bayes = NaiveBayes::train(h, obstacle);
     m.novelty = NoveltyModel::fit(h);
     m.params.roughness_threshold = 0.7 / 3.0;
+    m.params.appearance_threshold = -0.1 / 3.0;  // eps-hat units: may be below 0
   }
   return m;
 }
@@ -196,6 +197,10 @@ void expect_models_equal(const Model& a, const Model& b) {
   EXPECT_EQ(p.seed, q.seed);
   EXPECT_TRUE(same_bits(p.ridge, q.ridge));
   ASSERT_EQ(p.roughness_threshold.has_value(), q.roughness_threshold.has_value());
+  ASSERT_EQ(p.appearance_threshold.has_value(), q.appearance_threshold.has_value());
+  if (p.appearance_threshold) {
+    EXPECT_TRUE(same_bits(*p.appearance_threshold, *q.appearance_threshold));
+  }
   if (p.roughness_threshold) {
     EXPECT_TRUE(same_bits(*p.roughness_threshold, *q.roughness_threshold));
   }
@@ -282,7 +287,7 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   const Model m = make_model(2, 2, PixelFormat::grey, false);
   const std::string b = serialize_model(m);
   EXPECT_EQ(b.substr(0, 8), std::string("LSMODEL\0", 8));
-  EXPECT_EQ(get32(b, 8), 2u);
+  EXPECT_EQ(get32(b, 8), 3u);
   EXPECT_EQ(get32(b, 12), 0u);
   EXPECT_EQ(get32(b, 16), b.size());
   EXPECT_EQ(get32(b, b.size() - 4), reference_crc(b.substr(0, b.size() - 4)));
@@ -296,10 +301,14 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   // The test's own writer of the documented layout gives the library's bytes.
   EXPECT_EQ(join_sections(sections), b);
   // With the classifier and the novelty: NBAY, then NOVL = features, reference distance,
-  // quantile, samples, m means, m * m precision values.
+  // quantile, samples, m means, m * m precision values, then ATHR = one f64.
   const Model full = make_model(3, 2, PixelFormat::grey, true);
   const auto s2 = split_sections(serialize_model(full));
-  ASSERT_EQ(s2.size(), 5u);
+  ASSERT_EQ(s2.size(), 6u);
+  EXPECT_EQ(s2[5].tag, "ATHR");
+  EXPECT_EQ(s2[5].flags, 1u);
+  ASSERT_EQ(s2[5].payload.size(), 8u);
+  EXPECT_EQ(std::bit_cast<double>(get64(s2[5].payload, 0)), *full.params.appearance_threshold);
   EXPECT_EQ(s2[3].tag, "NBAY");
   EXPECT_EQ(s2[4].tag, "NOVL");
   EXPECT_EQ(s2[4].flags, 1u);
@@ -312,10 +321,38 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 28 + 3 * 8 + 8)), full.novelty->precision()[1]);
 }
 
+TEST(ModelFile, Version2FilesStillLoad) {
+  // A version 2 file (no ATHR section) as the previous release wrote it: same sections, version
+  // 2. Judging then falls back to the roughness threshold (obstacle_threshold).
+  const Model m = make_model(3, 2, PixelFormat::grey, true);
+  auto sections = split_sections(serialize_model(m));
+  ASSERT_EQ(sections.back().tag, "ATHR");
+  sections.pop_back();
+  const Model old = deserialize_model(join_sections(sections, 2), "v2.lsm");
+  EXPECT_FALSE(old.params.appearance_threshold.has_value());
+  Model expected = m;
+  expected.params.appearance_threshold.reset();
+  expect_models_equal(expected, old);
+  EXPECT_EQ(obstacle_threshold(old), m.params.roughness_threshold);
+  EXPECT_EQ(obstacle_threshold(m), m.params.appearance_threshold);
+  // ATHR is no section of version 2: refused as an unknown mandatory one.
+  const std::string msg = error_of([&] {
+    (void)deserialize_model(join_sections(split_sections(serialize_model(m)), 2), "v2a.lsm");
+  });
+  EXPECT_TRUE(contains(msg, "unknown mandatory section 'ATHR'")) << msg;
+  // A wrong payload size is refused, naming the section.
+  auto bad = split_sections(serialize_model(m));
+  bad.back().payload += std::string(4, '\0');
+  const std::string size_msg = error_of([&] { (void)deserialize_model(join_sections(bad), "athr.lsm"); });
+  EXPECT_TRUE(contains(size_msg, "ATHR") && contains(size_msg, "unexpected bytes")) << size_msg;
+}
+
 TEST(ModelFile, Version1FilesStillLoad) {
   // A version 1 file (no NOVL section) as the previous release wrote it: same sections, version 1.
   const Model m = make_model(3, 2, PixelFormat::grey, true);
   auto sections = split_sections(serialize_model(m));
+  ASSERT_EQ(sections.back().tag, "ATHR");
+  sections.pop_back();
   ASSERT_EQ(sections.back().tag, "NOVL");
   sections.pop_back();
   const Model old = deserialize_model(join_sections(sections, 1), "v1.lsm");
@@ -323,10 +360,13 @@ TEST(ModelFile, Version1FilesStillLoad) {
   ASSERT_TRUE(old.naive_bayes.has_value());
   Model expected = m;
   expected.novelty.reset();
+  expected.params.appearance_threshold.reset();
   expect_models_equal(expected, old);
   // NOVL is no section of version 1: refused as an unknown mandatory one.
+  auto with_novelty = split_sections(serialize_model(m));
+  with_novelty.pop_back();  // ATHR
   const std::string msg = error_of([&] {
-    (void)deserialize_model(join_sections(split_sections(serialize_model(m)), 1), "v1n.lsm");
+    (void)deserialize_model(join_sections(with_novelty, 1), "v1n.lsm");
   });
   EXPECT_TRUE(contains(msg, "unknown mandatory section 'NOVL'")) << msg;
 }
@@ -446,11 +486,11 @@ TEST(ModelFile, WrongMagicAndForeignFiles) {
 
 TEST(ModelFile, FutureVersionIsRefusedByTheVersionCheck) {
   std::string b = serialize_model(make_model(2, 2, PixelFormat::grey, false));
-  put32(b, 8, 3);
-  reseal(b);  // a well-formed version-3 file: only the version check can refuse it
+  put32(b, 8, 4);
+  reseal(b);  // a well-formed version-4 file: only the version check can refuse it
   const std::string msg = error_of([&] { (void)deserialize_model(b, "future.lsm"); });
-  EXPECT_TRUE(contains(msg, "unsupported format version 3")) << msg;
-  EXPECT_TRUE(contains(msg, "versions 1 to 2")) << msg;
+  EXPECT_TRUE(contains(msg, "unsupported format version 4")) << msg;
+  EXPECT_TRUE(contains(msg, "versions 1 to 3")) << msg;
   put32(b, 8, 0);
   reseal(b);
   EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(b, "zero.lsm"); }), "unsupported format version 0"));
@@ -639,11 +679,13 @@ TEST(ModelFile, DescribeModel) {
   Model m = make_model(30, 6, PixelFormat::uyvy, true);
   m.params.source = "unit test";
   const std::string text = describe_model(m);
-  for (const char* part : {"LSMODEL version 2", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
+  for (const char* part : {"LSMODEL version 3", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
                            "intercept 2294.5", "30 weights in [", "naive bayes: ", "50 patches per image",
-                           "decaying", "source: unit test"}) {
+                           "decaying", "source: unit test", "appearance threshold: -0.0333333333 (eps-hat > it"}) {
     EXPECT_TRUE(contains(text, part)) << part << "\n" << text;
   }
+  m.params.appearance_threshold.reset();
+  EXPECT_TRUE(contains(describe_model(m), "appearance threshold: none (judging uses the roughness threshold)"));
   EXPECT_GE(std::count(text.begin(), text.end(), '\n'), 8);
   std::cout << text;
 }

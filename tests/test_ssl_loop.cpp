@@ -274,6 +274,23 @@ void check_flight(PixelFormat format) {
   EXPECT_EQ(run.model->params.source, "landsight self-supervised loop");
   EXPECT_EQ(run.model->dictionary.format, format);
   EXPECT_GE(hat_auc, 0.8);
+  // The obstacle flag of the appearance phase: eps-hat > the model's appearance threshold (at which
+  // its training samples' eps-hat flags as many as their labels), which every appearance decision
+  // applies; against the scene's truth it separates the classes.
+  ASSERT_TRUE(run.model->params.appearance_threshold.has_value());
+  const double appearance_threshold = *run.model->params.appearance_threshold;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    if (d[i].phase == SslPhase::appearance && d[i].have_model && !frames[i].unseen) {
+      EXPECT_EQ(d[i].threshold, appearance_threshold) << i;
+    }
+  }
+  const Confusion flag = confusion_at(hat_all, truth_all, appearance_threshold);
+  const Confusion paper_rule =
+      confusion_at(hat_all, truth_all, *run.model->params.roughness_threshold);
+  std::printf("  appearance flag: threshold %.3f TP %.3f FP %.3f; eps* threshold %.3f: TP %.3f FP %.3f\n",
+              appearance_threshold, flag.tp_rate(), flag.fp_rate(),
+              *run.model->params.roughness_threshold, paper_rule.tp_rate(), paper_rule.fp_rate());
+  EXPECT_GE(flag.tp_rate() - flag.fp_rate(), 0.5);
   ASSERT_FALSE(hat_hover.empty());
   EXPECT_GE(hover_auc, 0.8);
   // While hovering the flow sees nothing: the obstacle frames are flat to it.

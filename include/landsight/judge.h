@@ -62,8 +62,9 @@ struct JudgeParams {
   // A grid of rows x cols cells (0 x 0 = no grid); each cell must hold one patch.
   int grid_rows = 0;
   int grid_cols = 0;
-  // Obstacle threshold on eps-hat: unset = the model's roughness threshold; without either the
-  // obstacle flags are unknown and every cell counts as safe for the landing choice.
+  // Obstacle threshold on eps-hat: unset = the model's (obstacle_threshold in model.h: its
+  // appearance threshold, else its roughness threshold); without one the obstacle flags are
+  // unknown and every cell counts as safe for the landing choice.
   std::optional<double> threshold;
   // Height above the ground in m (> 0): adds the metric move to the landing cell.
   std::optional<double> height_m;

@@ -205,8 +205,10 @@ typedef struct ls_model_info {
   int patches_per_image;  /* K: patch positions drawn per image (and per cell) */
   int has_classifier;     /* 1 when the model has a Naive Bayes classifier (entropy) */
   int has_novelty;        /* 1 when the model has the novelty of its training histograms */
-  int has_threshold;      /* 1 when the model carries the roughness threshold */
-  double threshold;       /* eps-hat threshold (px per frame); NaN when has_threshold = 0 */
+  int has_threshold;      /* 1 when the model carries an obstacle threshold on eps-hat */
+  double threshold;       /* that threshold, the one judging applies by default: the model's
+                             appearance threshold (chosen on its training samples), else its
+                             roughness threshold (px per frame); NaN when has_threshold = 0 */
 } ls_model_info;
 
 /* Loads a model file.

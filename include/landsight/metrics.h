@@ -51,6 +51,14 @@ Confusion confusion_at(std::span<const double> scores, const std::vector<bool>& 
 // From decisions already made (e.g. NaiveBayes::is_obstacle per sample).
 Confusion confusion(const std::vector<bool>& predicted, const std::vector<bool>& positive);
 
+// The threshold t on `scores` for which "score > t" calls as many of these samples positive as
+// are positive: with m negatives, the midpoint of the m-th and (m+1)-th lowest scores. A score
+// that ranks well but spreads less than the quantity that labelled the samples (a regression's
+// prediction, pulled towards the mean) then flags its share of samples, where the labelling
+// threshold itself would flag almost all or almost none. Scores tied across the cut stay together
+// below it (fewer are called positive). Same preconditions as roc_curve.
+double rate_matching_threshold(std::span<const double> scores, const std::vector<bool>& positive);
+
 // Pearson correlation of x and y, in [-1, 1]. Needs >= 2 pairs (throws Error otherwise);
 // NaN when x or y is constant (no variance: correlation undefined).
 double pearson(std::span<const double> x, std::span<const double> y);

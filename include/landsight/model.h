@@ -2,13 +2,13 @@
 // optionally the Naive Bayes classifier) and the parameters it was learned with, in one file.
 //
 // ---------------------------------------------------------------------------------------------
-// File format ("LSMODEL", version 2; version 1 files are read too). All integers little-endian, unsigned unless noted; floats
+// File format ("LSMODEL", version 3; versions 1 and 2 are read too). All integers little-endian, unsigned unless noted; floats
 // and doubles are their IEEE 754 bit patterns (binary32 / binary64) stored as uint32 / uint64, so
 // a value reads back bit for bit on any machine.
 //
 //   offset  size  field
 //   0       8     magic "LSMODEL\0"
-//   8       4     format version (uint32): 2 (written), 1 or 2 (read)
+//   8       4     format version (uint32): 3 (written), 1 to 3 (read)
 //   12      4     reserved, 0
 //   16      8     file size in bytes (uint64), the checksum included: detects truncation
 //   24      ...   sections, back to back, until file size - 4
@@ -18,7 +18,7 @@
 // the tag must refuse the file; an unknown section without the bit is skipped; other bits are 0),
 // payload length (uint32), payload. Strings inside payloads: uint32 byte count, then UTF-8 bytes.
 // Sections (each at most once; PARM, DICT and LREG required, all written mandatory; version 1
-// has all but NOVL, version 2 adds NOVL):
+// has all but NOVL and ATHR, version 2 adds NOVL, version 3 ATHR):
 //
 //   PARM  model parameters (ModelParams below), in this order:
 //           uint32 pixel format code (0 grey, 1 bgr, 2 yuv, 3 uyvy; equals the dictionary's)
@@ -36,6 +36,7 @@
 //   NOVL  novelty (landsight/novelty.h): uint32 features (= textons), f64 reference distance,
 //         f64 reference quantile, int64 samples, features f64 means, then
 //         features * features f64 precision values (row-major)
+//   ATHR  appearance threshold: f64, the obstacle threshold on eps-hat (ModelParams below)
 //
 // Loading checks, in this order, and throws landsight::Error naming the file: missing/unreadable
 // file; too short or wrong magic ("not a landsight model"); unsupported version (says which, and
@@ -61,7 +62,7 @@
 
 namespace landsight {
 
-inline constexpr std::uint32_t kModelFormatVersion = 2;  // the version save_model writes
+inline constexpr std::uint32_t kModelFormatVersion = 3;  // the version save_model writes
 inline constexpr std::uint32_t kModelOldestFormatVersion = 1;  // the oldest load_model reads
 
 // How the model was learned, and what prediction needs besides the dictionary and weights.
@@ -85,6 +86,14 @@ struct ModelParams {
   // Roughness threshold (eps*, px per frame) that split the Naive Bayes training samples into
   // obstacle (above) and not obstacle; absent when there is no classifier.
   std::optional<double> roughness_threshold;
+  // Obstacle threshold on eps-hat (eps-hat > it: obstacle), chosen on the training samples: the
+  // one at which their fitted eps-hat flags as many of them as their labels eps* > roughness
+  // threshold do (rate_matching_threshold, landsight/metrics.h). The regression's eps-hat
+  // spreads less than eps* (it is pulled towards the mean), so the roughness threshold itself
+  // flags most clear ground, or none. Absent in files before version 3, in imported models,
+  // without a classifier and when the loop's calibrate_threshold is off (the paper's rule);
+  // judging then uses roughness_threshold (obstacle_threshold below).
+  std::optional<double> appearance_threshold;
   // Free text: where the model came from (data, command, import source). Any bytes.
   std::string source;
 };
@@ -103,6 +112,13 @@ struct Model {
   // dictionary's, every number is finite and in range.
   void validate() const;
 };
+
+// The obstacle threshold on eps-hat a model implies: its appearance threshold, else its
+// roughness threshold (older and imported models), else none.
+inline std::optional<double> obstacle_threshold(const Model& model) {
+  return model.params.appearance_threshold ? model.params.appearance_threshold
+                                           : model.params.roughness_threshold;
+}
 
 // Writes `model` (validated first) to `path` atomically: a temporary file in the same folder,
 // renamed over `path` only when complete. Throws Error naming the path on failure; an existing

@@ -35,10 +35,12 @@
 //    min_threshold. A frame with a
 //    known speed below min_speed adds no sample (its eps* says nothing about the ground).
 //  - The frame that completes the dictionary is training data only; samples start after it.
-//  - Appearance phase: eps-hat is judged by the threshold that labelled the training samples
-//    (the model's roughness_threshold: the median of the per-sample thresholds; for a model
-//    without one, fixed_threshold), not by the frame's own eq. 8 value, which is 0 when
-//    hovering. SslDecision::threshold reports the one used.
+//  - Appearance phase: eps-hat is judged by the model's appearance threshold (calibrate_threshold:
+//    the training samples' fitted eps-hat flags as many of them as their labels do; model.h says
+//    why not the roughness threshold that labelled them, the median of the per-sample
+//    thresholds); for a model without one, its roughness_threshold (the paper's rule), else
+//    fixed_threshold. Never the frame's own eq. 8 value, which is 0 when hovering.
+//    SslDecision::threshold reports the one used.
 //  - Naive Bayes: when the samples hold only one class, the model has no classifier (an
 //    automatic switch still happens on the NRMSE rule): entropy is reported 0 and the entropy
 //    fallback never triggers. train_now() refuses instead (throws).
@@ -99,6 +101,10 @@ struct SslParams {
   // after learning, the paper's drone runs only the appearance stages (texton distribution and
   // regression), which is what makes it fast and lets it judge still images.
   bool flow_in_appearance = false;
+  // Give the model an obstacle threshold on eps-hat of its own (ModelParams::appearance_threshold,
+  // model.h). Off: eps-hat is judged by the eps* threshold, the paper's rule (presets paper,
+  // ardrone2); with the defaults that flags 0.7-1.0 of the clear frames (eval, Table III).
+  bool calibrate_threshold = true;
   int grid_rows = 3;
   int grid_cols = 3;
   RoughnessThresholdParams threshold;

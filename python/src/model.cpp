@@ -203,6 +203,10 @@ void register_model(py::module_& m) {
                              "Whether the model has the Naive Bayes classifier.")
       .def_property_readonly("roughness_threshold", [](const PyModel& p) { return p.model().params.roughness_threshold; },
                              "eps* threshold (px per frame) of the classifier's training, or None.")
+      .def_property_readonly("appearance_threshold", [](const PyModel& p) { return p.model().params.appearance_threshold; },
+                             "Obstacle threshold on eps_hat chosen on the training samples (the one "
+                             "judge applies by default), or None (older or imported models: judge "
+                             "then applies roughness_threshold).")
       .def_property_readonly("source", [](const PyModel& p) { return py::bytes(p.model().params.source).attr("decode")("utf-8", "replace"); },
                              "Where the model came from (free text).")
       .def("predict", &PyModel::predict, py::arg("image"), py::arg("patches") = py::none(),

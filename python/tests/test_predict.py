@@ -101,6 +101,9 @@ def test_model_file(cli, flight, tmp_path):
     # Trained with the default preset (landsight: 30 textons, 250 patches per image), bgr frames.
     assert (model.textons, model.channels, model.patches_per_image) == (30, 3, 250)
     assert model.roughness_threshold is not None and model.roughness_threshold > 0
+    # The obstacle threshold on eps-hat chosen on the training samples, the one predict applies.
+    assert model.appearance_threshold is not None
+    assert model.predict(np.zeros((240, 320, 3), np.uint8))["threshold"] == model.appearance_threshold
     model.save(tmp_path / "copy.lsm")
     assert (tmp_path / "copy.lsm").read_bytes() == models["bgr"].read_bytes()
 

@@ -173,8 +173,9 @@ ls_status ls_model_get_info(const ls_model* model, ls_model_info* info) {
     r.patches_per_image = md.params.patches_per_image;
     r.has_classifier = md.naive_bayes ? 1 : 0;
     r.has_novelty = md.novelty ? 1 : 0;
-    r.has_threshold = md.params.roughness_threshold ? 1 : 0;
-    r.threshold = md.params.roughness_threshold ? *md.params.roughness_threshold : kNaN;
+    const std::optional<double> threshold = obstacle_threshold(md);
+    r.has_threshold = threshold ? 1 : 0;
+    r.threshold = threshold ? *threshold : kNaN;
     *info = r;
   });
 }

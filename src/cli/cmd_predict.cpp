@@ -77,8 +77,8 @@ int run_predict(const PredictOptions& o) {
   if (o.threshold_opt->count() > 0) {
     if (!std::isfinite(o.threshold)) throw Error("--threshold must be finite");
     threshold = o.threshold;
-  } else if (model.params.roughness_threshold) {
-    threshold = model.params.roughness_threshold;
+  } else {
+    threshold = obstacle_threshold(model);
   }
   if (o.height_opt->count() > 0 && !(std::isfinite(o.height) && o.height > 0)) {
     throw Error("--height " + number_text(o.height) + " is invalid: must be > 0 m");
@@ -187,8 +187,9 @@ void add_predict_command(CLI::App& app, Action& action) {
       "eps_hat = intercept + sum w_k h_k, the Naive Bayes entropy (bits, 0 without a classifier), "
       "the novelty (distance of the histogram to the model's training histograms; 1 = the 95th "
       "percentile of held-out training frames, above ssl.max_novelty = unfamiliar: learn again; "
-      "unknown / null for a model without one) and obstacle = eps_hat > threshold (--threshold, else the model's roughness threshold; a "
-      "model without one, e.g. an imported on-board model, reports obstacle as unknown / null). "
+      "unknown / null for a model without one) and obstacle = eps_hat > threshold (--threshold, else the model's appearance threshold, chosen "
+      "on its training samples, else its roughness threshold; a model without either, e.g. an "
+      "imported on-board model, reports obstacle as unknown / null). "
       "With --grid RxC the same per cell (cell i draws from seed + 1 + i) and the landing cell: "
       "the lowest eps_hat; with --height the move in m that brings the camera over it "
       "(d = offset_px * height / f, f from the preset's camera). --json prints one object: "

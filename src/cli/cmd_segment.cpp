@@ -66,8 +66,8 @@ int run_segment(const SegmentOptions& o) {
   std::optional<double> threshold;
   if (o.threshold_opt->count() > 0) {
     threshold = o.threshold;
-  } else if (model.params.roughness_threshold) {
-    threshold = model.params.roughness_threshold;
+  } else {
+    threshold = obstacle_threshold(model);
   }
   if (threshold && *threshold > 0 && std::isfinite(*threshold)) {
     render.low = 0.0;

@@ -29,7 +29,9 @@ int run_train(const TrainOptions& o) {
   std::cerr << "train: " << s.frames << " frames, " << loop.samples() << " samples, held-out NRMSE "
             << fixed(loop.last_holdout_nrmse(), 4) << ", classifier " << (model.naive_bayes ? "yes" : "no")
             << ", threshold " << (model.params.roughness_threshold ? fixed(*model.params.roughness_threshold, 4) : "-")
-            << " px/frame -> '" << o.output << "'\n";
+            << " px/frame (eps*), appearance threshold "
+            << (model.params.appearance_threshold ? fixed(*model.params.appearance_threshold, 4) : "-")
+            << " (eps-hat) -> '" << o.output << "'\n";
   return 0;
 }
 
@@ -44,9 +46,11 @@ void add_train_command(CLI::App& app, Action& action) {
       "dictionary_frames, patch_budget, ...), then one sample (histogram of ssl.texton_patches "
       "patches, eps*) per frame with valid flow and enough speed. At the end the regression and "
       "the Naive Bayes are trained on all samples (needs at least ssl.min_samples, and samples "
-      "above and below the threshold) and the model is written to MODEL atomically. Summary on "
-      "stderr: frames, samples, held-out NRMSE (the last ssl.holdout_fraction of the samples), "
-      "classifier, threshold.");
+      "above and below the threshold), with ssl.calibrate_threshold the obstacle threshold on "
+      "eps-hat is chosen on them (their fitted eps-hat flags as many of them as eps* > threshold "
+      "does), and the model is written to MODEL atomically. Summary on stderr: frames, samples, held-out NRMSE "
+      "(the last ssl.holdout_fraction of the samples), classifier, threshold (eps*), appearance "
+      "threshold (eps-hat).");
   add_loop_options(*cmd, o->loop);
   cmd->add_option("-o,--output", o->output, "Model file to write (.lsm)")->required()->type_name("MODEL");
   cmd->callback([o, &action] { action = [o] { return run_train(*o); }; });

@@ -61,6 +61,7 @@ AppearanceOptions appearance_options(const SslParams& ssl) {
   o.naive_bayes = ssl.naive_bayes;
   o.train_patches = ssl.texton_patches;
   o.test_patches = ssl.texton_patches;
+  o.calibrate_threshold = ssl.calibrate_threshold;
   return o;
 }
 
@@ -192,12 +193,19 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
   });
   model.regression = fit_regression(q, eps, options.regression);
   model.threshold = median(thresholds);
+  model.appearance_threshold = model.threshold;
   model.samples = static_cast<int>(q.size());
   model.test_patches = options.test_patches;
   model.relative_target = options.relative_target;
   const bool both = std::find(obstacle.begin(), obstacle.end(), true) != obstacle.end() &&
                     std::find(obstacle.begin(), obstacle.end(), false) != obstacle.end();
   if (both) model.naive_bayes = NaiveBayes::train(q, obstacle, options.naive_bayes);
+  if (both && options.calibrate_threshold) {
+    std::vector<double> fitted;
+    fitted.reserve(q.size());
+    for (const std::vector<float>& h : q) fitted.push_back(model.regression.predict(h));
+    model.appearance_threshold = rate_matching_threshold(fitted, obstacle);
+  }
   return model;
 }
 
@@ -242,7 +250,10 @@ AppearanceResult test_appearance(const AppearanceModel& model,
                        ? auc(moving_pred, moving_label)
                        : kNaN;
   out.nrmse = moving_eps.size() >= 2 ? nrmse(moving_pred, moving_eps) : kNaN;
-  out.confusion = confusion_at(out.eps_hat, truth, model.threshold);
+  out.confusion = confusion_at(out.eps_hat, truth, model.appearance_threshold);
+  out.confusion_eps_threshold = confusion_at(out.eps_hat, truth, model.threshold);
+  out.appearance_threshold = model.appearance_threshold;
+  out.threshold = model.threshold;
   if (model.naive_bayes && !test.empty()) {
     out.naive_bayes_error = confusion(nb_decision, truth).error();
     out.mean_entropy = entropy_sum / static_cast<double>(test.size());

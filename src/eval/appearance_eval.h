@@ -8,8 +8,9 @@
 // Naive Bayes classes are eps* above the frame's threshold (self-supervised, eq. 9), never the
 // ground truth.
 // Testing: eps-hat and the entropy on every test frame; against the ground truth label
-// (obstacle in view): ROC/AUC of eps-hat, TP/FP of eps-hat > threshold (the median of the
-// training frames' thresholds, as the loop does), the Naive Bayes error (FP + FN) / n; against
+// (obstacle in view): ROC/AUC of eps-hat, TP/FP of eps-hat > the model's appearance threshold
+// (chosen on the training samples, as the loop does) and of eps-hat > the median of the training
+// frames' eps* thresholds (the paper's rule), the Naive Bayes error (FP + FN) / n; against
 // eps* on the moving test frames: NRMSE (paper eq. 6) and the AUC of eps-hat against the
 // self-supervised label eps* > threshold (the paper's K-fold tests use eps* as their ground
 // truth).
@@ -54,6 +55,9 @@ struct AppearanceOptions {
   // whether that carries a model to another height). eps-hat, the threshold and the NRMSE are
   // then in units of du.
   bool relative_target = false;
+  // The model's obstacle threshold on eps-hat chosen on the training samples, as the loop's
+  // SslParams::calibrate_threshold (else the eps* threshold: the paper's rule).
+  bool calibrate_threshold = true;
 };
 
 struct AppearanceModel {
@@ -61,6 +65,11 @@ struct AppearanceModel {
   LinearRegression regression;
   std::optional<NaiveBayes> naive_bayes;  // none when the training samples hold one class
   double threshold = 0.0;                 // px/frame, median of the training thresholds
+  // The obstacle threshold on eps-hat, as the loop chooses it (ssl_loop.h): with
+  // calibrate_threshold, the one at which the training samples' fitted eps-hat flags as many of
+  // them as their labels eps* > threshold do (rate_matching_threshold); `threshold` without it
+  // or when the samples hold one class.
+  double appearance_threshold = 0.0;
   int samples = 0;                        // regression samples
   int test_patches = 0;                   // AppearanceOptions::test_patches, for testing
   bool relative_target = false;           // AppearanceOptions::relative_target
@@ -77,7 +86,10 @@ struct AppearanceResult {
   double auc = 0.0;        // NaN when the test frames hold one class only
   double auc_vs_eps = 0.0; // against eps* > threshold on the moving frames (NaN with one class)
   double nrmse = 0.0;      // NaN with fewer than 2 moving frames
-  Confusion confusion;     // eps-hat > threshold against the ground truth
+  Confusion confusion;     // eps-hat > appearance_threshold against the ground truth
+  Confusion confusion_eps_threshold;  // eps-hat > threshold (the paper's rule) against the same
+  double appearance_threshold = 0.0;  // the model's, applied in `confusion`
+  double threshold = 0.0;             // the model's median eps* threshold (the paper's rule)
   double naive_bayes_error = 0.0;  // NaN without a classifier
   double mean_entropy = 0.0;       // bits; NaN without a classifier
   std::vector<RocPoint> roc;       // empty when AUC is NaN

@@ -66,7 +66,10 @@ json appearance_json(const AppearanceResult& r) {
           {"auc", number(r.auc)},
           {"auc_vs_eps", number(r.auc_vs_eps)},
           {"nrmse", number(r.nrmse)},
+          {"appearance_threshold", number(r.appearance_threshold)},
           {"confusion", confusion_json(r.confusion)},
+          {"threshold", number(r.threshold)},
+          {"confusion_eps_threshold", confusion_json(r.confusion_eps_threshold)},
           {"naive_bayes_error", number(r.naive_bayes_error)},
           {"mean_entropy", number(r.mean_entropy)},
           {"roc", roc_json(r.roc)}};
@@ -506,22 +509,30 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
   // --- Table III
   md << "\n## 2. Appearance: trained on the first " << pct(ctx.train_fraction, 0)
      << " % of a scene, tested on the rest (paper Table III)\n\n"
-     << "NRMSE of eps-hat against eps* on the moving test frames; TP/FP of eps-hat > threshold "
-        "and AUC of eps-hat against the ground truth on every test frame.\n\n"
+     << "NRMSE of eps-hat against eps* on the moving test frames; against the ground truth on "
+        "every test frame, the AUC of eps-hat and the TP/FP rates of two obstacle rules: "
+        "the preset's (ssl.calibrate_threshold: eps-hat > the model's appearance threshold, at "
+        "which the training samples' eps-hat flags as many of them as eps* > threshold does), and "
+        "the paper's, eps-hat > the eps* threshold (the median of the training frames').\n\n"
      << "| scene | training samples | test frames | obstacle test frames | NRMSE % | TP rate | "
-        "FP rate | AUC |\n|---|---|---|---|---|---|---|---|\n";
-  Range nr, atp, afp;
+        "FP rate | TP / FP, eps-hat > eps* threshold | AUC |\n|---|---|---|---|---|---|---|---|---|\n";
+  Range nr, atp, afp, ptp, pfp;
   for (const FoldResult& f : res.per_scene) {
     nr.add(f.result.nrmse);
     atp.add(f.result.confusion.tp_rate());
     afp.add(f.result.confusion.fp_rate());
+    ptp.add(f.result.confusion_eps_threshold.tp_rate());
+    pfp.add(f.result.confusion_eps_threshold.fp_rate());
     md << "| " << f.name << " | " << f.samples << " | " << f.result.frames << " | "
        << f.result.positives << " | " << pct(f.result.nrmse) << " | "
        << fmt(f.result.confusion.tp_rate(), 2) << " | " << fmt(f.result.confusion.fp_rate(), 2)
-       << " | " << fmt(f.result.auc, 2) << " |\n";
+       << " | " << fmt(f.result.confusion_eps_threshold.tp_rate(), 2) << " / "
+       << fmt(f.result.confusion_eps_threshold.fp_rate(), 2) << " | " << fmt(f.result.auc, 2)
+       << " |\n";
   }
   md << "\nOurs: NRMSE " << nr.text(1, 100) << " %, TP rate " << atp.text(2) << ", FP rate "
-     << afp.text(2) << ". Paper: NRMSE";
+     << afp.text(2) << " (with the eps* threshold: TP " << ptp.text(2) << ", FP " << pfp.text(2)
+     << "). Paper (its rule): NRMSE";
   for (double v : kPaperNrmse) md << " " << fmt(v, 1);
   md << " %, TP rate";
   for (double v : kPaperAppTp) md << " " << fmt(v, 2);
@@ -836,7 +847,7 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
       write_png(outdir / "paper-experiments" / seg,
                 segmentation_plot(*best, res.per_scene_models[i],
                                   options.record.preset.segment,
-                                  res.per_scene_models[i].threshold));
+                                  res.per_scene_models[i].appearance_threshold));
       plots.push_back(seg);
     }
   }

@@ -123,6 +123,16 @@ Confusion confusion_at(std::span<const double> scores, const std::vector<bool>& 
   return confusion(predicted, positive);
 }
 
+double rate_matching_threshold(std::span<const double> scores, const std::vector<bool>& positive) {
+  const auto [p, n] = check_ranking(scores, positive, "rate_matching_threshold");
+  (void)p;
+  std::vector<double> sorted(scores.begin(), scores.end());
+  std::sort(sorted.begin(), sorted.end());
+  const auto m = static_cast<std::size_t>(n);  // 1 <= m < size: both classes are present
+  const double lo = sorted[m - 1], hi = sorted[m];
+  return lo + (hi - lo) / 2.0;
+}
+
 Confusion confusion(const std::vector<bool>& predicted, const std::vector<bool>& positive) {
   check_pairs(predicted.size(), positive.size(), "confusion", "predictions", "labels");
   Confusion c;

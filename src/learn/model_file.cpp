@@ -38,6 +38,7 @@ constexpr char kTagDictionary[4] = {'D', 'I', 'C', 'T'};
 constexpr char kTagRegression[4] = {'L', 'R', 'E', 'G'};
 constexpr char kTagNaiveBayes[4] = {'N', 'B', 'A', 'Y'};
 constexpr char kTagNovelty[4] = {'N', 'O', 'V', 'L'};
+constexpr char kTagAppearanceThreshold[4] = {'A', 'T', 'H', 'R'};
 
 // Codes written in the file: fixed here, independent of the enums' underlying values.
 std::uint32_t format_code(PixelFormat f) {
@@ -450,6 +451,9 @@ void Model::validate() const {
   if (params.roughness_threshold) {
     check_finite(*params.roughness_threshold, "params.roughness_threshold");
   }
+  if (params.appearance_threshold) {
+    check_finite(*params.appearance_threshold, "params.appearance_threshold");
+  }
 }
 
 std::string serialize_model(const Model& model) {
@@ -466,6 +470,11 @@ std::string serialize_model(const Model& model) {
     w.section(kTagNaiveBayes, kFlagMandatory, naive_bayes_payload(*model.naive_bayes));
   }
   if (model.novelty) w.section(kTagNovelty, kFlagMandatory, novelty_payload(*model.novelty));
+  if (model.params.appearance_threshold) {
+    Writer t;
+    t.f64(*model.params.appearance_threshold);
+    w.section(kTagAppearanceThreshold, kFlagMandatory, t.data());
+  }
   std::string& out = w.data();
   const std::uint64_t size = out.size() + kChecksumSize;
   for (int i = 0; i < 8; ++i) out[16 + i] = static_cast<char>((size >> (8 * i)) & 0xFFu);
@@ -543,6 +552,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   Model model;
   bool have_params = false, have_dictionary = false, have_regression = false;
   std::optional<NaiveBayesParts> nb_parts;
+  std::optional<double> appearance_threshold;  // ATHR: into the params once PARM is read
   std::vector<std::string> seen;
   std::size_t pos = kHeaderSize;
   while (pos < body_end) {
@@ -582,6 +592,9 @@ Model deserialize_model(std::string_view data, const std::string& name) {
       nb_parts = read_naive_bayes(r);
     } else if (std::memcmp(tag, kTagNovelty, 4) == 0 && version >= 2) {
       model.novelty = read_novelty(r);
+    } else if (std::memcmp(tag, kTagAppearanceThreshold, 4) == 0 && version >= 3) {
+      appearance_threshold = r.f64("appearance threshold");
+      r.expect_end();
     } else if ((flags & kFlagMandatory) != 0) {
       throw Error(file + ": unknown mandatory section '" + tag_name + "' at offset " +
                   std::to_string(pos) + " (written by a newer landsight?)");
@@ -591,6 +604,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   if (!have_params) throw Error(file + ": section 'PARM' (model parameters) is missing");
   if (!have_dictionary) throw Error(file + ": section 'DICT' (texton dictionary) is missing");
   if (!have_regression) throw Error(file + ": section 'LREG' (regression) is missing");
+  model.params.appearance_threshold = appearance_threshold;
   if (nb_parts) {
     if (nb_parts->mean[0].size() != static_cast<std::size_t>(model.dictionary.textons)) {
       throw Error(file + ": inconsistent contents: Naive Bayes has " +
@@ -678,6 +692,12 @@ std::string describe_model(const Model& model) {
     out << *p.roughness_threshold << "\n";
   } else {
     out << "none\n";
+  }
+  out << "appearance threshold: ";
+  if (p.appearance_threshold) {
+    out << *p.appearance_threshold << " (eps-hat > it: obstacle; chosen on the training samples)\n";
+  } else {
+    out << "none (judging uses the roughness threshold)\n";
   }
   out << "prediction: " << p.patches_per_image << " patches per image (histogram / "
       << p.patches_per_image << ")\n";

@@ -136,7 +136,7 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
   const int k = params.every_position ? 0 : params.patches.value_or(model.params.patches_per_image);
 
   FrameJudgement out;
-  out.threshold = params.threshold ? params.threshold : model.params.roughness_threshold;
+  out.threshold = params.threshold ? params.threshold : obstacle_threshold(model);
 
   std::vector<CellRect> rects;
   if (params.grid_rows > 0) {

@@ -14,6 +14,7 @@
 
 #include "landsight/error.h"
 #include "landsight/flow_geometry.h"
+#include "landsight/metrics.h"
 
 namespace landsight {
 namespace {
@@ -152,8 +153,8 @@ void SelfSupervisedLoop::configure(Shape shape, const FlowConfig& flow, const Ss
 
   if (initial_model) {
     dictionary_origin_ = initial_model->params;
-    appearance_threshold_ =
-        initial_model->params.roughness_threshold.value_or(params.fixed_threshold);
+    appearance_threshold_ = initial_model->params.appearance_threshold.value_or(
+        initial_model->params.roughness_threshold.value_or(params.fixed_threshold));
     freeze_dictionary(initial_model->dictionary);
     model_ = std::move(initial_model);
     phase_ = SslPhase::appearance;
@@ -359,6 +360,14 @@ Model SelfSupervisedLoop::build_model(bool require_classifier) const {
     // height and speed), so the median of those is the representative value; it is exactly
     // fixed_threshold when no sample had height and speed.
     m.params.roughness_threshold = median_of(thresholds_);
+    if (params_.calibrate_threshold) {
+      // The obstacle threshold on eps-hat (model.h says why not the roughness threshold): the
+      // fitted eps-hat of the same samples flags as many of them as their labels do.
+      std::vector<double> fitted;
+      fitted.reserve(histograms_.size());
+      for (const std::vector<float>& q : histograms_) fitted.push_back(m.regression.predict(q));
+      m.params.appearance_threshold = rate_matching_threshold(fitted, obstacle);
+    }
   }
   m.params.source = "landsight self-supervised loop";
   return m;
@@ -383,7 +392,8 @@ bool SelfSupervisedLoop::attempt_training() {
   last_nrmse_ = holdout_nrmse();
   if (!(last_nrmse_ <= params_.max_nrmse)) return false;
   model_ = build_model(false);
-  appearance_threshold_ = model_->params.roughness_threshold.value_or(median_of(thresholds_));
+  appearance_threshold_ = model_->params.appearance_threshold.value_or(
+      model_->params.roughness_threshold.value_or(median_of(thresholds_)));
   return true;
 }
 
@@ -395,7 +405,7 @@ const Model& SelfSupervisedLoop::train_now() {
   // The holdout NRMSE is still computed, for the record; it does not gate a forced training.
   last_nrmse_ = holdout_nrmse();
   Model m = build_model(true);
-  appearance_threshold_ = *m.params.roughness_threshold;
+  appearance_threshold_ = m.params.appearance_threshold.value_or(*m.params.roughness_threshold);
   model_ = std::move(m);
   return *model_;
 }
