@@ -27,12 +27,16 @@
 //   faiss on the reference BLAS (the default):  faiss 271 ms, best CPU backend (sse41) 4.65 ms:
 //     58x;
 //   faiss on OpenBLAS 0.3.21 (OPENBLAS_NUM_THREADS=1, libblas.so.3 from libopenblas0-pthread):
-//     faiss 40.4 ms, best CPU backend (avx2) 4.43 ms: 9.1x.
+//     faiss 40.4 ms, best CPU backend (avx2) 4.43 ms: 9.1x (a loaded machine); on the same
+//     machine quiet (load 1.6, results/x86-64-epyc-2core): faiss 21.8 ms, avx2 1.98 ms: 11.0x.
 // The second is the fair peer (an optimised sgemm) and is short of 16x: landsight's label grid
 // costs per position one 12 x 32 int16 matrix-vector product for the bounds (24 pmaddwd at
 // AVX2), one 108-value dot product for the first texton (7 pmaddwd) and ~0.5 more for the
-// survivors, i.e. ~35 multiply instructions against faiss's 30 x 108 float multiply-adds, and
-// the bounds alone are ~40% of the time.
+// survivors, i.e. ~35 multiply instructions against faiss's 30 x 108 float multiply-adds.
+// Profiled (perf, AVX2, this frame): the label rows 76 % of the time (the bounds and the first
+// texton's choice 46 % of that, its exact distance 17 %, the pruning 6 %, the survivors 30 %:
+// 0.47 per position, none at 70 % of them), the row preparation 14 %, integral image and map
+// 3 %. The first texton (smallest bound) is the nearest at 95 % of positions.
 #include <benchmark/benchmark.h>
 #include <dlfcn.h>
 #include <faiss/IndexFlat.h>
