@@ -191,7 +191,12 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
     have_previous = true;
   }
   rec.times = flow.times();
-  rec.texture_sources = library.sources();
+  // Photographs by their catalogue name (the path under the textures folder), not by the file
+  // found: the report then reads the same wherever the textures folder is.
+  for (const auto& [name, source] : library.sources()) {
+    rec.texture_sources[name] =
+        source.rfind("photo:", 0) == 0 ? "photo:" + synth::catalogue_entry(name).photo : source;
+  }
   return rec;
 }
 

@@ -81,7 +81,7 @@ struct SceneRecord {
   Image atlas;                      // frames.size() * patch rows, patches_per_frame * patch cols
   std::vector<double> endpoint_errors;  // px, every tracked corner of every pair vs ground truth
   std::vector<KeyFrame> keyframes;  // in frame order
-  std::map<std::string, std::string> texture_sources;
+  std::map<std::string, std::string> texture_sources;  // name -> "photo:<catalogue photo>" or "procedural:..."
   StageTimes times;                 // the flow half
   double render_seconds = 0.0;
 };
