@@ -122,6 +122,13 @@ struct SslParams {
 // frame's patches again. Displays that show the per-cell eps-hat use it to show the loop's values.
 std::uint64_t grid_cell_seed(std::uint64_t seed, std::int64_t frame, int cell);
 
+// The appearance threshold calibrate_threshold gives a model (ModelParams::appearance_threshold):
+// the threshold at which `regression`'s eps-hat of the training histograms flags as many of them
+// as their labels `obstacle` (eps* > threshold) do. Needs both classes (throws Error otherwise).
+double calibrated_appearance_threshold(const LinearRegression& regression,
+                                       const std::vector<std::vector<float>>& histograms,
+                                       const std::vector<bool>& obstacle);
+
 enum class SslPhase { learning, appearance };
 std::string_view ssl_phase_name(SslPhase phase);
 

@@ -201,10 +201,7 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
                     std::find(obstacle.begin(), obstacle.end(), false) != obstacle.end();
   if (both) model.naive_bayes = NaiveBayes::train(q, obstacle, options.naive_bayes);
   if (both && options.calibrate_threshold) {
-    std::vector<double> fitted;
-    fitted.reserve(q.size());
-    for (const std::vector<float>& h : q) fitted.push_back(model.regression.predict(h));
-    model.appearance_threshold = rate_matching_threshold(fitted, obstacle);
+    model.appearance_threshold = calibrated_appearance_threshold(model.regression, q, obstacle);
   }
   return model;
 }

@@ -26,6 +26,7 @@
 #include "landsight/metrics.h"
 #include "landsight/naive_bayes.h"
 #include "landsight/regression.h"
+#include "landsight/ssl_loop.h"
 #include "landsight/texton.h"
 
 namespace landsight::eval {

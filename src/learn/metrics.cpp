@@ -124,11 +124,10 @@ Confusion confusion_at(std::span<const double> scores, const std::vector<bool>& 
 }
 
 double rate_matching_threshold(std::span<const double> scores, const std::vector<bool>& positive) {
-  const auto [p, n] = check_ranking(scores, positive, "rate_matching_threshold");
-  (void)p;
+  // m negatives, 1 <= m < size: check_ranking requires both classes.
+  const auto m = static_cast<std::size_t>(check_ranking(scores, positive, "rate_matching_threshold").second);
   std::vector<double> sorted(scores.begin(), scores.end());
   std::sort(sorted.begin(), sorted.end());
-  const auto m = static_cast<std::size_t>(n);  // 1 <= m < size: both classes are present
   const double lo = sorted[m - 1], hi = sorted[m];
   return lo + (hi - lo) / 2.0;
 }

@@ -29,6 +29,15 @@ void check(bool ok, const char* field, T value, const char* allowed) {
 
 }  // namespace
 
+double calibrated_appearance_threshold(const LinearRegression& regression,
+                                       const std::vector<std::vector<float>>& histograms,
+                                       const std::vector<bool>& obstacle) {
+  std::vector<double> fitted;
+  fitted.reserve(histograms.size());
+  for (const std::vector<float>& q : histograms) fitted.push_back(regression.predict(q));
+  return rate_matching_threshold(fitted, obstacle);
+}
+
 std::uint64_t grid_cell_seed(std::uint64_t seed, std::int64_t frame, int cell) {
   std::uint64_t z = seed + static_cast<std::uint64_t>(frame) * 0x9E3779B97F4A7C15ull +
                     static_cast<std::uint64_t>(cell + 1) * 0xBF58476D1CE4E5B9ull;
@@ -153,8 +162,7 @@ void SelfSupervisedLoop::configure(Shape shape, const FlowConfig& flow, const Ss
 
   if (initial_model) {
     dictionary_origin_ = initial_model->params;
-    appearance_threshold_ = initial_model->params.appearance_threshold.value_or(
-        initial_model->params.roughness_threshold.value_or(params.fixed_threshold));
+    appearance_threshold_ = obstacle_threshold(*initial_model).value_or(params.fixed_threshold);
     freeze_dictionary(initial_model->dictionary);
     model_ = std::move(initial_model);
     phase_ = SslPhase::appearance;
@@ -360,13 +368,9 @@ Model SelfSupervisedLoop::build_model(bool require_classifier) const {
     // height and speed), so the median of those is the representative value; it is exactly
     // fixed_threshold when no sample had height and speed.
     m.params.roughness_threshold = median_of(thresholds_);
+    // The obstacle threshold on eps-hat (model.h says why not the roughness threshold).
     if (params_.calibrate_threshold) {
-      // The obstacle threshold on eps-hat (model.h says why not the roughness threshold): the
-      // fitted eps-hat of the same samples flags as many of them as their labels do.
-      std::vector<double> fitted;
-      fitted.reserve(histograms_.size());
-      for (const std::vector<float>& q : histograms_) fitted.push_back(m.regression.predict(q));
-      m.params.appearance_threshold = rate_matching_threshold(fitted, obstacle);
+      m.params.appearance_threshold = calibrated_appearance_threshold(m.regression, histograms_, obstacle);
     }
   }
   m.params.source = "landsight self-supervised loop";
@@ -392,8 +396,7 @@ bool SelfSupervisedLoop::attempt_training() {
   last_nrmse_ = holdout_nrmse();
   if (!(last_nrmse_ <= params_.max_nrmse)) return false;
   model_ = build_model(false);
-  appearance_threshold_ = model_->params.appearance_threshold.value_or(
-      model_->params.roughness_threshold.value_or(median_of(thresholds_)));
+  appearance_threshold_ = obstacle_threshold(*model_).value_or(median_of(thresholds_));
   return true;
 }
 
@@ -405,7 +408,7 @@ const Model& SelfSupervisedLoop::train_now() {
   // The holdout NRMSE is still computed, for the record; it does not gate a forced training.
   last_nrmse_ = holdout_nrmse();
   Model m = build_model(true);
-  appearance_threshold_ = m.params.appearance_threshold.value_or(*m.params.roughness_threshold);
+  appearance_threshold_ = *obstacle_threshold(m);  // build_model(true) has a classifier
   model_ = std::move(m);
   return *model_;
 }
