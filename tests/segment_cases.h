@@ -165,10 +165,17 @@ inline std::vector<StressCase> stress_cases() {
     }
     cases.push_back(std::move(c));
   }
-  {  // More textons than one lane group (SIMD backends hand these to the scalar kernel).
-    StressCase c{"textons45", multi_channel_image(48, 36, 3, 2u), {}};
-    c.dictionary = dictionary_from(c.image.view(), PixelFormat::yuv, 45, 6, 12u);
-    cases.push_back(std::move(c));
+  {  // More textons than one lane group of 32: the x86 kernels' two groups (33, 45, 50, 64:
+     // one past the first group, in the middle, the presets' 50, both full), and one past
+     // two groups (65: the driver hands that to the scalar kernel).
+    std::uint32_t seed = 2u;
+    for (int textons : {33, 45, 50, 64, 65}) {
+      StressCase c{"textons" + std::to_string(textons), multi_channel_image(48, 36, 3, seed), {}};
+      c.dictionary = dictionary_from(c.image.view(), textons == 45 ? PixelFormat::yuv : PixelFormat::bgr,
+                                     textons, 6, 10u + seed);
+      cases.push_back(std::move(c));
+      ++seed;
+    }
   }
   // Every patch size 1..10, grey and colour: 1 has no blocks (no bounds, wide path), 10 in
   // colour overflows the fast path's int32 bounds (wide path with integer textons).

@@ -91,7 +91,10 @@ TEST_P(SegmentEquivalence, ExactBitIdenticalOnManyShapes) {
         if (wh[0] < patch + 2 || wh[1] < patch + 2) continue;
         const Image img = test::multi_channel_image(wh[0], wh[1], ch, seed++);
         const test::PaddedImage padded = test::embed_in_larger(img.view(), 5, seed++);
-        const TextonDictionary d = test::dictionary_from(img.view(), f, 30, patch, seed++);
+        // bgr 6x6 with the landsight preset's 50 textons (two lane groups on x86), the rest
+        // with the paper's 30 (one).
+        const int textons = f == PixelFormat::bgr && patch == 6 ? 50 : 30;
+        const TextonDictionary d = test::dictionary_from(img.view(), f, textons, patch, seed++);
         for (int stride : {1, 4}) {
           SegmentParams params;
           params.mode = SegmentMode::exact;

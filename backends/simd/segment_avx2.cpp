@@ -4,7 +4,7 @@
 #include "simd/segment_x86.h"
 
 const landsight::segment_driver::SegmentKernels* landsight::avx2::segment_kernels() {
-  static constexpr segment_driver::SegmentKernels kKernels = {"avx2", 32,
+  static constexpr segment_driver::SegmentKernels kKernels = {"avx2", 64,
                                                               &segment_x86::label_grid<Avx2>};
   return &kKernels;
 }

@@ -2,18 +2,21 @@
 // (ARMv7 with NEON and AArch64; only intrinsics both have); the shared driver does everything
 // else (sampled mode, integral image, box sums, the wide path).
 //
-// Lanes: the (up to 32) textons are the int32 lanes of eight 4-lane vectors. Per position, the
-// bounds g_k = ||T_k||^2 - 2 P.T_k are one vmlal_n_s16 per block sum and vector (12 x 8 at 3
-// channels: int16 texton weights times the block sum, widened into int32). The first texton is
-// the lane with the smallest key (g & ~31) | lane (any texton would be correct; this one is the
-// nearest ~95% of the time). Its e = ||t||^2 - 2 p.t is vmlal_s16 over the patch's contiguous
-// int16 values in the ring (the padding multiplies texton zeros). Lanes with g > n e + c0 are
-// pruned by one compare per vector; the survivors (~0.5 per position) are queued and resolved
-// after the row with the same exact e, ties to the lowest index. Tails: none; textons <= 32
-// (more: the driver runs the scalar kernel). Every load stays inside the driver's buffers.
+// Lanes: the (up to 64) textons are the int32 lanes of eight 4-lane vectors per lane group of 32
+// (one group up to 32 textons, two up to 64). Per position, the bounds g_k = ||T_k||^2 - 2 P.T_k
+// are one vmlal_n_s16 per block sum and vector (12 x 8 at 3 channels and one group: int16
+// texton weights times the block sum, widened into int32). The first texton is the lane with
+// the smallest key (g & ~(L - 1)) | lane, L the lanes (any texton would be correct; this one is
+// the nearest ~95% of the time). Its e = ||t||^2 - 2 p.t is vmlal_s16 over the patch's
+// contiguous int16 values in the ring (the padding multiplies texton zeros). Lanes with
+// g > n e + c0 are pruned by one compare per vector; the survivors (~0.5 per position) are
+// queued and resolved after the row with the same exact e, ties to the lowest index. Tails:
+// none; textons <= 64 (more: the driver runs the scalar kernel). Every load stays inside the
+// driver's buffers.
 #include <arm_neon.h>
 
 #include <cstdint>
+#include <type_traits>
 
 #include "simd/segment_driver.h"
 #include "simd/segment_rows.h"
@@ -58,16 +61,20 @@ inline std::uint32_t live16(const int32x4_t* g, int32x4_t h) {
   return movemask(vcombine_u8(vmovn_u16(a), vmovn_u16(b)));
 }
 
-template <int kBlocks>
+// kSets: the textons' lane groups of 32 (1: up to 32 textons, 2: up to 64), 8 vectors each.
+template <int kBlocks, int kSets>
 void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, std::uint16_t* out) {
-  const std::int16_t* bw = t.block_weights;  // [block][32 lanes]
-  int32x4_t tn[8], id[8];
-  for (int v = 0; v < 8; ++v) {
+  constexpr int kLanes = 32 * kSets;  // t.lanes
+  constexpr int kVecs = 8 * kSets;
+  using Mask = std::conditional_t<kSets == 1, std::uint32_t, std::uint64_t>;
+  const std::int16_t* bw = t.block_weights;  // [block][kLanes lanes]
+  int32x4_t tn[kVecs], id[kVecs];
+  for (int v = 0; v < kVecs; ++v) {
     tn[v] = vld1q_s32(t.block_norms + 4 * v);
     const std::int32_t ids[4] = {4 * v, 4 * v + 1, 4 * v + 2, 4 * v + 3};
     id[v] = vld1q_s32(ids);
   }
-  const int32x4_t low = vdupq_n_s32(~31);
+  const int32x4_t low = vdupq_n_s32(~(kLanes - 1));
   const std::int16_t* base[kBlocks];
   for (int b = 0; b < kBlocks; ++b) base[b] = in.block_base[b];
   const int ch = t.channels;
@@ -81,29 +88,32 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   int count = 0;
 
   for (int x = 0; x < in.cols; ++x) {
-    int32x4_t g[8];
-    for (int v = 0; v < 8; ++v) g[v] = tn[v];
+    int32x4_t g[kVecs];
+    for (int v = 0; v < kVecs; ++v) g[v] = tn[v];
     for (int b = 0; b < kBlocks; ++b) {
       const std::int16_t pb = base[b][x * ch];
-      const std::int16_t* w = bw + 32 * b;
-      for (int v = 0; v < 8; ++v) g[v] = vmlal_n_s16(g[v], vld1_s16(w + 4 * v), pb);
+      const std::int16_t* w = bw + kLanes * b;
+      for (int v = 0; v < kVecs; ++v) g[v] = vmlal_n_s16(g[v], vld1_s16(w + 4 * v), pb);
     }
     int32x4_t m = vminq_s32(vorrq_s32(vandq_s32(g[0], low), id[0]), vorrq_s32(vandq_s32(g[1], low), id[1]));
-    for (int v = 2; v < 8; ++v) m = vminq_s32(m, vorrq_s32(vandq_s32(g[v], low), id[v]));
+    for (int v = 2; v < kVecs; ++v) m = vminq_s32(m, vorrq_s32(vandq_s32(g[v], low), id[v]));
     int32x2_t m2 = vpmin_s32(vget_low_s32(m), vget_high_s32(m));
     m2 = vpmin_s32(m2, m2);
-    const int first = vget_lane_s32(m2, 0) & 31;
+    const int first = vget_lane_s32(m2, 0) & (kLanes - 1);
 
     const std::int16_t* patch = ring + x * patch_step;
     const std::int32_t e = dot(patch, textons + static_cast<std::ptrdiff_t>(first) * pv, vectors) + tnorm[first];
     const int32x4_t h = vdupq_n_s32(e + in.c0[x]);
-    std::uint32_t live = live16(g, h) | (live16(g + 4, h) << 16);
-    live &= ~(1u << first);
+    Mask live = 0;
+    for (int q = 0; q < 2 * kSets; ++q) live |= static_cast<Mask>(live16(g + 4 * q, h)) << (16 * q);
+    live &= ~(Mask{1} << first);
     best_e[x] = e;
     out[x] = static_cast<std::uint16_t>(first);
     const std::uint32_t tag = static_cast<std::uint32_t>(x) << 8;
     while (live != 0) {
-      list[count++] = tag | static_cast<std::uint32_t>(__builtin_ctz(live));
+      const int k = kSets == 1 ? __builtin_ctz(static_cast<std::uint32_t>(live))
+                               : __builtin_ctzll(static_cast<std::uint64_t>(live));
+      list[count++] = tag | static_cast<std::uint32_t>(k);
       live &= live - 1;
     }
   }
@@ -123,7 +133,11 @@ template <int kBlocks>
 void label_grid_blocks(const segment_driver::GridJob& job) {
   const FastTables& t = *job.tables;
   segment_rows::run_rows(job, [&](const RowInputs& in, std::uint16_t* out) {
-    label_row<kBlocks>(t, in, job.scratch, out);
+    if (t.lanes > 32) {
+      label_row<kBlocks, 2>(t, in, job.scratch, out);
+    } else {
+      label_row<kBlocks, 1>(t, in, job.scratch, out);
+    }
   });
 }
 
@@ -135,7 +149,7 @@ void label_grid(const segment_driver::GridJob& job) {
   }
 }
 
-constexpr segment_driver::SegmentKernels kKernels = {"neon", 32, &label_grid};
+constexpr segment_driver::SegmentKernels kKernels = {"neon", 64, &label_grid};
 
 }  // namespace
 

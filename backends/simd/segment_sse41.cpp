@@ -5,7 +5,7 @@
 #include "simd/segment_x86.h"
 
 const landsight::segment_driver::SegmentKernels* landsight::sse41::segment_kernels() {
-  static constexpr segment_driver::SegmentKernels kKernels = {"sse41", 32,
+  static constexpr segment_driver::SegmentKernels kKernels = {"sse41", 64,
                                                               &segment_x86::label_grid<Sse41>};
   return &kKernels;
 }

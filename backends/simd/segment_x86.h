@@ -3,22 +3,25 @@
 // LANDSIGHT_X86_TARGET and instantiates it, see there for why). The shared driver does
 // everything else (sampled mode, integral image, box sums, the wide path).
 //
-// Lanes: the (up to 32) textons are the int32 lanes of 32 / kI32 vectors (eight at SSE4.1, four
-// at AVX2). Per position, the bounds g_k = ||T_k||^2 - 2 P.T_k are `pairs` pmaddwd of a broadcast
-// pair of int16 block sums with the texton table's matching pairs. The first texton is the lane
-// with the smallest key (g & ~31) | lane (the smallest g to within 31: any texton would be
+// Lanes: the (up to 64) textons are the int32 lanes of 32 / kI32 vectors per lane group of 32
+// (eight at SSE4.1, four at AVX2; one group up to 32 textons, two up to 64). Per position, the
+// bounds g_k = ||T_k||^2 - 2 P.T_k are `pairs` pmaddwd of a broadcast pair of int16 block sums
+// with the texton table's matching pairs. The first texton is the lane with the smallest key
+// (g & ~(L - 1)) | lane, L the lanes (the smallest g to within L - 1: any texton would be
 // correct, this one is the nearest ~95% of the time). Its e = ||t||^2 - 2 p.t is pmaddwd over the
 // patch's contiguous int16 values in the ring (the padding multiplies texton zeros). Lanes with
 // g > n e + c0 are pruned by one compare per vector; the others (the packed sign mask, ~0.5 per
 // position) are kept per position and resolved after the row (positions with any found kI32 at
 // a time) with the same exact e, ties to the lowest index. The per-position work runs in chunks
-// of positions, one pass per step (see label_row). Tails: none; rows of any width,
-// textons <= 32 (more: the driver runs the scalar kernel). Every load stays inside the driver's
-// buffers (the ring carries kValuePad spare values; the survivor list 8 spare entries).
+// of positions, one pass per step (see label_row). Tails: none; rows of any width, textons <= 64
+// (more: the driver runs the scalar kernel). Every load stays inside the driver's buffers (the
+// ring carries kValuePad spare values; the survivor list holds the two mask halves with spare
+// entries).
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "simd/segment_driver.h"
 #include "simd/segment_rows.h"
@@ -52,14 +55,15 @@ template <class W, int kVectors>
 
 // The texton of bit b of a pruning mask, and the bit of texton k (the packs' order, see
 // pack_masks32 in x86_vec_flow.h: the identity at SSE4.1).
+// Each pack covers 32 lanes (textons 32 q .. 32 q + 31 in bits 32 q .. 32 q + 31).
 template <class W>
 inline int lane_of_bit(int b) {
-  if constexpr (W::kPackPermutes) return W::kPackedLane[b];
+  if constexpr (W::kPackPermutes) return (b & ~31) | W::kPackedLane[b & 31];
   return b;
 }
 template <class W>
 inline int bit_of_lane(int k) {
-  if constexpr (W::kPackPermutes) return W::kPackedByte[k];
+  if constexpr (W::kPackPermutes) return (k & ~31) | W::kPackedByte[k & 31];
   return k;
 }
 
@@ -74,18 +78,30 @@ template <class W, int kCount>
   }
 }
 
+// The pruning masks of kSets lane groups of 32 textons: 32 or 64 bits.
+template <int kSets>
+using MaskOf = std::conditional_t<kSets == 1, std::uint32_t, std::uint64_t>;
+template <class M>
+inline int lowest_bit(M m) {
+  if constexpr (sizeof(M) == 8) return __builtin_ctzll(m);
+  return __builtin_ctz(m);
+}
+
 // One output row. kPairs fixes the channel count (2: 1, 4: 2, 6: 3) and so the byte steps of
 // the pair sources (segment_rows.h: channel pairs step 2 * channels, odd-channel pairs 4).
-template <class W, int kPairs, int kVectors>
+// kSets: the textons' lane groups of 32 (1: up to 32 textons, 2: up to 64).
+template <class W, int kPairs, int kVectors, int kSets>
 void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, std::uint16_t* out) {
   using V = typename W::V;
+  using Mask = MaskOf<kSets>;
   constexpr int kLanes = W::kI32;
-  constexpr int kGroups = 32 / kLanes;  // vectors of textons
+  constexpr int kTextonLanes = 32 * kSets;       // t.lanes
+  constexpr int kGroups = kTextonLanes / kLanes;  // vectors of textons
   constexpr int kChannels = kPairs == 6 ? 3 : (kPairs == 4 ? 2 : 1);
   constexpr int kChannelPairs = 4 * (kChannels / 2);
   const std::int32_t* tp = t.pair_weights;  // [pair][32 lanes]
   const std::int32_t* tn = t.block_norms;
-  const V low = W::set1_32(~31);
+  const V low = W::set1_32(~(kTextonLanes - 1));
   V id[kGroups];
   for (int v = 0; v < kGroups; ++v) id[v] = W::add32(W::iota32(), W::set1_32(kLanes * v));
   const std::uint8_t* base[kPairs];
@@ -97,10 +113,12 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   const std::int32_t* tnorm = t.texton_norms;
   const std::int32_t* c0 = in.c0;
   std::int32_t* best_e = s.best;
-  // Per position the lanes still to check (bit b: texton lane_of_bit(b)); kLanes zeros past the
-  // row's end for the scan below.
+  // Per position the lanes still to check (bit b: texton lane_of_bit(b)), the low 32 bits in
+  // live_mask and, with two lane groups, the high ones in live_high; kLanes zeros past the row's
+  // end of each for the scan below.
   std::uint32_t* live_mask = s.list;
-  for (int i = 0; i < kLanes; ++i) live_mask[in.cols + i] = 0;
+  std::uint32_t* live_high = s.list + in.cols + kLanes;
+  for (int i = 0; i < kLanes; ++i) live_mask[in.cols + i] = live_high[in.cols + i] = 0;
 
   // The row in chunks of kChunk positions, each in three passes (bounds and first texton; its
   // exact e; pruning). One pass per position would chain ~70 cycles of latency (bounds, their
@@ -109,7 +127,7 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   // and the positions of a chunk run side by side. The chunk's bounds wait in g_buf (kChunk x 32
   // int32 = 8 KiB on the stack: in L1).
   constexpr int kChunk = 64;
-  alignas(32) std::int32_t g_buf[kChunk * 32];
+  alignas(32) std::int32_t g_buf[kChunk * kTextonLanes];
   alignas(32) std::int32_t h_buf[kChunk];
   for (int x0 = 0; x0 < in.cols; x0 += kChunk) {
     const int n = in.cols - x0 < kChunk ? in.cols - x0 : kChunk;
@@ -126,17 +144,18 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
         V acc0 = W::load(tn + kLanes * v);
         V acc1 = W::madd16(b[0], W::load(tp + kLanes * v));
         for (int j = 1; j + 1 < kPairs; j += 2) {
-          acc0 = W::add32(acc0, W::madd16(b[j], W::load(tp + 32 * j + kLanes * v)));
-          acc1 = W::add32(acc1, W::madd16(b[j + 1], W::load(tp + 32 * (j + 1) + kLanes * v)));
+          acc0 = W::add32(acc0, W::madd16(b[j], W::load(tp + kTextonLanes * j + kLanes * v)));
+          acc1 = W::add32(acc1,
+                          W::madd16(b[j + 1], W::load(tp + kTextonLanes * (j + 1) + kLanes * v)));
         }
         if (kPairs % 2 == 0)
-          acc0 = W::add32(acc0,
-                          W::madd16(b[kPairs - 1], W::load(tp + 32 * (kPairs - 1) + kLanes * v)));
+          acc0 = W::add32(acc0, W::madd16(b[kPairs - 1],
+                                          W::load(tp + kTextonLanes * (kPairs - 1) + kLanes * v)));
         const V g = W::add32(acc0, acc1);
-        W::store_aligned(g_buf + 32 * i + kLanes * v, g);
+        W::store_aligned(g_buf + kTextonLanes * i + kLanes * v, g);
         key[v] = W::or_(W::and_(g, low), id[v]);
       }
-      out[x] = static_cast<std::uint16_t>(W::hmin32(min_tree<W, kGroups>(key)) & 31);
+      out[x] = static_cast<std::uint16_t>(W::hmin32(min_tree<W, kGroups>(key)) & (kTextonLanes - 1));
     }
     for (int i = 0; i < n; ++i) {
       const int x = x0 + i, first = out[x];
@@ -150,33 +169,37 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
     for (int i = 0; i < n; ++i) {
       const int x = x0 + i;
       const V h = W::set1_32(h_buf[i]);
-      const std::int32_t* g = g_buf + 32 * i;
-      std::uint32_t pruned = 0;
+      const std::int32_t* g = g_buf + kTextonLanes * i;
+      Mask pruned = 0;
       for (int q = 0; q < kGroups / 4; ++q) {
         const V packed = W::pack_masks32(
             W::cmpgt32(W::load_aligned(g + kLanes * (4 * q)), h),
             W::cmpgt32(W::load_aligned(g + kLanes * (4 * q + 1)), h),
             W::cmpgt32(W::load_aligned(g + kLanes * (4 * q + 2)), h),
             W::cmpgt32(W::load_aligned(g + kLanes * (4 * q + 3)), h));
-        pruned |= static_cast<std::uint32_t>(W::movemask8(packed)) << (W::kBytes * q);
+        pruned |= static_cast<Mask>(static_cast<std::uint32_t>(W::movemask8(packed))) << (W::kBytes * q);
       }
-      live_mask[x] = ~pruned & ~(1u << bit_of_lane<W>(out[x]));
+      const Mask live = ~pruned & ~(Mask{1} << bit_of_lane<W>(out[x]));
+      live_mask[x] = static_cast<std::uint32_t>(live);
+      if constexpr (kSets == 2) live_high[x] = static_cast<std::uint32_t>(live >> 32);
     }
   }
 
   // The survivors, found kLanes positions at a time (most positions have none).
   for (int x0 = 0; x0 < in.cols; x0 += kLanes) {
-    const V m = W::load(live_mask + x0);
+    V m = W::load(live_mask + x0);
+    if constexpr (kSets == 2) m = W::or_(m, W::load(live_high + x0));
     std::uint32_t any = ~W::movemask32(W::cmpeq32(m, W::zero())) & ((1u << kLanes) - 1);
     while (any != 0) {
       const int x = x0 + __builtin_ctz(any);
       any &= any - 1;
       const std::int16_t* patch = ring + x * patch_step;
-      std::uint32_t live = live_mask[x];
+      Mask live = live_mask[x];
+      if constexpr (kSets == 2) live |= static_cast<Mask>(live_high[x]) << 32;
       std::int32_t be = best_e[x];
       int best = out[x];
       do {
-        const int k = lane_of_bit<W>(__builtin_ctz(live));
+        const int k = lane_of_bit<W>(lowest_bit(live));
         live &= live - 1;
         const std::int32_t e =
             dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors) +
@@ -196,7 +219,11 @@ struct Row {
   template <int kPairs, int kVectors>
   static void run(const FastTables& t, const RowInputs& in, const RowScratch& scratch,
                   std::uint16_t* out) {
-    label_row<W, kPairs, kVectors>(t, in, scratch, out);
+    if (t.lanes > 32) {
+      label_row<W, kPairs, kVectors, 2>(t, in, scratch, out);
+    } else {
+      label_row<W, kPairs, kVectors, 1>(t, in, scratch, out);
+    }
   }
 };
 
