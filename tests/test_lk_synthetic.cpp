@@ -103,6 +103,30 @@ TEST(Pyramid, MatchesTheDirectDefinitionOnOddAndEvenSizes) {
   }
 }
 
+TEST(Pyramid, MarginsHoldTheReflect101MirrorOfEveryLevel) {
+  // Margins narrower than 8 bytes, a multiple of 8, not one, and (at the coarse levels of the
+  // small image) wider than the level, where the mirror is no longer a single reflection.
+  for (int border : {3, 8, 13, 22}) {
+    for (Shape s : {Shape{320, 240}, Shape{97, 75}}) {
+      const Image img = test::textured_image(s.width, s.height, 11u + static_cast<unsigned>(border));
+      Pyramid p;
+      p.configure(s, 3, 7, border);
+      p.build(img.view());
+      for (int l = 1; l <= p.levels(); ++l) {
+        const GreyView& v = p.level(l);
+        for (int y = -border; y < v.height + border; ++y) {
+          for (int x = -border; x < v.width + border; ++x) {
+            const std::uint8_t got = v.data[static_cast<std::ptrdiff_t>(y) * v.stride + x];
+            ASSERT_EQ(got, v.at(reflect101(x, v.width), reflect101(y, v.height)))
+                << "border " << border << ", " << s.width << "x" << s.height << " level " << l
+                << " at " << x << "," << y;
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(Pyramid, LevelCountFollowsOpenCvsRule) {
   // 320x240 -> 160x120 -> 80x60 -> 40x30 -> 20x15 (<= 21: not built)
   EXPECT_EQ(Pyramid::usable_levels({320, 240}, 3, 21), 3);

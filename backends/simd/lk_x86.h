@@ -93,7 +93,7 @@ std::size_t workspace_bytes(int win) {
 }
 
 template <class W>
-Ws carve(void* base, int win) {
+[[gnu::always_inline]] inline Ws carve(void* base, int win) {
   Ws s{};
   s.win = win;
   s.ng = win / 8;
@@ -213,7 +213,8 @@ inline float combine(__m128 l, float tail) {
 // gx(v) = 3 (D_v + D_{v+2}) + 10 D_{v+1} and gy(v) = S_{v+2} - S_v (the separable filter of
 // the scalar kernel, the same integers).
 template <class W>
-void gradient_block(const std::uint8_t* ip, std::ptrdiff_t is, GradientBounds valid, const Ws& s) {
+[[gnu::always_inline]] inline void gradient_block(const std::uint8_t* ip, std::ptrdiff_t is,
+                                                  GradientBounds valid, const Ws& s) {
   using V = typename W::V;
   const int n1 = s.win + 1;
   const bool all_columns = valid.u0 == 0 && valid.u1 >= n1;
@@ -292,8 +293,9 @@ template <class U>
 constexpr int kMaxGroups = 101 / 8;  // window <= 101
 
 template <class W>
-void prepare(const std::uint8_t* ip, std::ptrdiff_t is, int win, GradientBounds valid, Weights16 w,
-             void* wsp, float* sums) {
+[[gnu::always_inline]] inline void prepare_body(const std::uint8_t* ip, std::ptrdiff_t is, int win,
+                                                GradientBounds valid, Weights16 w, void* wsp,
+                                                float* sums) {
   using V = typename W::V;
   using H = typename W::Half;
   constexpr int kPerReg = W::kI32 / 4;  // groups per register
@@ -445,8 +447,8 @@ template <class U>
 }
 
 template <class W>
-void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, void* wsp,
-              float* b) {
+[[gnu::always_inline]] inline void mismatch_body(const std::uint8_t* jp, std::ptrdiff_t js,
+                                                 int win, Weights16 w, void* wsp, float* b) {
   using V = typename W::V;
   using H = typename W::Half;
   constexpr int kPerReg = W::kI32 / 4;
@@ -518,6 +520,27 @@ void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, v
   }
   b[0] = combine(_mm_cvtepi32_ps(sx), static_cast<float>(W::lanes_sum64(sum_vx)));
   b[1] = combine(_mm_cvtepi32_ps(sy), static_cast<float>(W::lanes_sum64(sum_vy)));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The kernels: the presets' window (21) compiled with its sizes known (groups, tail width,
+// strides), so that the loops over groups unroll and the rows carried down the window stay in
+// registers instead of stack arrays (about 8 % of the stage); any other window the same code
+// with the sizes read at run time. The arithmetic, and so the result, is the same.
+inline constexpr int kCommonWindow = 21;
+
+template <class W>
+void prepare(const std::uint8_t* ip, std::ptrdiff_t is, int win, GradientBounds valid, Weights16 w,
+             void* wsp, float* sums) {
+  if (win == kCommonWindow) return prepare_body<W>(ip, is, kCommonWindow, valid, w, wsp, sums);
+  prepare_body<W>(ip, is, win, valid, w, wsp, sums);
+}
+
+template <class W>
+void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, void* wsp,
+              float* b) {
+  if (win == kCommonWindow) return mismatch_body<W>(jp, js, kCommonWindow, w, wsp, b);
+  mismatch_body<W>(jp, js, win, w, wsp, b);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -89,6 +89,29 @@ void Pyramid::configure(Shape base, int max_levels, int window, int border, PyrD
   kernel_ = kernel != nullptr ? kernel : &pyr_down_scalar;
 }
 
+namespace {
+
+// dst[i] = src[n - 1 - i] for i in [0, n) (the ranges do not overlap): eight bytes at a time,
+// each chunk byte-swapped, the last chunk overlapping the one before it. The margins of every
+// level are this mirror, and a byte loop over them cost about 6 % of the lk stage at 320x240.
+void reverse_copy_bytes(const std::uint8_t* src, int n, std::uint8_t* dst) {
+  if (n < 8) {
+    for (int i = 0; i < n; ++i) dst[i] = src[n - 1 - i];
+    return;
+  }
+  auto chunk = [&](int j) {  // dst[j, j + 8) from src[n - 8 - j, n - j)
+    std::uint64_t v;
+    std::memcpy(&v, src + (n - 8 - j), 8);
+    v = __builtin_bswap64(v);
+    std::memcpy(dst + j, &v, 8);
+  };
+  int j = 0;
+  for (; j + 8 <= n; j += 8) chunk(j);
+  if (j < n) chunk(n - 8);
+}
+
+}  // namespace
+
 void Pyramid::build(const GreyView& base) {
   // Messages are built only on failure: build() allocates nothing.
   if (base.empty() || base.channels != 1 || base.stride < base.width) require_grey(base, "pyramid");
@@ -111,9 +134,8 @@ void Pyramid::build(const GreyView& base) {
     for (int y = 0; y < v.height; ++y) {
       std::uint8_t* row = origin + static_cast<std::ptrdiff_t>(y) * v.stride;
       if (single) {
-        for (int x = 1; x <= b; ++x) row[-x] = row[x];
-        std::uint8_t* right = row + v.width;
-        for (int k = 0; k < b; ++k) right[k] = row[v.width - 2 - k];
+        reverse_copy_bytes(row + 1, b, row - b);                // row[-x] = row[x], x = 1..b
+        reverse_copy_bytes(row + v.width - 1 - b, b, row + v.width);  // row[w+k] = row[w-2-k]
         continue;
       }
       for (int x = -b; x < 0; ++x) row[x] = row[reflect101(x, v.width)];
