@@ -95,6 +95,32 @@ TEST(DictionaryLearning, RecoversWellSeparatedCentres) {
   }
 }
 
+TEST(DictionaryLearning, RunningMeanMakesEachTextonTheMeanOfItsPatches) {
+  // Two textons, initialised (first_distinct) from patches of 10 and 200; then patches of the
+  // grey levels below, each nearest to one of them. running_mean makes each texton the exact
+  // mean of its initial patch and every patch it won: (10 + 20 + 30 + 60) / 4 = 30 and
+  // (200 + 220 + 180) / 3 = 200, every value alike.
+  DictionaryLearningParams p = grey_params(2);
+  p.schedule = LearningRateSchedule::running_mean;
+  DictionaryLearner learner(p);
+  Image atlas(kPatch * 7, kPatch, 1);
+  const int levels[] = {10, 200, 20, 220, 30, 180, 60};
+  std::vector<PatchPosition> positions;
+  for (int i = 0; i < 7; ++i) {
+    for (int y = 0; y < kPatch; ++y)
+      for (int x = 0; x < kPatch; ++x) atlas.at(i * kPatch + x, y) = static_cast<std::uint8_t>(levels[i]);
+    positions.push_back({i * kPatch, 0});
+  }
+  learner.add_patches(atlas.view(), positions);
+  const std::vector<double>& v = learner.values();
+  for (int i = 0; i < kPatch * kPatch; ++i) {
+    EXPECT_DOUBLE_EQ(v[static_cast<std::size_t>(i)], 30.0) << i;
+    EXPECT_DOUBLE_EQ(v[static_cast<std::size_t>(kPatch * kPatch + i)], 200.0) << i;
+  }
+  EXPECT_EQ(parse_learning_rate_schedule("running_mean"), LearningRateSchedule::running_mean);
+  EXPECT_EQ(learning_rate_schedule_name(LearningRateSchedule::running_mean), "running_mean");
+}
+
 TEST(DictionaryLearning, DeterministicForASeedAndIntegerValued) {
   const auto images = clustered_images({30, 100, 200}, 200, 20, 5);
   const auto v = views(images);

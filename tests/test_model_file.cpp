@@ -283,6 +283,18 @@ TEST(ModelFile, RoundTripEveryFieldBitForBit) {
   }
 }
 
+TEST(ModelFile, EveryScheduleRoundTrips) {
+  TempDir dir;
+  const fs::path path = dir.path() / "model.lsm";
+  for (LearningRateSchedule sc : {LearningRateSchedule::constant, LearningRateSchedule::decaying,
+                                  LearningRateSchedule::running_mean}) {
+    Model m = make_model(4, 3, PixelFormat::grey, false);
+    m.params.schedule = sc;
+    save_model(m, path);
+    EXPECT_EQ(load_model(path).params.schedule, sc) << learning_rate_schedule_name(sc);
+  }
+}
+
 TEST(ModelFile, LayoutIsAsDocumented) {
   const Model m = make_model(2, 2, PixelFormat::grey, false);
   const std::string b = serialize_model(m);

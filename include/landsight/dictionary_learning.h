@@ -7,6 +7,10 @@
 //   constant:  alpha_n = alpha                       (the flown code: 0.5)
 //   decaying:  alpha_n = alpha / (1 + n / half_life)  (n = updates so far; alpha halves after
 //                                                      half_life updates)
+//   running_mean: alpha = 1 / (m_c + 1), m_c the updates texton c has had (MacQueen's
+//                 sequential k-means): every texton is the exact mean of its initial patch and
+//                 of every patch it won, so it settles on its cluster's mean instead of
+//                 following its last few dozen wins (alpha and half_life are not used)
 // Initialisation (deterministic for a seed):
 //   first_distinct  the first `textons` training patches that differ from every texton chosen
 //                   so far become the textons (those patches are used up, no update);
@@ -38,6 +42,11 @@
 //   The decaying 0.5/(1+n/10000) is best on grey and uyvy and within 1.3 % of the best on bgr
 //   and yuv; a constant 0.5 is 44-48 % worse everywhere (each update jumps half-way to one
 //   noisy patch, so the textons never settle).
+//   running_mean, on what the dictionary is for (landsight eval, the 18 rendered scenes, bgr,
+//   landsight preset): eps-hat's AUC on unseen scenes (K-fold 2) fell from 0.87 / 0.74 (indoor /
+//   outdoor, decaying) to 0.69 / 0.73, and in K-fold 1 from 0.84 / 0.81 to 0.71 / 0.80: textons
+//   that settle on their clusters' means separate obstacle from ground worse here, so decaying
+//   stays the default.
 #pragma once
 
 #include <cstdint>
@@ -50,9 +59,10 @@
 
 namespace landsight {
 
-enum class LearningRateSchedule { constant, decaying };
+enum class LearningRateSchedule { constant, decaying, running_mean };
 std::string_view learning_rate_schedule_name(LearningRateSchedule schedule);
-LearningRateSchedule parse_learning_rate_schedule(std::string_view name);  // "constant" | "decaying"
+// "constant" | "decaying" | "running_mean"
+LearningRateSchedule parse_learning_rate_schedule(std::string_view name);
 
 enum class DictionaryInit { first_distinct, random_patches };
 std::string_view dictionary_init_name(DictionaryInit init);
@@ -108,6 +118,7 @@ class DictionaryLearner {
   int chosen_ = 0;         // textons initialised so far
   std::int64_t used_ = 0;  // patches used (init + updates)
   std::int64_t updates_ = 0;
+  std::vector<std::int64_t> wins_;  // updates per texton (running_mean)
   std::uint64_t rng_state_ = 0;  // seeds of the per-image position draws
 };
 

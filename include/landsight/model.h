@@ -23,7 +23,7 @@
 //   PARM  model parameters (ModelParams below), in this order:
 //           uint32 pixel format code (0 grey, 1 bgr, 2 yuv, 3 uyvy; equals the dictionary's)
 //           uint32 patches per image K at prediction        uint32 training patches per image
-//           uint64 patch budget                             uint32 schedule (0 constant, 1 decaying)
+//           uint64 patch budget                             uint32 schedule (0 constant, 1 decaying, 2 running_mean)
 //           f64 alpha   f64 half life                        uint32 init (0 first_distinct, 1 random_patches)
 //           uint64 seed f64 ridge
 //           uint32 has roughness threshold (0/1)   f64 roughness threshold (0 when absent)

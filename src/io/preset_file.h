@@ -19,7 +19,7 @@
 //               (px/frame), flow_in_appearance (bool), grid_rows,
 //               grid_cols, seed; dictionary learning: format ("grey" | "bgr" | "yuv" | "uyvy"),
 //               textons, patch_size (px), patches_per_image, patch_budget, schedule
-//               ("constant" | "decaying"), alpha, half_life (updates), init ("first_distinct" |
+//               ("constant" | "decaying" | "running_mean"), alpha, half_life (updates), init ("first_distinct" |
 //               "random_patches"), dictionary_seed; ridge (regression); variance_floor_fraction,
 //               min_variance (Naive Bayes)
 //   [segment]   window (px), stride (px), patches (per window, sampled mode), mode

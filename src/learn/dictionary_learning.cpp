@@ -62,14 +62,20 @@ void require_image(const ImageView& image, int channels, int patch_size, const c
 }  // namespace
 
 std::string_view learning_rate_schedule_name(LearningRateSchedule schedule) {
-  return schedule == LearningRateSchedule::constant ? "constant" : "decaying";
+  switch (schedule) {
+    case LearningRateSchedule::constant: return "constant";
+    case LearningRateSchedule::decaying: return "decaying";
+    case LearningRateSchedule::running_mean: return "running_mean";
+  }
+  return "decaying";
 }
 
 LearningRateSchedule parse_learning_rate_schedule(std::string_view name) {
   if (name == "constant") return LearningRateSchedule::constant;
   if (name == "decaying") return LearningRateSchedule::decaying;
+  if (name == "running_mean") return LearningRateSchedule::running_mean;
   throw Error("unknown learning-rate schedule '" + std::string(name) +
-              "' (valid: constant, decaying)");
+              "' (valid: constant, decaying, running_mean)");
 }
 
 std::string_view dictionary_init_name(DictionaryInit init) {
@@ -109,6 +115,7 @@ DictionaryLearner::DictionaryLearner(const DictionaryLearningParams& params) : p
             pixel_format_channels(params_.format);
   values_.assign(length_ * static_cast<std::size_t>(params_.textons), 0.0);
   patch_.assign(length_, 0.0);
+  wins_.assign(static_cast<std::size_t>(params_.textons), 0);
   positions_.resize(static_cast<std::size_t>(params_.patches_per_image));
   rng_state_ = params_.seed;
 }
@@ -190,10 +197,14 @@ void DictionaryLearner::take_patch(const ImageView& image, int x, int y) {
 
 void DictionaryLearner::update(const double* patch) {
   const int k = nearest(values_, params_.textons, length_, patch, nullptr);
-  const double alpha =
-      params_.schedule == LearningRateSchedule::constant
-          ? params_.alpha
-          : params_.alpha / (1.0 + static_cast<double>(updates_) / params_.half_life);
+  double alpha = params_.alpha;
+  if (params_.schedule == LearningRateSchedule::decaying) {
+    alpha = params_.alpha / (1.0 + static_cast<double>(updates_) / params_.half_life);
+  } else if (params_.schedule == LearningRateSchedule::running_mean) {
+    std::int64_t& m = wins_[static_cast<std::size_t>(k)];
+    alpha = 1.0 / static_cast<double>(m + 2);  // the initial patch and m wins so far
+    ++m;
+  }
   double* c = values_.data() + static_cast<std::size_t>(k) * length_;
   for (std::size_t i = 0; i < length_; ++i) c[i] += alpha * (patch[i] - c[i]);
   ++updates_;

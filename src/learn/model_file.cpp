@@ -60,7 +60,12 @@ std::optional<PixelFormat> format_from_code(std::uint32_t c) {
   }
 }
 std::uint32_t schedule_code(LearningRateSchedule s) {
-  return s == LearningRateSchedule::constant ? 0u : 1u;
+  switch (s) {
+    case LearningRateSchedule::constant: return 0u;
+    case LearningRateSchedule::decaying: return 1u;
+    case LearningRateSchedule::running_mean: return 2u;
+  }
+  return 1u;
 }
 std::uint32_t init_code(DictionaryInit i) { return i == DictionaryInit::first_distinct ? 0u : 1u; }
 
@@ -265,8 +270,9 @@ ModelParams read_params(Reader& r) {
   }
   p.patch_budget = static_cast<std::int64_t>(budget);
   const std::uint32_t sc = r.u32("schedule");
-  if (sc > 1) r.fail("unknown learning-rate schedule code " + std::to_string(sc) + " (0, 1 are defined)");
-  p.schedule = sc == 0 ? LearningRateSchedule::constant : LearningRateSchedule::decaying;
+  if (sc > 2) r.fail("unknown learning-rate schedule code " + std::to_string(sc) + " (0..2 are defined)");
+  p.schedule = sc == 0 ? LearningRateSchedule::constant
+                       : (sc == 1 ? LearningRateSchedule::decaying : LearningRateSchedule::running_mean);
   p.alpha = r.f64("alpha");
   p.half_life = r.f64("half life");
   const std::uint32_t ic = r.u32("init");
