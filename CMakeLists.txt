@@ -85,7 +85,8 @@ set(LANDSIGHT_SCENES
   scenes/indoor/01-office-tables.toml scenes/indoor/02-kitchen-chairs.toml
   scenes/indoor/03-living-room.toml scenes/indoor/04-warehouse.toml scenes/indoor/05-library.toml
   scenes/indoor/06-workshop.toml scenes/indoor/07-classroom.toml scenes/indoor/08-gym.toml
-  scenes/indoor/09-lobby.toml)
+  scenes/indoor/09-lobby.toml
+  scenes/hard/quarry.toml scenes/hard/studio.toml)
 if(NOT LANDSIGHT_BUILD_PYTHON)
   landsight_embed_files(landsight_embedded_scenes ${LANDSIGHT_GENERATED_DIR}/embedded_scenes.cpp
                         ${LANDSIGHT_SCENES})
@@ -215,6 +216,7 @@ if(LANDSIGHT_HAVE_OPENCV AND NOT LANDSIGHT_BUILD_FUZZERS)
     src/eval/eval_parts.cpp
     src/eval/novelty_eval.cpp
     src/eval/height_eval.cpp
+    src/eval/defaults_eval.cpp
   )
   target_link_libraries(landsight_eval PUBLIC landsight_synth nlohmann_json::nlohmann_json)
   landsight_set_warnings(landsight_eval)

@@ -106,7 +106,8 @@ if(LANDSIGHT_HAVE_OPENCV)
   # The evaluation: fast unit tests of its parts, and the rendered-scene experiments the issue
   # asks for (labelled "slow": minutes under the sanitizers, so that build skips them; the
   # release run has them).
-  add_executable(landsight_eval_tests test_eval_splits.cpp test_eval_scoring.cpp test_eval_height.cpp)
+  add_executable(landsight_eval_tests test_eval_splits.cpp test_eval_scoring.cpp test_eval_height.cpp
+                 test_eval_defaults.cpp)
   target_link_libraries(landsight_eval_tests PRIVATE landsight_test_support landsight_eval
                         GTest::gtest_main)
   landsight_set_warnings(landsight_eval_tests)

@@ -41,6 +41,12 @@ struct Confusion {
   double tp_rate() const;  // TP / (TP + FN); NaN when there are no positives
   double fp_rate() const;  // FP / (FP + TN); NaN when there are no negatives
   double error() const;    // (FP + FN) / n, the paper's Naive Bayes error; NaN when n = 0
+  void add(const Confusion& other) {  // pools the counts
+    tp += other.tp;
+    fp += other.fp;
+    tn += other.tn;
+    fn += other.fn;
+  }
 };
 
 // Called positive when score > threshold (strict, as the paper's "obstacle if eps* > threshold",

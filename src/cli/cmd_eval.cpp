@@ -20,6 +20,7 @@
 #include "cli/synth_common.h"
 #include "eval/eval_parts.h"
 #include "eval/experiments.h"
+#include "eval/defaults_eval.h"
 #include "eval/height_eval.h"
 #include "eval/report.h"
 #include "io/sequence.h"
@@ -46,6 +47,7 @@ struct EvalCliOptions {
   std::string shard;          // "I/N"
   std::vector<std::string> merge;
   std::vector<double> heights;  // --heights: the height experiment instead of the paper's
+  bool defaults = false;        // --defaults: the defaults experiment instead of the paper's
   std::vector<std::string> given_settings;  // the settings options given on the command line
   bool progress = false;
 };
@@ -70,6 +72,7 @@ std::string command_line(const EvalCliOptions& o) {
   if (!o.size.empty()) s << " --size " << o.size;
   if (o.real != "auto") s << " --real " << o.real;
   for (std::size_t i = 0; i < o.heights.size(); ++i) s << (i ? "," : " --heights ") << o.heights[i];
+  if (o.defaults) s << " --defaults";
   s << " -o " << o.outdir;
   return s.str();
 }
@@ -157,6 +160,13 @@ Resolved resolve(const EvalCliOptions& o, int jobs, bool for_merge) {
   return r;
 }
 
+// --size WxH: every scene rendered at that size.
+void resize_to_option(const EvalCliOptions& o, std::vector<eval::SceneInput>& inputs) {
+  if (o.size.empty()) return;
+  const Shape shape = io::parse_frame_size(o.size, "--size");
+  for (eval::SceneInput& in : inputs) synth::resize_scene(in.scene, shape);
+}
+
 std::vector<eval::SceneInput> resolve_inputs(const EvalCliOptions& o) {
   std::vector<eval::SceneInput> inputs;
   if (o.scenes.empty()) {
@@ -169,10 +179,7 @@ std::vector<eval::SceneInput> resolve_inputs(const EvalCliOptions& o) {
       inputs.push_back({std::move(s.scene), s.origin});
     }
   }
-  if (!o.size.empty()) {
-    const Shape shape = io::parse_frame_size(o.size, "--size");
-    for (eval::SceneInput& in : inputs) synth::resize_scene(in.scene, shape);
-  }
+  resize_to_option(o, inputs);
   return inputs;
 }
 
@@ -390,12 +397,36 @@ int run_heights(const EvalCliOptions& o, int jobs) {
   return 0;
 }
 
+// --defaults: every setting against its alternatives (eval/defaults_eval.h) on the scenes and
+// the built-in hard ones, into OUTDIR/defaults-experiments.md and .json.
+int run_defaults(const EvalCliOptions& o, int jobs) {
+  require(o.shard.empty() && o.merge.empty() && o.heights.empty(),
+          "--defaults runs the defaults experiment alone; it does not go with --shard, --merge "
+          "or --heights");
+  std::vector<eval::SceneInput> inputs = resolve_inputs(o);
+  require(!inputs.empty(), "eval: no scenes");
+  std::vector<eval::SceneInput> hard;
+  for (synth::NamedScene& s : synth::builtin_hard_scenes()) hard.push_back({std::move(s.scene), s.origin});
+  resize_to_option(o, hard);
+  const Resolved r = resolve(o, jobs, false);
+  const eval::Progress progress = progress_printer(o);
+  const eval::DefaultsResult result = eval::defaults_experiment(inputs, hard, r.options, progress);
+  if (o.progress || ::isatty(STDERR_FILENO) == 1) std::fprintf(stderr, "\n");
+  std::filesystem::create_directories(o.outdir);
+  eval::write_defaults_report(o.outdir, result, r.ctx.preset, command_line(o), eval::kFrameBudgetMs);
+  std::cerr << "eval: " << result.rows.size() << " settings on " << inputs.size() << " + "
+            << hard.size() << " scenes in " << fixed(result.total_seconds, 0) << " s -> '"
+            << (std::filesystem::path(o.outdir) / "defaults-experiments.md").string() << "'\n";
+  return 0;
+}
+
 int run_eval(const EvalCliOptions& o) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (o.jobs_given)
     require(o.jobs >= 1, "--jobs " + std::to_string(o.jobs) + " must be >= 1 (default: one per core, " +
                              std::to_string(cores) + " here)");
   const int jobs = o.jobs_given ? o.jobs : cores;
+  if (o.defaults) return run_defaults(o, jobs);
   if (!o.heights.empty()) return run_heights(o, jobs);
   if (!o.merge.empty()) return run_merge(o, jobs);
   if (!o.shard.empty()) return run_shard(o, jobs);
@@ -471,6 +502,11 @@ void add_eval_command(CLI::App& app, Action& action) {
       ->type_name("F,...")
       ->delimiter(',')
       ->check(CLI::PositiveNumber);
+  cmd->add_flag("--defaults", o->defaults,
+                "The defaults experiment instead of the paper's: each setting of the preset "
+                "(corners, appearance patches, textons, patch size, segmentation window and "
+                "stride) against its alternatives, quality on unseen scenes and on the built-in "
+                "hard scenes against cost; writes OUTDIR/defaults-experiments.md and .json");
   cmd->add_option("-o,--output", o->outdir, "Output folder (created if missing)")
       ->required()
       ->type_name("OUTDIR");

@@ -159,12 +159,19 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
     for (const FrameRef& ref : train) {
       if (learner.done()) break;
       const SceneRecord& rec = records[static_cast<std::size_t>(ref.scene)];
-      const int take = std::min(options.dictionary.patches_per_image, rec.patches_per_frame);
+      // patches_per_image stored patches from the offset on (their positions are uniformly
+      // random, so any run of them is a random sample of the frame): the same patches however
+      // many the recording kept, so recordings of different sizes learn the same dictionary.
+      require(options.dictionary_offset >= 0 && options.dictionary_offset < rec.patches_per_frame, [&] {
+        return "eval: dictionary_offset " + std::to_string(options.dictionary_offset) +
+               " outside the " + std::to_string(rec.patches_per_frame) + " patches per frame recorded";
+      });
+      const int take = std::min(options.dictionary.patches_per_image,
+                                rec.patches_per_frame - options.dictionary_offset);
       positions.resize(static_cast<std::size_t>(take));
-      // Every k-th stored patch, so the dictionary sees the frame's spread of positions.
-      const int step = std::max(1, rec.patches_per_frame / take);
       for (int i = 0; i < take; ++i) {
-        positions[static_cast<std::size_t>(i)] = PatchPosition{(i * step) * rec.patch_size, 0};
+        positions[static_cast<std::size_t>(i)] =
+            PatchPosition{(options.dictionary_offset + i) * rec.patch_size, 0};
       }
       learner.add_patches(atlas_row(rec, ref.frame), positions);
     }

@@ -2,8 +2,8 @@
 // Bayes) on some frames of some scenes, test it on others, and the splits the paper uses.
 //
 // Training follows the self-supervised loop's rules (ssl_loop.h): the dictionary learns from the
-// training frames' appearance patches (all of them, moving or not, in time order, scene by
-// scene, until its budget is spent); the regression and the Naive Bayes learn from the training
+// training frames' appearance patches (patches_per_image of each, moving or not, in the folds'
+// frame order, until its budget is spent); the regression and the Naive Bayes learn from the training
 // frames with a valid eps* while moving (eps* says nothing about the ground when hovering); the
 // Naive Bayes classes are eps* above the frame's threshold (self-supervised, eq. 9), never the
 // ground truth.
@@ -59,6 +59,11 @@ struct AppearanceOptions {
   // The model's obstacle threshold on eps-hat chosen on the training samples, as the loop's
   // SslParams::calibrate_threshold (else the eps* threshold: the paper's rule).
   bool calibrate_threshold = true;
+  // The dictionary learns from dictionary.patches_per_image atlas patches per frame starting at
+  // this index (0: the first). Another offset is another random sample of the same frames: the
+  // defaults experiment measures with it how much the results move with the patches the
+  // dictionary happened to see.
+  int dictionary_offset = 0;
 };
 
 struct AppearanceModel {

@@ -20,14 +20,13 @@ DetectionRow detection_row(const SceneRecord& rec, int scene) {
   DetectionRow row;
   row.scene = scene;
   std::vector<double> eps, clear, obstacle, thresholds;
-  std::vector<bool> truth, decided;
+  std::vector<bool> truth;
   long on_obstacles = 0, tracked = 0;
   double view_share = 0.0;
   for (const FrameRecord& r : rec.frames) {
     if (!(r.flow_valid && r.moving)) continue;
     eps.push_back(r.eps_star);
     truth.push_back(r.obstacle);
-    decided.push_back(r.eps_star > r.threshold);
     thresholds.push_back(r.threshold);
     (r.obstacle ? obstacle : clear).push_back(r.eps_star);
     if (r.obstacle) {
@@ -40,7 +39,7 @@ DetectionRow detection_row(const SceneRecord& rec, int scene) {
   row.obstacle_view_share = obstacle.empty() ? kNaN : view_share / static_cast<double>(obstacle.size());
   row.frames = static_cast<int>(eps.size());
   row.positives = static_cast<int>(obstacle.size());
-  row.confusion = confusion(decided, truth);
+  row.confusion = flow_detection(rec);
   row.auc_eps = (!clear.empty() && !obstacle.empty()) ? auc(eps, truth) : kNaN;
   row.median_threshold = median(thresholds);
   row.median_eps_clear = median(clear);

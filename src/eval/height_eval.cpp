@@ -65,15 +65,7 @@ HeightRow height_row(const std::vector<SceneRecord>& records, const BaseModels& 
   for (const FrameRef& ref : at_factor.test)
     heights.push_back(records[static_cast<std::size_t>(ref.scene)].frames[static_cast<std::size_t>(ref.frame)].height);
   row.median_height = median(heights);
-  std::vector<bool> decided, truth;
-  for (int s : here) {
-    for (const FrameRecord& r : records[static_cast<std::size_t>(s)].frames) {
-      if (!(r.flow_valid && r.moving)) continue;
-      decided.push_back(r.eps_star > r.threshold);
-      truth.push_back(r.obstacle);
-    }
-  }
-  row.flow = confusion(decided, truth);
+  for (int s : here) row.flow.add(flow_detection(records[static_cast<std::size_t>(s)]));
   // At 1x the flights are the base's: the model trained here is the base's plain model.
   row.trained_here =
       factor == 1.0 ? test_appearance(base.plain, records, at_factor.test)

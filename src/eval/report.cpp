@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "eval/defaults_eval.h"
 #include "eval/plot.h"
 #include "eval/statistics.h"
 #include "eval/format.h"
@@ -337,6 +338,14 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
 
 // Section 10: the appearance defaults measured (the K-fold 2 folds' patch sweep), and every
 // default of the preset with where it was measured.
+// The values `landsight eval --defaults` measures for one setting, "a / b / c".
+std::string swept_values(const std::string& setting) {
+  std::string out;
+  for (const DefaultsSetting& d : defaults_settings())
+    if (d.setting == setting) out += (out.empty() ? "" : " / ") + d.value;
+  return out;
+}
+
 void defaults_section(std::ostringstream& md, const EvalResults& res, const EvalOptions& options,
                       const ReportContext& ctx) {
   md << "\n## 10. Defaults chosen by measurement\n\n"
@@ -368,18 +377,23 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
   }
   const io::Preset& pr = options.record.preset;
   const SslParams ssl = pr.ssl_params();
-  md << "\nEvery default of the preset, and where it is measured:\n\n"
+  md << "\nEvery default of the preset, and where it is measured. `defaults-experiments.md` "
+        "(written by `landsight eval --defaults`) has one row per value of each setting, the "
+        "others at the preset's: the flow detector's TP / FP, the still-frame and window AUC and "
+        "the grid landing on unseen scenes (K-fold 2), the same on the two hard scenes of "
+        "`scenes/hard/`, and each value's cost on the fastest CPU backend.\n\n"
      << "| setting | this preset | paper | measured |\n|---|---|---|---|\n"
      << "| corners | " << pr.select.max_corners << " over a " << pr.select.grid_cols << "x"
-     << pr.select.grid_rows << " grid | 25 strongest | the flow detector's TP/FP (section 1; "
-        "`presets/landsight.toml` has the 1x1 / 3x3 / 5x5 comparison on these scenes and on "
-        "scenes/hard) |\n"
+     << pr.select.grid_rows << " grid | 25 strongest | section 1 (the flow detector); "
+        "`defaults-experiments.md`: " << swept_values("corners") << " |\n"
      << "| patches per frame (training and prediction) | " << ssl.texton_patches
-     << " | 25 | the table above |\n"
-     << "| textons | " << ssl.dictionary.textons << " | 30 | kept |\n"
-     << "| patch size | " << ssl.dictionary.patch_size << " px | 6 px | kept |\n"
+     << " | 25 | the table above; `defaults-experiments.md`: "
+     << swept_values("appearance patches per frame") << ", at training and test alike |\n"
+     << "| textons | " << ssl.dictionary.textons << " | 30 | `defaults-experiments.md`: " << swept_values("textons") << " |\n"
+     << "| patch size | " << ssl.dictionary.patch_size << " px | 6 px | `defaults-experiments.md`: " << swept_values("patch size") << " |\n"
      << "| segmentation window / stride | " << pr.segment.window << " / " << pr.segment.stride
-     << " px | 50 / 4 px | kept; section 8 scores the map |\n"
+     << " px | 50 / 4 px | section 8 scores the map; `defaults-experiments.md`: windows "
+     << swept_values("segmentation window") << ", strides " << swept_values("segmentation stride") << " |\n"
      << "| segmentation mode | " << segment_mode_name(pr.segment.mode)
      << " | sampled (50 patches per window) | section 8 (exact; position strides 1-3) |\n";
 }

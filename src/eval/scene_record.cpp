@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <memory>
 #include <optional>
 
 #include "landsight/error.h"
@@ -54,6 +55,16 @@ double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame) {
                              params);
 }
 
+Confusion flow_detection(const SceneRecord& record) {
+  std::vector<bool> decided, truth;
+  for (const FrameRecord& r : record.frames) {
+    if (!(r.flow_valid && r.moving)) continue;
+    decided.push_back(r.eps_star > r.threshold);
+    truth.push_back(r.obstacle);
+  }
+  return confusion(decided, truth);
+}
+
 ImageView atlas_row(const SceneRecord& record, int frame) {
   return record.atlas.view().sub(0, frame * record.patch_size,
                                  record.patches_per_frame * record.patch_size, record.patch_size);
@@ -66,92 +77,79 @@ void atlas_positions(const SceneRecord& record, int frame, std::span<PatchPositi
                        record.patch_size, record.atlas_seed + static_cast<std::uint64_t>(frame), out);
 }
 
-SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
-                         const synth::TextureSearch& textures, const RecordOptions& options) {
-  options.preset.validate();
-  require(options.appearance_patches >= 1, "eval: appearance_patches must be >= 1");
-  const SslParams ssl = options.preset.ssl_params();
-  const PixelFormat format = ssl.dictionary.format;
-  require(format == PixelFormat::bgr || format == PixelFormat::grey, [&] {
-    return "eval: the appearance format must be bgr or grey (the rendered frames), not " +
-           std::string(pixel_format_name(format));
-  });
-  synth::Scene scene = scene_in;
-  scene.seed += options.seed - 1;
+namespace {
 
-  SceneRecord rec;
-  rec.name = scene.name;
-  rec.environment = scene.environment;
-  rec.file = file;
-  rec.scene = scene;
-  rec.patch_size = ssl.dictionary.patch_size;
-  rec.patches_per_frame = options.appearance_patches;
-  rec.atlas_seed = ssl.seed + options.seed * 1000003;
-
-  synth::TextureLibrary library(textures, scene.seed);
-  synth::FlightRenderer renderer(scene, library, options.frames);
-  const int n = renderer.frame_count();
-  const Intrinsics camera = renderer.camera();
-  const Shape shape = scene.image;
-  const double dt = 1.0 / scene.fps;
-  const int ps = rec.patch_size;
-  const int channels = pixel_format_channels(format);
-  rec.atlas = Image(options.appearance_patches * ps, n * ps, channels);
-
-  FlowPipeline flow;
-  flow.configure(shape, flow_config(options.preset, camera, options.seed));
-  std::vector<PatchPosition> positions(static_cast<std::size_t>(options.appearance_patches));
-  require(options.landing_footprint_m > 0, "eval: the landing footprint must be > 0 m");
-  const std::vector<CellRect> cells =
-      grid_cells(shape.width, shape.height, kLandingGridRows, kLandingGridCols);
-  std::vector<int> keep;
-  for (int k = 0; k < options.keyframes; ++k) {
-    keep.push_back(static_cast<int>((static_cast<long>(2 * k + 1) * n) / (2 * options.keyframes)));
+// One variant's recording: its flow pipeline and its atlas, fed the rendered frames in order.
+class FlightRecorder {
+ public:
+  FlightRecorder(const synth::Scene& scene, const std::string& file, const RecordOptions& options,
+                 const Intrinsics& camera, int frames)
+      : options_(options), ssl_(options.preset.ssl_params()), camera_(camera) {
+    options.preset.validate();
+    require(options.appearance_patches >= 1, "eval: appearance_patches must be >= 1");
+    const PixelFormat format = ssl_.dictionary.format;
+    require(format == PixelFormat::bgr || format == PixelFormat::grey, [&] {
+      return "eval: the appearance format must be bgr or grey (the rendered frames), not " +
+             std::string(pixel_format_name(format));
+    });
+    require(options.landing_footprint_m > 0, "eval: the landing footprint must be > 0 m");
+    rec_.name = scene.name;
+    rec_.environment = scene.environment;
+    rec_.file = file;
+    rec_.scene = scene;
+    rec_.patch_size = ssl_.dictionary.patch_size;
+    rec_.patches_per_frame = options.appearance_patches;
+    rec_.atlas_seed = ssl_.seed + options.seed * 1000003;
+    channels_ = pixel_format_channels(format);
+    const int ps = rec_.patch_size;
+    rec_.atlas = Image(options.appearance_patches * ps, frames * ps, channels_);
+    flow_.configure(scene.image, flow_config(options.preset, camera, options.seed));
+    positions_.resize(static_cast<std::size_t>(options.appearance_patches));
+    cells_ = grid_cells(scene.image.width, scene.image.height, kLandingGridRows, kLandingGridCols);
+    for (int k = 0; k < options.keyframes; ++k) {
+      keep_.push_back(static_cast<int>((static_cast<long>(2 * k + 1) * frames) / (2 * options.keyframes)));
+    }
   }
 
-  synth::SynthFrame previous, current;
-  bool have_previous = false;
-  using Clock = std::chrono::steady_clock;
-  for (int f = 0; f < n; ++f) {
-    const Clock::time_point t0 = Clock::now();
-    require(renderer.next(current), "eval: the renderer ended early");
-    rec.render_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
-
+  // Frame f (`previous` is frame f - 1 when f > 0).
+  void add(int f, const synth::SynthFrame& previous, const synth::SynthFrame& current) {
+    const synth::Scene& scene = rec_.scene;
+    const Shape shape = scene.image;
     FrameRecord r;
     r.index = f;
     r.time = current.state.time;
     r.height = current.state.pose.z;
     r.speed = std::hypot(current.state.velocity[0], current.state.velocity[1]);
-    r.moving = r.speed >= ssl.min_speed;
+    r.moving = r.speed >= ssl_.min_speed;
     r.true_divergence = r.height > 0 ? -current.state.velocity[2] / r.height : 0.0;
     r.obstacle_fraction = current.obstacle_fraction;
     r.obstacle = current.obstacle_in_view;
     {
       // The footprint below the camera: its side in pixels at this height, centred on the
       // principal point (the ground point below a level camera).
-      const double side = r.height > 0 ? options.landing_footprint_m * camera.fx / r.height : shape.width;
+      const double side = r.height > 0 ? options_.landing_footprint_m * camera_.fx / r.height : shape.width;
       const int half = std::clamp(static_cast<int>(std::lround(side / 2)), 1,
                                   std::min(shape.width, shape.height) / 2);
-      const int cx = static_cast<int>(std::lround(camera.cx)), cy = static_cast<int>(std::lround(camera.cy));
+      const int cx = static_cast<int>(std::lround(camera_.cx)), cy = static_cast<int>(std::lround(camera_.cy));
       r.footprint_obstacle =
           obstacle_share(current.mask, std::max(0, cx - half), std::max(0, cy - half),
                          std::min(shape.width, cx + half), std::min(shape.height, cy + half));
-      for (std::size_t c = 0; c < cells.size(); ++c) {
-        const CellRect& cell = cells[c];
+      for (std::size_t c = 0; c < cells_.size(); ++c) {
+        const CellRect& cell = cells_[c];
         r.cell_obstacle[c] = static_cast<float>(obstacle_share(
             current.mask, cell.x, cell.y, cell.x + cell.width, cell.y + cell.height));
       }
     }
     // Eq. 8 with the scene's smallest obstacle height (the height is always known here), never
     // below the rendered camera's floor (the scene's; the preset's floor is a real camera's).
-    const double threshold = r.height > scene.detect.dh ? eq8_px_per_frame(rec, r) : ssl.fixed_threshold;
+    const double threshold = r.height > scene.detect.dh ? eq8_px_per_frame(rec_, r) : ssl_.fixed_threshold;
     r.threshold = std::max(threshold, scene.detect.min_threshold);
 
-    if (have_previous) {
+    if (f > 0) {
+      const double dt = 1.0 / scene.fps;
       const GyroRates gyro = mean_rates(previous.state.gyro, current.state.gyro);
       const FramePairFlow out =
-          flow.process(previous.grey.view(), current.grey.view(), dt, gyro,
-                       static_cast<std::uint64_t>(f));
+          flow_.process(previous.grey.view(), current.grey.view(), dt, gyro, static_cast<std::uint64_t>(f));
       r.corners = out.corners;
       r.tracked = out.tracked;
       r.flow_valid = out.fit.valid;
@@ -167,37 +165,94 @@ SceneRecord record_scene(const synth::Scene& scene_in, const std::string& file,
         const std::size_t at = 2 * (static_cast<std::size_t>(y) * shape.width + x);
         FlowVector truth{v.x, v.y, previous.flow[at], previous.flow[at + 1]};
         if (!std::isfinite(truth.u) || !std::isfinite(truth.v)) continue;  // occluded
-        derotate(std::span<FlowVector>(&truth, 1), gyro, dt, camera);
-        rec.endpoint_errors.push_back(std::hypot(v.u - truth.u, v.v - truth.v));
+        derotate(std::span<FlowVector>(&truth, 1), gyro, dt, camera_);
+        rec_.endpoint_errors.push_back(std::hypot(v.u - truth.u, v.v - truth.v));
       }
     }
 
     // Appearance patches of this frame into its atlas row.
-    const Image& source = channels == 3 ? current.bgr : current.grey;
-    atlas_positions(rec, f, positions);
-    for (int i = 0; i < options.appearance_patches; ++i) {
-      const PatchPosition& p = positions[static_cast<std::size_t>(i)];
+    const int ps = rec_.patch_size;
+    const Image& source = channels_ == 3 ? current.bgr : current.grey;
+    atlas_positions(rec_, f, positions_);
+    for (int i = 0; i < options_.appearance_patches; ++i) {
+      const PatchPosition& p = positions_[static_cast<std::size_t>(i)];
       for (int y = 0; y < ps; ++y) {
-        std::memcpy(rec.atlas.row(f * ps + y) + static_cast<std::size_t>(i) * ps * channels,
-                    source.row(p.y + y) + static_cast<std::size_t>(p.x) * channels,
-                    static_cast<std::size_t>(ps) * channels);
+        std::memcpy(rec_.atlas.row(f * ps + y) + static_cast<std::size_t>(i) * ps * channels_,
+                    source.row(p.y + y) + static_cast<std::size_t>(p.x) * channels_,
+                    static_cast<std::size_t>(ps) * channels_);
       }
     }
-    if (std::find(keep.begin(), keep.end(), f) != keep.end()) {
-      rec.keyframes.push_back(KeyFrame{f, current.bgr, current.mask});
+    if (std::find(keep_.begin(), keep_.end(), f) != keep_.end()) {
+      rec_.keyframes.push_back(KeyFrame{f, current.bgr, current.mask});
     }
-    rec.frames.push_back(r);
-    std::swap(previous, current);
-    have_previous = true;
+    rec_.frames.push_back(r);
   }
-  rec.times = flow.times();
+
+  SceneRecord finish(const std::map<std::string, std::string>& texture_sources, double render_seconds) {
+    rec_.times = flow_.times();
+    rec_.texture_sources = texture_sources;
+    rec_.render_seconds = render_seconds;
+    return std::move(rec_);
+  }
+
+ private:
+  RecordOptions options_;
+  SslParams ssl_;
+  Intrinsics camera_;
+  SceneRecord rec_;
+  int channels_ = 3;
+  FlowPipeline flow_;
+  std::vector<PatchPosition> positions_;
+  std::vector<CellRect> cells_;
+  std::vector<int> keep_;
+};
+
+}  // namespace
+
+std::vector<SceneRecord> record_scene_variants(const synth::Scene& scene_in, const std::string& file,
+                                               const synth::TextureSearch& textures,
+                                               std::span<const RecordOptions> variants) {
+  require(!variants.empty(), "eval: record_scene_variants needs at least one variant");
+  const RecordOptions& first = variants.front();
+  for (const RecordOptions& v : variants) {
+    // These decide what is rendered, which the variants share.
+    require(v.seed == first.seed && v.frames == first.frames,
+            "eval: the variants of a recording must share the seed and the frame count");
+  }
+  synth::Scene scene = scene_in;
+  scene.seed += first.seed - 1;
+
+  synth::TextureLibrary library(textures, scene.seed);
+  synth::FlightRenderer renderer(scene, library, first.frames);
+  const int n = renderer.frame_count();
+  std::vector<std::unique_ptr<FlightRecorder>> recorders;
+  for (const RecordOptions& v : variants)
+    recorders.push_back(std::make_unique<FlightRecorder>(scene, file, v, renderer.camera(), n));
+
+  synth::SynthFrame previous, current;
+  double render_seconds = 0.0;
+  using Clock = std::chrono::steady_clock;
+  for (int f = 0; f < n; ++f) {
+    const Clock::time_point t0 = Clock::now();
+    require(renderer.next(current), "eval: the renderer ended early");
+    render_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    for (auto& r : recorders) r->add(f, previous, current);
+    std::swap(previous, current);
+  }
   // Photographs by their catalogue name (the path under the textures folder), not by the file
   // found: the report then reads the same wherever the textures folder is.
+  std::map<std::string, std::string> sources;
   for (const auto& [name, source] : library.sources()) {
-    rec.texture_sources[name] =
-        source.rfind("photo:", 0) == 0 ? "photo:" + synth::catalogue_entry(name).photo : source;
+    sources[name] = source.rfind("photo:", 0) == 0 ? "photo:" + synth::catalogue_entry(name).photo : source;
   }
-  return rec;
+  std::vector<SceneRecord> out;
+  for (auto& r : recorders) out.push_back(r->finish(sources, render_seconds));
+  return out;
+}
+
+SceneRecord record_scene(const synth::Scene& scene, const std::string& file,
+                         const synth::TextureSearch& textures, const RecordOptions& options) {
+  return std::move(record_scene_variants(scene, file, textures, std::span(&options, 1)).front());
 }
 
 }  // namespace landsight::eval

@@ -17,6 +17,7 @@
 
 #include "io/preset_file.h"
 #include "landsight/image.h"
+#include "landsight/metrics.h"
 #include "landsight/stage_times.h"
 #include "landsight/texton.h"
 #include "synth/scene.h"
@@ -90,10 +91,20 @@ struct SceneRecord {
 // Error for a bad preset or scene.
 SceneRecord record_scene(const synth::Scene& scene, const std::string& file,
                          const synth::TextureSearch& textures, const RecordOptions& options);
+// The scene rendered once and recorded under each of `variants` (their own flow parameters,
+// appearance patches and keyframes; they must share the seed and the frame count, which decide
+// what is rendered): out[i] is what record_scene gives with variants[i].
+std::vector<SceneRecord> record_scene_variants(const synth::Scene& scene, const std::string& file,
+                                               const synth::TextureSearch& textures,
+                                               std::span<const RecordOptions> variants);
 
 // The frame's eq. 8 value without the floor, px/frame, with the scene's dh and camera: 0 when
 // hovering or at or below dh (the record's threshold is this, at least the scene's floor).
 double eq8_px_per_frame(const SceneRecord& record, const FrameRecord& frame);
+
+// The flow detector on a flight: eps* > the frame's threshold against the ground truth, over the
+// moving frames with a valid fit (paper Table II).
+Confusion flow_detection(const SceneRecord& record);
 
 // The view of frame f's atlas row (patches_per_frame patches side by side).
 ImageView atlas_row(const SceneRecord& record, int frame);

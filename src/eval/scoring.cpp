@@ -14,12 +14,7 @@
 #include "landsight/metrics.h"
 
 namespace landsight::eval {
-namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// The fastest available CPU port of a stage (the timings are the CPU's; OpenCL here is a CPU
-// emulation and would say nothing about a device).
 Backend fastest_cpu(std::string_view stage) {
   for (Backend b : auto_preference(stage)) {
     if (b == Backend::opencl) continue;
@@ -27,6 +22,10 @@ Backend fastest_cpu(std::string_view stage) {
   }
   return Backend::scalar;
 }
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The map from labels on the s x s grid of patch positions (grid_labels: gh x gw, position
 // (gx * s, gy * s)), windows laid out as the segment stage lays them.
@@ -268,6 +267,20 @@ FlyingLanding flying_landing(const SceneRecord& rec, double min_speed) {
   return out;
 }
 
+double time_exact_map(const AppearanceModel& model, const Image& bgr, const SegmentParams& p,
+                      int repeats) {
+  using Clock = std::chrono::steady_clock;
+  SegmentParams params = p;
+  params.mode = SegmentMode::exact;
+  std::unique_ptr<SegmentStage> stage = make_segment(fastest_cpu("segment"));
+  stage->configure(bgr.shape(), model.dictionary, model.regression, params);
+  std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
+  stage->run(bgr.view(), map);  // warm
+  const auto t0 = Clock::now();
+  for (int r = 0; r < repeats; ++r) stage->run(bgr.view(), map);
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / repeats;
+}
+
 std::array<double, kPositionStrides.size()> time_position_strides(const AppearanceModel& model,
                                                                   const Image& bgr,
                                                                   const SegmentParams& p,
@@ -278,15 +291,7 @@ std::array<double, kPositionStrides.size()> time_position_strides(const Appearan
   std::array<double, kPositionStrides.size()> out{};
   const Shape shape = bgr.shape();
   const int patch = model.dictionary.patch_size;
-  {
-    std::unique_ptr<SegmentStage> stage = make_segment(fastest_cpu("segment"));
-    stage->configure(shape, model.dictionary, model.regression, params);
-    std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
-    stage->run(bgr.view(), map);  // warm
-    const auto t0 = Clock::now();
-    for (int r = 0; r < repeats; ++r) stage->run(bgr.view(), map);
-    out[0] = std::chrono::duration<double, std::milli>(Clock::now() - t0).count() / repeats;
-  }
+  out[0] = time_exact_map(model, bgr, params, repeats);
   for (std::size_t i = 1; i < kPositionStrides.size(); ++i) {
     const int s = kPositionStrides[i];
     const int lw = shape.width - patch + 1, lh = shape.height - patch + 1;

@@ -24,10 +24,12 @@
 #pragma once
 
 #include <array>
+#include <string_view>
 #include <vector>
 
 #include "eval/appearance_eval.h"
 #include "eval/scene_record.h"
+#include "landsight/backend.h"
 #include "landsight/segment.h"
 
 namespace landsight::eval {
@@ -83,6 +85,15 @@ struct FlyingLanding {
   LandingScore flight;
 };
 FlyingLanding flying_landing(const SceneRecord& record, double min_speed);
+
+// The fastest CPU port of a stage compiled in and usable here (scalar at worst): what the
+// evaluation's timings use (OpenCL here is a CPU emulation and would say nothing of a device).
+Backend fastest_cpu(std::string_view stage);
+
+// Measured ms per frame of the exact map (every position) on the fastest CPU backend, window
+// and stride from `params`. Varies from run to run.
+double time_exact_map(const AppearanceModel& model, const Image& bgr, const SegmentParams& params,
+                      int repeats);
 
 // Measured ms per frame of the exact map at each position stride (kPositionStrides order) on
 // the fastest CPU backend: stride 1 the segment stage, strides 2 and 3 the texton stage on the

@@ -44,6 +44,14 @@ std::vector<NamedScene> builtin_evaluation_scenes() {
   return out;
 }
 
+std::vector<NamedScene> builtin_hard_scenes() {
+  std::vector<NamedScene> out;
+  for (const EmbeddedFile& f : landsight_embedded_scenes()) {
+    if (std::string(f.path).rfind("scenes/hard/", 0) == 0) out.push_back(from_embedded(f));
+  }
+  return out;
+}
+
 NamedScene builtin_scene(std::string_view name) {
   std::string names;
   for (const EmbeddedFile& f : landsight_embedded_scenes()) {

@@ -25,6 +25,9 @@ struct NamedScene {
 // The built-in scenes of the evaluation: scenes/outdoor/*.toml and scenes/indoor/*.toml (not
 // the demo), in path order.
 std::vector<NamedScene> builtin_evaluation_scenes();
+// The two hard scenes kept out of the evaluation set (scenes/hard/*.toml: weakly textured
+// obstacles on a strongly textured ground), which the defaults experiment measures beside it.
+std::vector<NamedScene> builtin_hard_scenes();
 // A built-in scene by name ("demo", "meadow-cars") or path ("scenes/outdoor/01-meadow-cars.toml",
 // "outdoor/01-meadow-cars"). Throws Error listing the built-in names when there is none.
 NamedScene builtin_scene(std::string_view name);
