@@ -201,12 +201,13 @@ TEST(Preset, PaperIsThePaperAndLandsightIsTheDefault) {
   EXPECT_EQ(def.select.grid_rows, 5);
   EXPECT_EQ(def.ssl.texton_patches, 250);
   EXPECT_EQ(def.segment.mode, SegmentMode::exact);
-  // The rest is the paper's.
+  // The rest is the paper's, but for the textons.
   EXPECT_EQ(def.fast.threshold, paper.fast.threshold);
   EXPECT_EQ(def.lk.window, paper.lk.window);
   EXPECT_EQ(def.lk.levels, paper.lk.levels);
   EXPECT_EQ(def.fit.model, paper.fit.model);
-  EXPECT_EQ(def.ssl.dictionary.textons, paper.ssl.dictionary.textons);
+  EXPECT_EQ(def.ssl.dictionary.textons, 50);  // paper 30: the defaults experiment's choice
+  EXPECT_EQ(paper.ssl.dictionary.textons, 30);
   EXPECT_EQ(def.ssl.dictionary.patch_size, paper.ssl.dictionary.patch_size);
   EXPECT_EQ(def.segment.window, paper.segment.window);
   EXPECT_EQ(def.segment.stride, paper.segment.stride);

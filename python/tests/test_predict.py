@@ -98,8 +98,8 @@ def test_model_file(cli, flight, tmp_path):
     _, models = flight
     model = landsight.Model.load(models["bgr"])
     assert model.describe() == run_cli(cli, "model", "info", models["bgr"])
-    # Trained with the default preset (landsight: 30 textons, 250 patches per image), bgr frames.
-    assert (model.textons, model.channels, model.patches_per_image) == (30, 3, 250)
+    # Trained with the default preset (landsight: 50 textons, 250 patches per image), bgr frames.
+    assert (model.textons, model.channels, model.patches_per_image) == (50, 3, 250)
     assert model.roughness_threshold is not None and model.roughness_threshold > 0
     # The obstacle threshold on eps-hat chosen on the training samples, the one predict applies.
     assert model.appearance_threshold is not None
