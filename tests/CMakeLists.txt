@@ -85,6 +85,7 @@ if(LANDSIGHT_HAVE_OPENCV)
     test_texton_fit_ris.cpp
     test_ports_ris.cpp
     test_flow_resident.cpp
+    test_resample_opencv.cpp
   )
   target_link_libraries(landsight_reference_tests PRIVATE landsight_test_support landsight_io
                         GTest::gtest_main)
