@@ -286,6 +286,30 @@ TEST(CliAppearance, TrainPredictSegmentRunOnTheSampleFlight) {
   EXPECT_NE(r.out.find("eps_hat"), std::string::npos);
   EXPECT_NE(r.out.find("novelty "), std::string::npos) << r.out;
 
+  EXPECT_EQ(j.at("ground_scale").get<double>(), 1.0);  // no --height
+
+  // Trained with the flight log, the model knows the height it learnt at; judged from far
+  // higher, the image is enlarged (by at most 4), unless the preset's ssl.ground_scale is off.
+  std::vector<std::string> train_log = {"train", dir / "flight/frames", "--log", dir / "flight/log.csv", "-o",
+                                        dir / "model_h.lsm"};
+  train_log.insert(train_log.end(), sets.begin(), sets.end());
+  r = run_cli(train_log, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_cli({"model", "info", dir / "model_h.lsm"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("reference height: "), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("reference height: none"), std::string::npos) << r.out;
+  r = run_cli({"predict", image, "--model", dir / "model_h.lsm", "--json", "--height", "1000"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out).at("ground_scale").get<double>(), 4.0);
+  r = run_cli({"predict", image, "--model", dir / "model_h.lsm", "--height", "1000"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("ground scale 4.000"), std::string::npos) << r.out;
+  r = run_cli({"predict", image, "--model", dir / "model_h.lsm", "--json", "--height", "1000", "--set",
+               "ssl.ground_scale=false"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out).at("ground_scale").get<double>(), 1.0);
+
   r = run_cli({"segment", image, "--model", dir / "model.lsm", "-o", dir / "map.png", "--overlay", "--csv", dir / "map.csv"}, dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const cv::Mat png = cv::imread(dir / "map.png");

@@ -155,6 +155,52 @@ TEST(Judge, RejectsBadInputWithClearErrors) {
   EXPECT_NE(message(img.view(), height).find("height"), std::string::npos);
 }
 
+TEST(Judge, GroundScaleResamplesToTheModelsReferenceHeight) {
+  Model model = black_white_model();
+  model.params.reference_height_m = 1.0;
+  const Image img = quarter_image();
+  JudgeParams p;
+  p.every_position = true;
+  p.grid_rows = 2;
+  p.grid_cols = 2;
+  p.height_m = 2.0;  // twice the reference: the 60 x 40 frame is judged as 120 x 80
+  const FrameJudgement j = judge_frame(model, img.view(), p);
+  EXPECT_EQ(j.ground_scale, 2.0);
+  EXPECT_EQ(j.whole.patches, 117u * 77u);
+  ASSERT_EQ(j.cells.size(), 4u);
+  const double expected[4] = {0.2, 0.9, 0.2, 0.2};
+  for (int i = 0; i < 4; ++i) {
+    const CellJudgement& c = j.cells[static_cast<std::size_t>(i)];
+    EXPECT_EQ(c.judgement.patches, 57u * 37u) << "cell " << i;  // 60 x 40 cells of the resampled frame
+    EXPECT_NEAR(c.judgement.eps_hat, expected[i], 1e-12) << "cell " << i;
+    // ... reported in the given frame's pixels.
+    EXPECT_EQ(c.rect.x, 30 * (i % 2));
+    EXPECT_EQ(c.rect.y, 20 * (i / 2));
+    EXPECT_EQ(c.rect.width, 30);
+    EXPECT_EQ(c.rect.height, 20);
+  }
+  ASSERT_TRUE(j.landing.has_value());
+  EXPECT_EQ(j.landing->index, 0);
+  EXPECT_DOUBLE_EQ(j.landing->offset_x_px, -15.0);
+  EXPECT_DOUBLE_EQ(j.landing->offset_y_px, -10.0);
+  EXPECT_DOUBLE_EQ(j.landing->move_x_m, -15.0 * 2.0 / p.camera.fx);
+
+  // Within the tolerance, switched off, or without a reference height: the frame as it is.
+  JudgeParams near = p;
+  near.height_m = 1.05;
+  EXPECT_EQ(judge_frame(model, img.view(), near).whole.patches, 57u * 37u);
+  JudgeParams off = p;
+  off.ground_scale = false;
+  const FrameJudgement o = judge_frame(model, img.view(), off);
+  EXPECT_EQ(o.ground_scale, 1.0);
+  EXPECT_EQ(o.whole.patches, 57u * 37u);
+  EXPECT_EQ(ground_scale_factor(black_white_model(), 2.0), 1.0);
+  EXPECT_EQ(ground_scale_factor(model, std::nullopt), 1.0);
+  EXPECT_EQ(ground_scale_factor(model, 0.5), 0.5);
+  EXPECT_EQ(ground_scale_factor(model, 10.0), kMaxGroundScale);
+  EXPECT_EQ(ground_scale_factor(model, 0.1), kMinGroundScale);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Batched groups on every port == one stage run per group, bit for bit.
 

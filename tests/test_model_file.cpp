@@ -92,7 +92,7 @@ std::vector<Section> split_sections(const std::string& file) {
   }
   return out;
 }
-std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 3) {
+std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 4) {
   std::string out("LSMODEL\0", 8);
   out.append(16, '\0');
   put32(out, 8, version);
@@ -198,6 +198,10 @@ void expect_models_equal(const Model& a, const Model& b) {
   EXPECT_TRUE(same_bits(p.ridge, q.ridge));
   ASSERT_EQ(p.roughness_threshold.has_value(), q.roughness_threshold.has_value());
   ASSERT_EQ(p.appearance_threshold.has_value(), q.appearance_threshold.has_value());
+  ASSERT_EQ(p.reference_height_m.has_value(), q.reference_height_m.has_value());
+  if (p.reference_height_m) {
+    EXPECT_TRUE(same_bits(*p.reference_height_m, *q.reference_height_m));
+  }
   if (p.appearance_threshold) {
     EXPECT_TRUE(same_bits(*p.appearance_threshold, *q.appearance_threshold));
   }
@@ -299,7 +303,7 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   const Model m = make_model(2, 2, PixelFormat::grey, false);
   const std::string b = serialize_model(m);
   EXPECT_EQ(b.substr(0, 8), std::string("LSMODEL\0", 8));
-  EXPECT_EQ(get32(b, 8), 3u);
+  EXPECT_EQ(get32(b, 8), 4u);
   EXPECT_EQ(get32(b, 12), 0u);
   EXPECT_EQ(get32(b, 16), b.size());
   EXPECT_EQ(get32(b, b.size() - 4), reference_crc(b.substr(0, b.size() - 4)));
@@ -331,6 +335,37 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   EXPECT_EQ(get64(s2[4].payload, 20), 40u);
   EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 28)), full.novelty->mean()[0]);
   EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 28 + 3 * 8 + 8)), full.novelty->precision()[1]);
+}
+
+TEST(ModelFile, ReferenceHeightRoundTripsAndVersion3FilesStillLoad) {
+  Model m = make_model(3, 2, PixelFormat::grey, true);
+  m.params.reference_height_m = 12.0 / 7.0;
+  const std::string bytes = serialize_model(m);
+  expect_models_equal(m, deserialize_model(bytes, "h.lsm"));
+  auto sections = split_sections(bytes);
+  ASSERT_EQ(sections.back().tag, "RHGT");
+  EXPECT_EQ(std::bit_cast<double>(get64(sections.back().payload, 0)), *m.params.reference_height_m);
+  // A version 3 file (no RHGT) as the previous release wrote it loads without a reference
+  // height: its frames are judged at their own scale.
+  sections.pop_back();
+  const Model old = deserialize_model(join_sections(sections, 3), "v3.lsm");
+  Model expected = m;
+  expected.params.reference_height_m.reset();
+  expect_models_equal(expected, old);
+  // RHGT is no section of version 3: refused as an unknown mandatory one.
+  const std::string msg = error_of([&] { (void)deserialize_model(join_sections(split_sections(bytes), 3), "v3a.lsm"); });
+  EXPECT_TRUE(contains(msg, "unknown mandatory section 'RHGT'")) << msg;
+  // A reference height that is no height is refused, on saving and on loading.
+  for (double bad : {0.0, -2.0, std::numeric_limits<double>::quiet_NaN()}) {
+    Model b = m;
+    b.params.reference_height_m = bad;
+    EXPECT_TRUE(contains(error_of([&] { (void)serialize_model(b); }), "reference_height_m")) << bad;
+    auto s = split_sections(bytes);
+    put64(s.back().payload, 0, std::bit_cast<std::uint64_t>(bad));
+    EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); }), "reference_height_m")) << bad;
+  }
+  EXPECT_TRUE(contains(describe_model(m), "reference height: 1.71428571"));
+  EXPECT_TRUE(contains(describe_model(expected), "reference height: none"));
 }
 
 TEST(ModelFile, Version2FilesStillLoad) {
@@ -498,11 +533,11 @@ TEST(ModelFile, WrongMagicAndForeignFiles) {
 
 TEST(ModelFile, FutureVersionIsRefusedByTheVersionCheck) {
   std::string b = serialize_model(make_model(2, 2, PixelFormat::grey, false));
-  put32(b, 8, 4);
-  reseal(b);  // a well-formed version-4 file: only the version check can refuse it
+  put32(b, 8, 5);
+  reseal(b);  // a well-formed version-5 file: only the version check can refuse it
   const std::string msg = error_of([&] { (void)deserialize_model(b, "future.lsm"); });
-  EXPECT_TRUE(contains(msg, "unsupported format version 4")) << msg;
-  EXPECT_TRUE(contains(msg, "versions 1 to 3")) << msg;
+  EXPECT_TRUE(contains(msg, "unsupported format version 5")) << msg;
+  EXPECT_TRUE(contains(msg, "versions 1 to 4")) << msg;
   put32(b, 8, 0);
   reseal(b);
   EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(b, "zero.lsm"); }), "unsupported format version 0"));
@@ -691,7 +726,7 @@ TEST(ModelFile, DescribeModel) {
   Model m = make_model(30, 6, PixelFormat::uyvy, true);
   m.params.source = "unit test";
   const std::string text = describe_model(m);
-  for (const char* part : {"LSMODEL version 3", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
+  for (const char* part : {"LSMODEL version 4", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
                            "intercept 2294.5", "30 weights in [", "naive bayes: ", "50 patches per image",
                            "decaying", "source: unit test", "appearance threshold: -0.0333333333 (eps-hat > it"}) {
     EXPECT_TRUE(contains(text, part)) << part << "\n" << text;

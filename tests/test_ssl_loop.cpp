@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <vector>
 
+#include "core/resample.h"
 #include "landsight/error.h"
 #include "landsight/metrics.h"
 #include "landsight/ssl_loop.h"
@@ -427,6 +428,49 @@ TEST(SslLoop, InitialModelStartsInAppearance) {
   EXPECT_THROW(loop.configure({kWidth, kHeight}, flow_config(), ssl_params(PixelFormat::bgr),
                               trained.model),
                Error);
+}
+
+TEST(SslLoop, AppearanceJudgesAtTheModelsGroundScale) {
+  std::vector<SynthFrame> frames = make_flight();
+  frames.resize(kMovingFrames);
+  const LoopRun trained = run_loop(frames, PixelFormat::grey);
+  ASSERT_TRUE(trained.model);
+  // Every sample flew at kHeightM: that is the model's reference height.
+  ASSERT_TRUE(trained.model->params.reference_height_m.has_value());
+  EXPECT_EQ(*trained.model->params.reference_height_m, kHeightM);
+
+  // A frame from twice the height is judged as that frame enlarged twice: the same decision as a
+  // loop of twice the size, ground scale off, given the enlarged frame.
+  SelfSupervisedLoop loop;
+  loop.configure({kWidth, kHeight}, flow_config(), ssl_params(PixelFormat::grey), trained.model);
+  const Image big = resample_image(frames[3].grey.view(), {2 * kWidth, 2 * kHeight});
+  SelfSupervisedLoop reference;
+  SslParams off = ssl_params(PixelFormat::grey);
+  off.ground_scale = false;
+  reference.configure({2 * kWidth, 2 * kHeight}, flow_config(), off, trained.model);
+  SslFrame in;
+  in.grey = in.appearance = frames[3].grey.view();
+  in.height = 2 * kHeightM;
+  SslFrame in_big;
+  in_big.grey = in_big.appearance = big.view();
+  in_big.height = 2 * kHeightM;
+  const SslDecision d = loop.process(in);
+  const SslDecision r = reference.process(in_big);
+  EXPECT_EQ(d.eps_hat, r.eps_hat);
+  EXPECT_EQ(d.novelty, r.novelty);
+  ASSERT_TRUE(d.grid.has_value() && r.grid.has_value());
+  EXPECT_EQ(d.grid->index, r.grid->index);
+  // ... and the same frame at the reference height is judged as it is.
+  SelfSupervisedLoop native;
+  native.configure({kWidth, kHeight}, flow_config(), off, trained.model);
+  in.height = kHeightM;
+  in.number = 1;
+  in.dt = 1.0 / kFps;
+  loop.process(in);  // back at the reference height (the texton stage reconfigured)
+  in.number = 2;
+  const SslDecision a = loop.process(in);
+  const SslDecision b = native.process(in);
+  EXPECT_EQ(a.eps_hat, b.eps_hat);
 }
 
 TEST(SslLoop, HighEntropyFallsBackToLearning) {

@@ -66,8 +66,14 @@ struct JudgeParams {
   // appearance threshold, else its roughness threshold); without one the obstacle flags are
   // unknown and every cell counts as safe for the landing choice.
   std::optional<double> threshold;
-  // Height above the ground in m (> 0): adds the metric move to the landing cell.
+  // Height above the ground in m (> 0): adds the metric move to the landing cell, and, with a
+  // model that knows its reference height, sets the ground scale (below).
   std::optional<double> height_m;
+  // Resample the image by ground_scale_factor(model, height_m) before judging, so that the
+  // textons see the ground at the scale they were learnt at (a frame from twice the training
+  // height is enlarged twice). Off, or without height_m or a model reference height: the image
+  // as it is. Cells, offsets and moves are reported in the given image's pixels either way.
+  bool ground_scale = true;
   // Focal lengths and principal point of the camera (negative cx/cy = image centre), for the
   // landing offsets.
   Intrinsics camera;
@@ -95,10 +101,21 @@ struct CellJudgement {
 
 struct FrameJudgement {
   Judgement whole;
+  double ground_scale = 1.0;        // the factor the image was resampled by (1: as it is)
   std::optional<double> threshold;  // the one applied
   std::vector<CellJudgement> cells; // row-major; empty without a grid
   std::optional<GridChoice> landing;  // with a grid; move_x_m/move_y_m are 0 without height_m
 };
+
+// The ground-scale factor for a frame taken from height_m: height_m / the model's reference
+// height, kept within [kMinGroundScale, kMaxGroundScale] (beyond, the resampled frame would be
+// a few pixels or mostly interpolation); 1 without a reference height or a finite height > 0,
+// and 1 within kGroundScaleTolerance of 1 (a change of scale that small alters the textures
+// less than the resampling's own smoothing would).
+inline constexpr double kMinGroundScale = 0.25;
+inline constexpr double kMaxGroundScale = 4.0;
+inline constexpr double kGroundScaleTolerance = 0.1;
+double ground_scale_factor(const Model& model, std::optional<double> height_m);
 
 // Throws Error (naming the problem) for an image of the wrong channel count, smaller than one
 // patch, a cell smaller than one patch, or invalid parameters.

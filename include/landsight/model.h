@@ -18,7 +18,7 @@
 // the tag must refuse the file; an unknown section without the bit is skipped; other bits are 0),
 // payload length (uint32), payload. Strings inside payloads: uint32 byte count, then UTF-8 bytes.
 // Sections (each at most once; PARM, DICT and LREG required, all written mandatory; version 1
-// has all but NOVL and ATHR, version 2 adds NOVL, version 3 ATHR):
+// has all but NOVL, ATHR and RHGT, version 2 adds NOVL, version 3 ATHR, version 4 RHGT):
 //
 //   PARM  model parameters (ModelParams below), in this order:
 //           uint32 pixel format code (0 grey, 1 bgr, 2 yuv, 3 uyvy; equals the dictionary's)
@@ -37,6 +37,7 @@
 //         f64 reference quantile, int64 samples, features f64 means, then
 //         features * features f64 precision values (row-major)
 //   ATHR  appearance threshold: f64, the obstacle threshold on eps-hat (ModelParams below)
+//   RHGT  reference height: f64, m (ModelParams::reference_height_m below)
 //
 // Loading checks, in this order, and throws landsight::Error naming the file: missing/unreadable
 // file; too short or wrong magic ("not a landsight model"); unsupported version (says which, and
@@ -62,7 +63,7 @@
 
 namespace landsight {
 
-inline constexpr std::uint32_t kModelFormatVersion = 3;  // the version save_model writes
+inline constexpr std::uint32_t kModelFormatVersion = 4;  // the version save_model writes
 inline constexpr std::uint32_t kModelOldestFormatVersion = 1;  // the oldest load_model reads
 
 // How the model was learned, and what prediction needs besides the dictionary and weights.
@@ -94,6 +95,12 @@ struct ModelParams {
   // without a classifier and when the loop's calibrate_threshold is off (the paper's rule);
   // judging then uses roughness_threshold (obstacle_threshold below).
   std::optional<double> appearance_threshold;
+  // The median height above the ground, m, of the frames the model learnt from (when the
+  // learning knew the heights). The ground's texture shrinks in the image as the camera climbs;
+  // judging a frame from another height resamples it to this ground scale first (JudgeParams::
+  // ground_scale, SslParams::ground_scale). Absent before version 4 and when the heights were
+  // unknown: frames are judged as they are.
+  std::optional<double> reference_height_m;
   // Free text: where the model came from (data, command, import source). Any bytes.
   std::string source;
 };

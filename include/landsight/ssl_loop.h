@@ -105,6 +105,13 @@ struct SslParams {
   // model.h). Off: eps-hat is judged by the eps* threshold, the paper's rule (presets paper,
   // ardrone2); with the defaults that flags 0.7-1.0 of the clear frames (eval, Table III).
   bool calibrate_threshold = true;
+  // Judge each frame of the appearance phase at the ground scale the model learnt at: a frame
+  // from another height than the model's reference height (ModelParams::reference_height_m,
+  // the median height of its samples) is resampled by height / reference (judge.h,
+  // ground_scale_factor; in steps of 1/16 so that a noisy height does not change the size every
+  // frame) before its patches are cut. Off: frames as they are, the paper's rule (presets paper,
+  // ardrone2). Measured: results/height-experiments.md.
+  bool ground_scale = true;
   int grid_rows = 3;
   int grid_cols = 3;
   RoughnessThresholdParams threshold;
@@ -216,10 +223,14 @@ class SelfSupervisedLoop {
   std::vector<std::vector<float>> histograms_;
   std::vector<double> targets_;
   std::vector<double> thresholds_;
+  std::vector<double> heights_;  // m per sample, NaN when unknown (the model's reference height)
   std::vector<PatchPosition> positions_;   // K for the frame, then K per cell
   std::vector<std::size_t> group_sizes_;
   std::vector<float> histograms_all_;      // frame, then cells: textons values each
   std::vector<CellRect> cells_;
+  Image scaled_;                        // the frame resampled to the model's ground scale
+  std::vector<CellRect> scaled_cells_;  // the grid of scaled_'s size
+  Shape texton_shape_;                  // the size texton_ is configured for
   std::vector<double> cell_values_;
   SafeRunTracker safe_runs_;
   Image previous_grey_;

@@ -131,8 +131,11 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
   if (params.height_m && !(*params.height_m > 0)) {
     throw py::value_error("height = " + std::to_string(*params.height_m) + " is invalid: must be > 0 m");
   }
-  // The camera of `landsight predict`: the preset's (paper unless named), with `camera` over it.
-  params.camera = make_preset(preset, camera, py::none()).camera;
+  // The camera of `landsight predict`: the preset's (landsight unless named), with `camera` over it,
+  // and its ssl.ground_scale.
+  const io::Preset chosen = make_preset(preset, camera, py::none());
+  params.camera = chosen.camera;
+  params.ground_scale = chosen.ssl.ground_scale;
   params.backend = stage_backend("texton", backend);
 
   FrameJudgement judged;
@@ -151,6 +154,7 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
   d["threshold"] = judged.threshold ? py::object(py::float_(*judged.threshold)) : py::object(py::none());
   d["obstacle"] = optional_bool(whole.obstacle);
   d["patches"] = whole.patches;
+  d["ground_scale"] = judged.ground_scale;
   py::list histogram;
   for (float v : whole.histogram) histogram.append(static_cast<double>(v));
   d["histogram"] = histogram;
@@ -207,6 +211,10 @@ void register_model(py::module_& m) {
                              "Obstacle threshold on eps_hat chosen on the training samples (the one "
                              "judge applies by default), or None (older or imported models: judge "
                              "then applies roughness_threshold).")
+      .def_property_readonly("reference_height_m", [](const PyModel& p) { return p.model().params.reference_height_m; },
+                             "Median height (m) of the frames the model learnt from, or None (trained "
+                             "without heights, older or imported): predict with a height resamples "
+                             "the image by height / it first (the preset's ssl.ground_scale).")
       .def_property_readonly("source", [](const PyModel& p) { return py::bytes(p.model().params.source).attr("decode")("utf-8", "replace"); },
                              "Where the model came from (free text).")
       .def("predict", &PyModel::predict, py::arg("image"), py::arg("patches") = py::none(),

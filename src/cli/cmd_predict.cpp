@@ -95,6 +95,7 @@ int run_predict(const PredictOptions& o) {
   jp.threshold = threshold;
   if (o.height_opt->count() > 0) jp.height_m = o.height;
   jp.camera = preset.camera;
+  jp.ground_scale = preset.ssl.ground_scale;
   jp.backend = backend;
   const FrameJudgement judged = judge_frame(model, image, jp);
   const Judgement& whole = judged.whole;
@@ -112,6 +113,7 @@ int run_predict(const PredictOptions& o) {
     j["threshold"] = threshold ? nlohmann::json(*threshold) : nlohmann::json(nullptr);
     j["obstacle"] = threshold ? nlohmann::json(whole.eps_hat > *threshold) : nlohmann::json(nullptr);
     j["patches"] = whole.patches;
+    j["ground_scale"] = judged.ground_scale;
     j["histogram"] = whole.histogram;
     if (choice) {
       nlohmann::json arr = nlohmann::json::array();
@@ -156,6 +158,11 @@ int run_predict(const PredictOptions& o) {
     } else {
       out << "novelty unknown (the model has none: trained before format version 2, or imported)\n";
     }
+    if (judged.ground_scale != 1.0) {
+      out << "ground scale " << fixed(judged.ground_scale, 3) << " (at " << number_text(o.height)
+          << " m against the model's reference height " << number_text(*model.params.reference_height_m)
+          << " m: judged on the image resampled by it)\n";
+    }
     out << "patches " << whole.patches << (k ? " (random, seed " + std::to_string(o.seed) + ")" : std::string(" (every position)"))
         << ", " << model.dictionary.textons << " textons\n";
     if (choice) {
@@ -192,8 +199,12 @@ void add_predict_command(CLI::App& app, Action& action) {
       "imported on-board model, reports obstacle as unknown / null). "
       "With --grid RxC the same per cell (cell i draws from seed + 1 + i) and the landing cell: "
       "the lowest eps_hat; with --height the move in m that brings the camera over it "
-      "(d = offset_px * height / f, f from the preset's camera). --json prints one object: "
-      "eps_hat, entropy, novelty, classifier, threshold, obstacle, patches, histogram, and with --grid "
+      "(d = offset_px * height / f, f from the preset's camera). With --height and a model that "
+      "knows the height it learnt at (its reference height), the image is first resampled by "
+      "height / reference height (ssl.ground_scale, on in the landsight preset; not within 10 %), so "
+      "that the textons see the ground at the scale they were learnt at. --json prints one object: "
+      "eps_hat, entropy, novelty, classifier, threshold, obstacle, patches, ground_scale (1: the "
+      "image as it is), histogram, and with --grid "
       "cells [{row, col, eps_hat, entropy, novelty, obstacle}] and landing {row, col, index, eps_hat, "
       "safe, offset_x_px, offset_y_px, move_x_m, move_y_m}.");
   cmd->add_option("IMAGE", o->image, "Image file, or a raw UYVY frame (*.uyvy or --pixel-format uyvy, with --size)")
@@ -208,7 +219,8 @@ void add_predict_command(CLI::App& app, Action& action) {
   o->threshold_opt = cmd->add_option("--threshold", o->threshold,
                                      "Obstacle threshold on eps_hat (the model's units, px per frame "
                                      "for landsight models); default the model's");
-  o->height_opt = cmd->add_option("--height", o->height, "Height above the ground in m: adds the metric move to the landing cell");
+  o->height_opt = cmd->add_option("--height", o->height, "Height above the ground in m: adds the metric move to the landing cell, and "
+                                  "judges at the model's ground scale (see below)");
   cmd->add_flag("--json", o->json, "Print one JSON object instead of text");
   add_raw_input_options(*cmd, o->raw);
   add_preset_options(*cmd, o->preset);

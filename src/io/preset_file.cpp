@@ -130,6 +130,8 @@ const std::vector<Param>& params() {
        [](Preset& p, const Value& v) { p.ssl.flow_in_appearance = std::get<bool>(v); }},
       {"ssl", "calibrate_threshold", Kind::boolean,
        [](Preset& p, const Value& v) { p.ssl.calibrate_threshold = std::get<bool>(v); }},
+      {"ssl", "ground_scale", Kind::boolean,
+       [](Preset& p, const Value& v) { p.ssl.ground_scale = std::get<bool>(v); }},
       {"ssl", "grid_rows", Kind::integer,
        [](Preset& p, const Value& v) { p.ssl.grid_rows = to_int(v, "ssl.grid_rows"); }},
       {"ssl", "grid_cols", Kind::integer,

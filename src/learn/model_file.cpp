@@ -39,6 +39,7 @@ constexpr char kTagRegression[4] = {'L', 'R', 'E', 'G'};
 constexpr char kTagNaiveBayes[4] = {'N', 'B', 'A', 'Y'};
 constexpr char kTagNovelty[4] = {'N', 'O', 'V', 'L'};
 constexpr char kTagAppearanceThreshold[4] = {'A', 'T', 'H', 'R'};
+constexpr char kTagReferenceHeight[4] = {'R', 'H', 'G', 'T'};
 
 // Codes written in the file: fixed here, independent of the enums' underlying values.
 std::uint32_t format_code(PixelFormat f) {
@@ -460,6 +461,11 @@ void Model::validate() const {
   if (params.appearance_threshold) {
     check_finite(*params.appearance_threshold, "params.appearance_threshold");
   }
+  if (params.reference_height_m) {
+    require(std::isfinite(*params.reference_height_m) && *params.reference_height_m > 0,
+            "model: params.reference_height_m " + std::to_string(*params.reference_height_m) +
+                " (must be finite and > 0 m)");
+  }
 }
 
 std::string serialize_model(const Model& model) {
@@ -480,6 +486,11 @@ std::string serialize_model(const Model& model) {
     Writer t;
     t.f64(*model.params.appearance_threshold);
     w.section(kTagAppearanceThreshold, kFlagMandatory, t.data());
+  }
+  if (model.params.reference_height_m) {
+    Writer t;
+    t.f64(*model.params.reference_height_m);
+    w.section(kTagReferenceHeight, kFlagMandatory, t.data());
   }
   std::string& out = w.data();
   const std::uint64_t size = out.size() + kChecksumSize;
@@ -559,6 +570,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   bool have_params = false, have_dictionary = false, have_regression = false;
   std::optional<NaiveBayesParts> nb_parts;
   std::optional<double> appearance_threshold;  // ATHR: into the params once PARM is read
+  std::optional<double> reference_height;      // RHGT: likewise
   std::vector<std::string> seen;
   std::size_t pos = kHeaderSize;
   while (pos < body_end) {
@@ -601,6 +613,9 @@ Model deserialize_model(std::string_view data, const std::string& name) {
     } else if (std::memcmp(tag, kTagAppearanceThreshold, 4) == 0 && version >= 3) {
       appearance_threshold = r.f64("appearance threshold");
       r.expect_end();
+    } else if (std::memcmp(tag, kTagReferenceHeight, 4) == 0 && version >= 4) {
+      reference_height = r.f64("reference height");
+      r.expect_end();
     } else if ((flags & kFlagMandatory) != 0) {
       throw Error(file + ": unknown mandatory section '" + tag_name + "' at offset " +
                   std::to_string(pos) + " (written by a newer landsight?)");
@@ -611,6 +626,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   if (!have_dictionary) throw Error(file + ": section 'DICT' (texton dictionary) is missing");
   if (!have_regression) throw Error(file + ": section 'LREG' (regression) is missing");
   model.params.appearance_threshold = appearance_threshold;
+  model.params.reference_height_m = reference_height;
   if (nb_parts) {
     if (nb_parts->mean[0].size() != static_cast<std::size_t>(model.dictionary.textons)) {
       throw Error(file + ": inconsistent contents: Naive Bayes has " +
@@ -704,6 +720,12 @@ std::string describe_model(const Model& model) {
     out << *p.appearance_threshold << " (eps-hat > it: obstacle; chosen on the training samples)\n";
   } else {
     out << "none (judging uses the roughness threshold)\n";
+  }
+  out << "reference height: ";
+  if (p.reference_height_m) {
+    out << *p.reference_height_m << " m (frames from other heights are resampled to its ground scale)\n";
+  } else {
+    out << "none (frames are judged at their own scale)\n";
   }
   out << "prediction: " << p.patches_per_image << " patches per image (histogram / "
       << p.patches_per_image << ")\n";

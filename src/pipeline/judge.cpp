@@ -6,6 +6,7 @@
 #include <numeric>
 #include <string>
 
+#include "core/resample.h"
 #include "landsight/error.h"
 
 namespace landsight {
@@ -115,8 +116,40 @@ Judgement judgement_of(const Model& model, std::span<const float> histogram, std
 
 }  // namespace
 
+double ground_scale_factor(const Model& model, std::optional<double> height_m) {
+  const std::optional<double>& reference = model.params.reference_height_m;
+  if (!reference || !height_m || !std::isfinite(*height_m) || *height_m <= 0) return 1.0;
+  const double scale = std::clamp(*height_m / *reference, kMinGroundScale, kMaxGroundScale);
+  return std::abs(scale - 1.0) < kGroundScaleTolerance ? 1.0 : scale;
+}
+
 FrameJudgement judge_frame(const Model& model, const ImageView& image, const JudgeParams& params) {
   params.validate();
+  const double scale = params.ground_scale ? ground_scale_factor(model, params.height_m) : 1.0;
+  if (scale != 1.0 && !image.empty() && image.channels == model.dictionary.channels()) {
+    // Judged on the resampled frame; its cells and the landing choice are then given back in
+    // the caller's pixels (the same cell indices: the grid cuts both images alike).
+    const Image scaled = resample_image(image, scaled_shape(image.shape(), scale));
+    JudgeParams inner = params;
+    inner.ground_scale = false;
+    FrameJudgement out = judge_frame(model, scaled.view(), inner);
+    out.ground_scale = scale;
+    if (!out.cells.empty()) {
+      const std::vector<CellRect> rects = grid_cells(image.width, image.height, params.grid_rows, params.grid_cols);
+      std::vector<double> values;
+      for (std::size_t i = 0; i < rects.size(); ++i) {
+        out.cells[i].rect = rects[i];
+        values.push_back(out.cells[i].judgement.eps_hat);
+      }
+      GridLandingParams lp;
+      lp.rows = params.grid_rows;
+      lp.cols = params.grid_cols;
+      lp.threshold = out.threshold ? *out.threshold : std::numeric_limits<double>::infinity();
+      out.landing = choose_landing_cell(values, lp, image.width, image.height,
+                                        params.camera.resolved(image.width, image.height), *params.height_m);
+    }
+    return out;
+  }
   const int p = model.dictionary.patch_size;
   const int channels = model.dictionary.channels();
   if (image.empty() || image.width < 1 || image.height < 1) {

@@ -12,8 +12,10 @@
 #include <sstream>
 #include <string>
 
+#include "core/resample.h"
 #include "landsight/error.h"
 #include "landsight/flow_geometry.h"
+#include "landsight/judge.h"
 #include "landsight/metrics.h"
 
 namespace landsight {
@@ -137,6 +139,7 @@ void SelfSupervisedLoop::configure(Shape shape, const FlowConfig& flow, const Ss
   histograms_.clear();
   targets_.clear();
   thresholds_.clear();
+  heights_.clear();
   safe_runs_ = SafeRunTracker(SafeRunParams{params.min_speed});
   frames_seen_ = 0;
   unfamiliar_run_ = 0;
@@ -175,6 +178,7 @@ void SelfSupervisedLoop::freeze_dictionary(const TextonDictionary& dictionary) {
   dictionary_ = dictionary;
   texton_ = std::make_unique<TextonBatch>(params_.texton_backend);
   texton_->configure(shape_, *dictionary_, static_cast<int>(positions_.size()));
+  texton_shape_ = shape_;
   const auto textons = static_cast<std::size_t>(dictionary_->textons);
   histograms_all_.assign(textons * (1 + cells_.size()), 0.0f);
   learner_.reset();
@@ -192,13 +196,39 @@ double SelfSupervisedLoop::frame_threshold(const SslFrame& frame) const {
 long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
   const int p = dictionary_->patch_size;
   const auto k = static_cast<std::size_t>(params_.texton_patches);
+  // The appearance phase judges at the model's ground scale (SslParams::ground_scale).
+  double scale = 1.0;
+  if (params_.ground_scale && model_ && phase_ == SslPhase::appearance) {
+    scale = ground_scale_factor(*model_, frame.height);
+    if (scale != 1.0) scale = std::max(kMinGroundScale, std::round(scale * 16.0) / 16.0);
+  }
+  ImageView image = frame.appearance;
+  Shape shape = shape_;
+  const std::vector<CellRect>* rects = &cells_;
+  if (scale != 1.0) {
+    shape = scaled_shape(shape_, scale);
+    if (shape.width < p || shape.height < p) {
+      throw Error("ssl: frame " + std::to_string(frame.number) + ": resampled by " + std::to_string(scale) +
+                  " to the model's ground scale it is " + std::to_string(shape.width) + "x" +
+                  std::to_string(shape.height) + " px, smaller than a patch");
+    }
+    scaled_ = resample_image(frame.appearance, shape);
+    image = scaled_.view();
+    if (scaled_cells_.empty() || texton_shape_ != shape)
+      scaled_cells_ = grid_cells(shape.width, shape.height, params_.grid_rows, params_.grid_cols);
+    rects = &scaled_cells_;
+  }
+  if (texton_shape_ != shape) {
+    texton_->configure(shape, *dictionary_, static_cast<int>(positions_.size()));
+    texton_shape_ = shape;
+  }
   const std::span<PatchPosition> all(positions_);
-  draw_patch_positions(0, 0, shape_.width, shape_.height, p,
+  draw_patch_positions(0, 0, shape.width, shape.height, p,
                        params_.seed + static_cast<std::uint64_t>(frame.number), all.first(k));
   group_sizes_.assign(1, k);
   if (cells) {
-    for (std::size_t c = 0; c < cells_.size(); ++c) {
-      const CellRect& r = cells_[c];
+    for (std::size_t c = 0; c < rects->size(); ++c) {
+      const CellRect& r = (*rects)[c];
       draw_patch_positions(r.x, r.y, r.width, r.height, p,
                            grid_cell_seed(params_.seed, frame.number, static_cast<int>(c)),
                            all.subspan((1 + c) * k, k));
@@ -207,7 +237,7 @@ long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
   }
   const std::size_t groups = group_sizes_.size();
   const auto textons = static_cast<std::size_t>(dictionary_->textons);
-  texton_->run(frame.appearance, all.first(groups * k), group_sizes_,
+  texton_->run(image, all.first(groups * k), group_sizes_,
                std::span<float>(histograms_all_).first(groups * textons));
   return static_cast<long>(groups * k);
 }
@@ -285,6 +315,9 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
       histograms_.emplace_back(frame_histogram().begin(), frame_histogram().end());
       targets_.push_back(d.eps_star);
       thresholds_.push_back(d.threshold);
+      heights_.push_back(frame.height && std::isfinite(*frame.height) && *frame.height > 0
+                             ? *frame.height
+                             : std::numeric_limits<double>::quiet_NaN());
       ++since_attempt_;
       if (samples() >= params_.min_samples && since_attempt_ >= params_.retrain_interval) {
         since_attempt_ = 0;
@@ -373,6 +406,13 @@ Model SelfSupervisedLoop::build_model(bool require_classifier) const {
       m.params.appearance_threshold = calibrated_appearance_threshold(m.regression, histograms_, obstacle);
     }
   }
+  // The ground scale the model learnt at: the median height of the samples that had one (none:
+  // frames are judged as they are).
+  std::vector<double> known;
+  for (double h : heights_)
+    if (std::isfinite(h)) known.push_back(h);
+  m.params.reference_height_m.reset();
+  if (!known.empty()) m.params.reference_height_m = median_of(known);
   m.params.source = "landsight self-supervised loop";
   return m;
 }
