@@ -9,11 +9,14 @@
 #include <string>
 #include <vector>
 
+#include "core/resample.h"
 #include "eval/appearance_eval.h"
 #include "eval/experiments.h"
 #include "eval/height_eval.h"
 #include "eval_records.h"
+#include "io/preset_file.h"
 #include "landsight/error.h"
+#include "synth/builtin_scenes.h"
 #include "synth/scene.h"
 
 namespace landsight::eval {
@@ -141,7 +144,7 @@ TEST(EvalHeight, ExperimentHasARowPerEnvironmentAndFactor) {
   options.appearance = grey_options();
   options.train_fraction = 0.5;
   options.jobs = 2;
-  const std::vector<HeightRow> rows = height_experiment(records, factor_of, {2.0}, options);
+  const std::vector<HeightRow> rows = height_experiment(records, records, factor_of, {2.0}, options);
   ASSERT_EQ(rows.size(), 4u);
   const std::vector<std::pair<std::string, double>> expect = {
       {"other", 1.0}, {"other", 2.0}, {"test", 1.0}, {"test", 2.0}};
@@ -156,6 +159,7 @@ TEST(EvalHeight, ExperimentHasARowPerEnvironmentAndFactor) {
     EXPECT_DOUBLE_EQ(r.trained_here.auc, 1.0) << i;
     EXPECT_DOUBLE_EQ(r.plain.auc, 1.0) << i;
     EXPECT_DOUBLE_EQ(r.relative.auc, 1.0) << i;
+    EXPECT_DOUBLE_EQ(r.rescaled.auc, 1.0) << i;
     // The flights at 2x show the very patches of those at 1x: the novelty cannot tell them
     // apart (every score tied, AUC 1/2); at 1x the frames are the held-out ones themselves.
     if (r.factor == 1.0) {
@@ -165,7 +169,45 @@ TEST(EvalHeight, ExperimentHasARowPerEnvironmentAndFactor) {
     }
   }
   // A factor with no flights is an error naming it.
-  EXPECT_THROW(height_experiment(records, factor_of, {3.0}, options), Error);
+  EXPECT_THROW(height_experiment(records, records, factor_of, {3.0}, options), Error);
+}
+
+TEST(EvalHeight, AppearanceScaleCutsThePatchesFromTheResampledFrame) {
+  const synth::Scene scene = synth::builtin_scene("meadow-cars").scene;
+  RecordOptions a;
+  a.preset = io::load_preset("landsight");
+  a.frames = 4;
+  a.keyframes = 1;
+  a.appearance_patches = 9;
+  RecordOptions b = a;
+  b.appearance_scale = 2.0;
+  const synth::TextureSearch textures = synth::default_texture_search();
+  const std::vector<RecordOptions> both = {a, b};
+  const std::vector<SceneRecord> v = record_scene_variants(scene, "meadow-cars", textures, both);
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].appearance_image, scene.image);
+  EXPECT_EQ(v[1].appearance_image, (Shape{2 * scene.image.width, 2 * scene.image.height}));
+  // Same flow and truth; the keyframe's patches are those of the frame enlarged twice.
+  ASSERT_EQ(v[1].keyframes.size(), 1u);
+  const KeyFrame& key = v[1].keyframes[0];
+  EXPECT_EQ(v[0].frames[static_cast<std::size_t>(key.index)].eps_star,
+            v[1].frames[static_cast<std::size_t>(key.index)].eps_star);
+  const Image big = resample_image(key.bgr.view(), v[1].appearance_image);
+  std::vector<PatchPosition> at(9);
+  atlas_positions(v[1], key.index, at);
+  const ImageView row = atlas_row(v[1], key.index);
+  const int ps = v[1].patch_size;
+  for (int i = 0; i < 9; ++i) {
+    ASSERT_LE(at[static_cast<std::size_t>(i)].x + ps, big.width());
+    for (int y = 0; y < ps; ++y)
+      for (int x = 0; x < ps * 3; ++x)
+        ASSERT_EQ(row.row(y)[i * ps * 3 + x],
+                  big.row(at[static_cast<std::size_t>(i)].y + y)[at[static_cast<std::size_t>(i)].x * 3 + x])
+            << "patch " << i;
+  }
+  RecordOptions bad = a;
+  bad.appearance_scale = 0.0;
+  EXPECT_THROW(record_scene(scene, "meadow-cars", textures, bad), Error);
 }
 
 }  // namespace

@@ -381,12 +381,10 @@ int run_heights(const EvalCliOptions& o, int jobs) {
       factor_of.push_back(f);
     }
   }
-  std::vector<int> all(inputs.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
   const eval::Progress progress = progress_printer(o);
-  const std::vector<eval::SceneRecord> records = eval::record_scenes(inputs, all, r.options, progress);
+  const auto [records, rescaled] = eval::record_height_flights(inputs, factor_of, r.options, progress);
   const std::vector<eval::HeightRow> rows =
-      eval::height_experiment(records, factor_of, o.heights, r.options);
+      eval::height_experiment(records, rescaled, factor_of, o.heights, r.options);
   if (o.progress || ::isatty(STDERR_FILENO) == 1) std::fprintf(stderr, "\n");
   std::filesystem::create_directories(o.outdir);
   eval::write_height_report(o.outdir, rows, records, factor_of, command_line(o),

@@ -54,7 +54,8 @@ BaseModels train_base(const std::vector<SceneRecord>& records, const std::vector
   return m;
 }
 
-HeightRow height_row(const std::vector<SceneRecord>& records, const BaseModels& base,
+HeightRow height_row(const std::vector<SceneRecord>& records, const std::vector<SceneRecord>& rescaled,
+                     const BaseModels& base,
                      const std::vector<int>& here, const std::string& env, double factor,
                      const EvalOptions& options) {
   HeightRow row;
@@ -73,6 +74,7 @@ HeightRow height_row(const std::vector<SceneRecord>& records, const BaseModels& 
                                       records, at_factor.test);
   row.plain = test_appearance(base.plain, records, at_factor.test);
   row.relative = test_appearance(base.relative, records, at_factor.test);
+  row.rescaled = factor == 1.0 ? row.plain : test_appearance(base.plain, rescaled, at_factor.test);
   const NoveltyScores n =
       novelty_scores(records, base.plain, base.split.train, base.split.test, at_factor.test, options);
   row.novelty_auc = factor == 1.0 ? std::nan("") : separation_auc(n.novelty_own, n.novelty_novel);
@@ -118,11 +120,37 @@ synth::Scene scale_flight_height(const synth::Scene& scene, double factor) {
   return out;
 }
 
+std::pair<std::vector<SceneRecord>, std::vector<SceneRecord>> record_height_flights(
+    const std::vector<SceneInput>& scenes, const std::vector<double>& factor_of,
+    const EvalOptions& options, const Progress& progress) {
+  require(scenes.size() == factor_of.size(), "eval: one height factor per scene");
+  std::pair<std::vector<SceneRecord>, std::vector<SceneRecord>> out;
+  out.first.resize(scenes.size());
+  out.second.resize(scenes.size());
+  ProgressCounter counter(progress, static_cast<int>(scenes.size()));
+  parallel_for(static_cast<int>(scenes.size()), options.jobs, [&](int i) {
+    const auto k = static_cast<std::size_t>(i);
+    std::vector<RecordOptions> variants = {options.record};
+    if (factor_of[k] != 1.0) {
+      variants.push_back(options.record);
+      variants.back().appearance_scale = factor_of[k];
+    }
+    std::vector<SceneRecord> recs =
+        record_scene_variants(scenes[k].scene, scenes[k].file, options.textures, variants);
+    out.first[k] = std::move(recs[0]);
+    if (recs.size() > 1) out.second[k] = std::move(recs[1]);
+    counter.tick("render and flow");
+  });
+  return out;
+}
+
 std::vector<HeightRow> height_experiment(const std::vector<SceneRecord>& records,
+                                         const std::vector<SceneRecord>& rescaled,
                                          const std::vector<double>& factor_of,
                                          const std::vector<double>& factors,
                                          const EvalOptions& options) {
-  require(records.size() == factor_of.size(), "eval: one height factor per record");
+  require(records.size() == factor_of.size() && rescaled.size() == records.size(),
+          "eval: one height factor and one rescaled recording per record");
   std::vector<std::string> envs;
   for (const SceneRecord& r : records)
     if (std::find(envs.begin(), envs.end(), r.environment) == envs.end()) envs.push_back(r.environment);
@@ -160,7 +188,7 @@ std::vector<HeightRow> height_experiment(const std::vector<SceneRecord>& records
   parallel_for(static_cast<int>(items.size()), options.jobs, [&](int i) {
     const Item& it = items[static_cast<std::size_t>(i)];
     rows[static_cast<std::size_t>(i)] =
-        height_row(records, models[it.env], it.here, envs[it.env], it.factor, options);
+        height_row(records, rescaled, models[it.env], it.here, envs[it.env], it.factor, options);
   });
   return rows;
 }
@@ -183,14 +211,18 @@ void write_height_report(const std::filesystem::path& outdir, const std::vector<
         "flags as many of them as eps* > threshold does, else the training eps* threshold); "
         "NRMSE against that flight's eps*. \"Relative\" learns eps* / du (eq. 8 without its floor, "
         "about H / dh at any height and speed) and decides the same way in du. "
+        "\"Rescaled\": the model trained at 1x judging the frames at the factor resampled by it before "
+        "the patches are cut (the 1x flight's ground scale: what `ssl.ground_scale` and `landsight "
+        "predict --height` do with the model's reference height on a flight at constant height). "
         "\"Trained here\": a model trained on the first part of the flights at that factor, the "
         "reference for what the height itself allows. Novelty: the loop's \"learn again\" signal "
         "under the 1x model, the AUC of telling the frames at the factor from the held-out 1x "
         "frames, and the share above `ssl.max_novelty` (at 1x: of the held-out frames).\n\n"
         "| environment | height factor | median height (m) | test frames (obstacle) | flow TP / FP "
         "| AUC trained here | AUC trained at 1x | TP / FP trained at 1x | NRMSE % trained at 1x "
-        "| AUC relative | TP / FP relative | novelty AUC | novelty > " << report_fixed(max_novelty, 2) << " |\n"
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "| AUC relative | TP / FP relative | AUC rescaled | TP / FP rescaled | novelty AUC "
+        "| novelty > " << report_fixed(max_novelty, 2) << " |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json jrows = nlohmann::json::array();
   for (const HeightRow& r : rows) {
     md << "| " << r.environment << " | " << factor_text(r.factor) << " | "
@@ -199,6 +231,7 @@ void write_height_report(const std::filesystem::path& outdir, const std::vector<
        << " | " << report_fixed(r.trained_here.auc, 2) << " | " << report_fixed(r.plain.auc, 2)
        << " | " << tp_fp(r.plain) << " | " << report_fixed(100 * r.plain.nrmse, 1) << " | "
        << report_fixed(r.relative.auc, 2) << " | " << tp_fp(r.relative) << " | "
+       << report_fixed(r.rescaled.auc, 2) << " | " << tp_fp(r.rescaled) << " | "
        << report_fixed(r.novelty_auc, 2) << " | " << report_fixed(100 * r.novelty_above, 1) << " % |\n";
     jrows.push_back({{"environment", r.environment},
                      {"factor", r.factor},
@@ -210,6 +243,7 @@ void write_height_report(const std::filesystem::path& outdir, const std::vector<
                      {"trained_here", result_json(r.trained_here)},
                      {"trained_1x", result_json(r.plain)},
                      {"trained_1x_relative", result_json(r.relative)},
+                     {"trained_1x_rescaled", result_json(r.rescaled)},
                      {"novelty_auc", report_number(r.novelty_auc)},
                      {"novelty_above", report_number(r.novelty_above)}});
   }

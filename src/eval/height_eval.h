@@ -13,6 +13,10 @@
 //    TP/FP of eps-hat > the training threshold, NRMSE against that flight's eps*;
 //  - the same, learning eps* relative to eq. 8 (AppearanceOptions::relative_target: eps* / du,
 //    about H / dh for any height and speed), decided against the training threshold in du;
+//  - the same model on the flight at the factor judged at the 1x ground scale: its frames
+//    resampled by the factor before the patches are cut (RecordOptions::appearance_scale), what
+//    the loop and `landsight predict --height` do with the model's reference height
+//    (SslParams::ground_scale, JudgeParams::ground_scale) on a flight at constant height;
 //  - the reference: trained and judged at the factor (the first part / the rest of those
 //    flights), what a model learnt at that height gives;
 //  - the flow's own detection at that height (eps* > that frame's threshold);
@@ -48,6 +52,7 @@ struct HeightRow {
   AppearanceResult trained_here;  // trained and tested at this factor
   AppearanceResult plain;         // trained at 1x, eps* as the target
   AppearanceResult relative;      // trained at 1x, eps* / eq. 8 as the target
+  AppearanceResult rescaled;      // trained at 1x, judged at the 1x ground scale
   // Does the loop see that it should learn again? The novelty under the 1x model (the loop's
   // signal, novelty_eval.h): the AUC of telling these test frames from the held-out 1x frames
   // (NaN at 1x, where they are the same frames), and the share of them above ssl.max_novelty.
@@ -58,10 +63,20 @@ struct HeightRow {
 // `records[i]` was flown at height factor `factor_of[i]`; every scene is there at factor 1 and at
 // each of `factors` (the same scenes, in the same order, per factor). One row per environment and
 // factor (1 included, first), options.jobs rows at a time; the rows do not depend on it.
+// `rescaled[i]`: records[i]'s flight recorded with appearance_scale = factor_of[i] (unused, and
+// may be empty, at factor 1).
 std::vector<HeightRow> height_experiment(const std::vector<SceneRecord>& records,
+                                         const std::vector<SceneRecord>& rescaled,
                                          const std::vector<double>& factor_of,
                                          const std::vector<double>& factors,
                                          const EvalOptions& options);
+
+// Every scene of `scenes` (scenes[i] flown at factor_of[i]) rendered once and recorded as it is
+// (out.first) and, at a factor other than 1, with appearance_scale = the factor (out.second);
+// options.jobs scenes at a time.
+std::pair<std::vector<SceneRecord>, std::vector<SceneRecord>> record_height_flights(
+    const std::vector<SceneInput>& scenes, const std::vector<double>& factor_of,
+    const EvalOptions& options, const Progress& progress);
 
 // OUTDIR/height-experiments.md and .json, each written atomically. `command`: the command line;
 // `max_novelty`: the preset's ssl.max_novelty (the novelty column's threshold).

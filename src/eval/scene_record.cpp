@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 
+#include "core/resample.h"
 #include "landsight/error.h"
 #include "landsight/flow_geometry.h"
 #include "landsight/flow_pipeline.h"
@@ -73,8 +74,8 @@ ImageView atlas_row(const SceneRecord& record, int frame) {
 void atlas_positions(const SceneRecord& record, int frame, std::span<PatchPosition> out) {
   require(out.size() == static_cast<std::size_t>(record.patches_per_frame),
           "eval: atlas_positions needs one slot per atlas patch");
-  draw_patch_positions(0, 0, record.scene.image.width, record.scene.image.height,
-                       record.patch_size, record.atlas_seed + static_cast<std::uint64_t>(frame), out);
+  const Shape from = record.appearance_image.width > 0 ? record.appearance_image : record.scene.image;
+  draw_patch_positions(0, 0, from.width, from.height, record.patch_size, record.atlas_seed + static_cast<std::uint64_t>(frame), out);
 }
 
 namespace {
@@ -93,6 +94,8 @@ class FlightRecorder {
              std::string(pixel_format_name(format));
     });
     require(options.landing_footprint_m > 0, "eval: the landing footprint must be > 0 m");
+    require(std::isfinite(options.appearance_scale) && options.appearance_scale > 0,
+            "eval: the appearance scale must be > 0");
     rec_.name = scene.name;
     rec_.environment = scene.environment;
     rec_.file = file;
@@ -100,6 +103,10 @@ class FlightRecorder {
     rec_.patch_size = ssl_.dictionary.patch_size;
     rec_.patches_per_frame = options.appearance_patches;
     rec_.atlas_seed = ssl_.seed + options.seed * 1000003;
+    rec_.appearance_image =
+        options.appearance_scale == 1.0 ? scene.image : scaled_shape(scene.image, options.appearance_scale);
+    require(rec_.appearance_image.width >= rec_.patch_size && rec_.appearance_image.height >= rec_.patch_size,
+            "eval: the appearance scale leaves frames smaller than a patch");
     channels_ = pixel_format_channels(format);
     const int ps = rec_.patch_size;
     rec_.atlas = Image(options.appearance_patches * ps, frames * ps, channels_);
@@ -172,7 +179,9 @@ class FlightRecorder {
 
     // Appearance patches of this frame into its atlas row.
     const int ps = rec_.patch_size;
-    const Image& source = channels_ == 3 ? current.bgr : current.grey;
+    const Image& rendered = channels_ == 3 ? current.bgr : current.grey;
+    if (options_.appearance_scale != 1.0) scaled_ = resample_image(rendered.view(), rec_.appearance_image);
+    const Image& source = options_.appearance_scale != 1.0 ? scaled_ : rendered;
     atlas_positions(rec_, f, positions_);
     for (int i = 0; i < options_.appearance_patches; ++i) {
       const PatchPosition& p = positions_[static_cast<std::size_t>(i)];
@@ -197,6 +206,7 @@ class FlightRecorder {
 
  private:
   RecordOptions options_;
+  Image scaled_;  // the frame at appearance_scale
   SslParams ssl_;
   Intrinsics camera_;
   SceneRecord rec_;

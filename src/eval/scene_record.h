@@ -36,6 +36,11 @@ struct RecordOptions {
   // Side of the landing footprint on the ground, m: the eps* waypoint's place is free when the
   // square of this size below the camera (centred in the image) holds no obstacle pixel.
   double landing_footprint_m = 0.5;
+  // The frames resampled by this factor (core/resample.h) before the appearance patches are cut:
+  // the height experiment records a flight flown at k times the height with k, which shows the
+  // ground at the 1x flight's scale, as judging with the model's reference height does
+  // (JudgeParams::ground_scale). The flow and the truth use the frames as rendered.
+  double appearance_scale = 1.0;
 };
 
 // The landing grid of the hovering strategy (the paper's 3x3 cells, landsight/landing.h).
@@ -78,6 +83,7 @@ struct SceneRecord {
   std::vector<FrameRecord> frames;  // frame 0 has no flow (flow_valid false)
   int patch_size = 6;
   int patches_per_frame = 0;
+  Shape appearance_image;           // the size the atlas patches were cut from (appearance_scale)
   std::uint64_t atlas_seed = 0;     // frame f's patch positions: draw_patch_positions(seed + f)
   Image atlas;                      // frames.size() * patch rows, patches_per_frame * patch cols
   std::vector<double> endpoint_errors;  // px, every tracked corner of every pair vs ground truth
