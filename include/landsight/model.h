@@ -2,7 +2,7 @@
 // optionally the Naive Bayes classifier) and the parameters it was learned with, in one file.
 //
 // ---------------------------------------------------------------------------------------------
-// File format ("LSMODEL", version 3; versions 1 and 2 are read too). All integers little-endian, unsigned unless noted; floats
+// File format ("LSMODEL", version 4; versions 1 to 3 are read too). All integers little-endian, unsigned unless noted; floats
 // and doubles are their IEEE 754 bit patterns (binary32 / binary64) stored as uint32 / uint64, so
 // a value reads back bit for bit on any machine.
 //
