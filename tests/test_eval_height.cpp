@@ -9,13 +9,13 @@
 #include <string>
 #include <vector>
 
-#include "core/resample.h"
 #include "eval/appearance_eval.h"
 #include "eval/experiments.h"
 #include "eval/height_eval.h"
 #include "eval_records.h"
 #include "io/preset_file.h"
 #include "landsight/error.h"
+#include "landsight/resample.h"
 #include "synth/builtin_scenes.h"
 #include "synth/scene.h"
 

@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <opencv2/imgproc.hpp>
 
-#include "core/resample.h"
 #include "landsight/error.h"
+#include "landsight/resample.h"
 
 namespace landsight {
 namespace {
@@ -75,6 +75,29 @@ TEST(Resample, KnownAnswers) {
   EXPECT_THROW(scaled_shape({320, 240}, 0.0), Error);
   EXPECT_THROW(resample_image(ImageView{}, {4, 4}), Error);
   EXPECT_THROW(resample_image(src.view(), {0, 4}), Error);
+}
+
+TEST(Resample, AReusedResamplerEqualsAFreshOneAndKeepsItsBuffer) {
+  const Image a = noise_image(40, 30, 3, 21u), b = noise_image(50, 20, 3, 22u);
+  Resampler r;
+  Image out;
+  const struct {
+    const Image* src;
+    Shape size;
+  } steps[] = {{&a, {80, 60}}, {&a, {20, 15}}, {&b, {80, 60}}, {&b, {80, 60}}};
+  const std::uint8_t* kept = nullptr;
+  for (const auto& step : steps) {
+    r.run(step.src->view(), step.size, out);
+    const Image fresh = resample_image(step.src->view(), step.size);
+    ASSERT_EQ(out.view().shape(), step.size);
+    for (int y = 0; y < step.size.height; ++y)
+      for (int x = 0; x < step.size.width * 3; ++x) ASSERT_EQ(out.row(y)[x], fresh.row(y)[x]);
+    const std::uint8_t* data = out.row(0);
+    if (step.src == &b && kept != nullptr) {
+      EXPECT_EQ(data, kept);  // the same size again: no new buffer
+    }
+    if (step.src == &b) kept = data;
+  }
 }
 
 }  // namespace

@@ -17,9 +17,9 @@
 #include <cstdio>
 #include <vector>
 
-#include "core/resample.h"
 #include "landsight/error.h"
 #include "landsight/metrics.h"
+#include "landsight/resample.h"
 #include "landsight/ssl_loop.h"
 #include "test_support.h"
 

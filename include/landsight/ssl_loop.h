@@ -64,12 +64,13 @@
 
 #include "landsight/dictionary_learning.h"
 #include "landsight/flow_pipeline.h"
+#include "landsight/judge.h"
 #include "landsight/landing.h"
 #include "landsight/model.h"
 #include "landsight/naive_bayes.h"
 #include "landsight/novelty.h"
-#include "landsight/judge.h"
 #include "landsight/regression.h"
+#include "landsight/resample.h"
 #include "landsight/stage_times.h"
 #include "landsight/texton.h"
 
@@ -228,9 +229,10 @@ class SelfSupervisedLoop {
   std::vector<std::size_t> group_sizes_;
   std::vector<float> histograms_all_;      // frame, then cells: textons values each
   std::vector<CellRect> cells_;
-  Image scaled_;                        // the frame resampled to the model's ground scale
-  std::vector<CellRect> scaled_cells_;  // the grid of scaled_'s size
+  Resampler resampler_;                 // the frame to the model's ground scale, into scaled_
+  Image scaled_;
   Shape texton_shape_;                  // the size texton_ is configured for
+  std::vector<CellRect> scaled_cells_;  // the grid of texton_shape_ when that is not shape_
   std::vector<double> cell_values_;
   SafeRunTracker safe_runs_;
   Image previous_grey_;

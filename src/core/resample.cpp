@@ -1,5 +1,5 @@
 // Separable resampling with per-axis tap tables (see resample.h).
-#include "core/resample.h"
+#include "landsight/resample.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,16 +9,9 @@
 #include "landsight/error.h"
 
 namespace landsight {
-namespace {
-
-struct Taps {
-  std::vector<int> first;      // per output index: the first tap's offset into index/weight
-  std::vector<int> index;      // source indices
-  std::vector<float> weight;   // their weights (sum 1 per output index)
-};
 
 // The taps mapping `in` source samples onto `out` output samples along one axis.
-Taps axis_taps(int in, int out) {
+Resampler::Taps Resampler::axis_taps(int in, int out) {
   Taps t;
   t.first.reserve(static_cast<std::size_t>(out) + 1);
   const double scale = static_cast<double>(out) / in;
@@ -54,15 +47,13 @@ Taps axis_taps(int in, int out) {
   return t;
 }
 
-}  // namespace
-
 Shape scaled_shape(Shape shape, double scale) {
   require(std::isfinite(scale) && scale > 0, "resample: the scale must be finite and > 0");
   return {std::max(1, static_cast<int>(std::lround(shape.width * scale))),
           std::max(1, static_cast<int>(std::lround(shape.height * scale)))};
 }
 
-Image resample_image(const ImageView& source, Shape size) {
+void Resampler::run(const ImageView& source, Shape size, Image& out) {
   require(source.width >= 1 && source.height >= 1 && source.data != nullptr,
           "resample: the source image is empty");
   require(size.width >= 1 && size.height >= 1, [&] {
@@ -70,36 +61,48 @@ Image resample_image(const ImageView& source, Shape size) {
            std::to_string(size.height) + " is empty";
   });
   const int c = source.channels;
-  const Taps tx = axis_taps(source.width, size.width);
-  const Taps ty = axis_taps(source.height, size.height);
+  if (source.shape() != from_ || size != to_) {
+    tx_ = axis_taps(source.width, size.width);
+    ty_ = axis_taps(source.height, size.height);
+    from_ = source.shape();
+    to_ = size;
+  }
+  if (out.width() != size.width || out.height() != size.height || out.channels() != c) {
+    out = Image(size.width, size.height, c);
+  }
   // Horizontal pass into float rows of the source's height, then vertical into the output.
-  std::vector<float> mid(static_cast<std::size_t>(source.height) * size.width * c);
+  const std::size_t row = static_cast<std::size_t>(size.width) * c;
+  mid_.resize(static_cast<std::size_t>(source.height) * row);
+  acc_.resize(row);
   for (int y = 0; y < source.height; ++y) {
     const std::uint8_t* in = source.row(y);
-    float* m = mid.data() + static_cast<std::size_t>(y) * size.width * c;
+    float* m = mid_.data() + static_cast<std::size_t>(y) * row;
     for (int x = 0; x < size.width; ++x) {
       for (int ch = 0; ch < c; ++ch) {
         float acc = 0.0f;
-        for (int k = tx.first[x]; k < tx.first[x + 1]; ++k)
-          acc += tx.weight[k] * in[tx.index[k] * c + ch];
+        for (int k = tx_.first[x]; k < tx_.first[x + 1]; ++k)
+          acc += tx_.weight[k] * in[tx_.index[k] * c + ch];
         m[x * c + ch] = acc;
       }
     }
   }
-  Image out(size.width, size.height, c);
-  const std::size_t row = static_cast<std::size_t>(size.width) * c;
-  std::vector<float> acc(row);
   for (int y = 0; y < size.height; ++y) {
-    std::fill(acc.begin(), acc.end(), 0.0f);
-    for (int k = ty.first[y]; k < ty.first[y + 1]; ++k) {
-      const float w = ty.weight[k];
-      const float* m = mid.data() + static_cast<std::size_t>(ty.index[k]) * row;
-      for (std::size_t i = 0; i < row; ++i) acc[i] += w * m[i];
+    std::fill(acc_.begin(), acc_.end(), 0.0f);
+    for (int k = ty_.first[y]; k < ty_.first[y + 1]; ++k) {
+      const float w = ty_.weight[k];
+      const float* m = mid_.data() + static_cast<std::size_t>(ty_.index[k]) * row;
+      for (std::size_t i = 0; i < row; ++i) acc_[i] += w * m[i];
     }
     std::uint8_t* o = out.row(y);
     for (std::size_t i = 0; i < row; ++i)
-      o[i] = static_cast<std::uint8_t>(std::clamp(std::lround(acc[i]), 0L, 255L));
+      o[i] = static_cast<std::uint8_t>(std::clamp(std::lround(acc_[i]), 0L, 255L));
   }
+}
+
+Image resample_image(const ImageView& source, Shape size) {
+  Resampler resampler;
+  Image out;
+  resampler.run(source, size, out);
   return out;
 }
 

@@ -9,11 +9,11 @@
 #include <memory>
 #include <optional>
 
-#include "core/resample.h"
 #include "landsight/error.h"
 #include "landsight/flow_geometry.h"
 #include "landsight/flow_pipeline.h"
 #include "landsight/landing.h"
+#include "landsight/resample.h"
 #include "landsight/texton.h"
 #include "synth/flight.h"
 
@@ -180,7 +180,7 @@ class FlightRecorder {
     // Appearance patches of this frame into its atlas row.
     const int ps = rec_.patch_size;
     const Image& rendered = channels_ == 3 ? current.bgr : current.grey;
-    if (options_.appearance_scale != 1.0) scaled_ = resample_image(rendered.view(), rec_.appearance_image);
+    if (options_.appearance_scale != 1.0) resampler_.run(rendered.view(), rec_.appearance_image, scaled_);
     const Image& source = options_.appearance_scale != 1.0 ? scaled_ : rendered;
     atlas_positions(rec_, f, positions_);
     for (int i = 0; i < options_.appearance_patches; ++i) {
@@ -206,6 +206,7 @@ class FlightRecorder {
 
  private:
   RecordOptions options_;
+  Resampler resampler_;
   Image scaled_;  // the frame at appearance_scale
   SslParams ssl_;
   Intrinsics camera_;

@@ -6,8 +6,8 @@
 #include <numeric>
 #include <string>
 
-#include "core/resample.h"
 #include "landsight/error.h"
+#include "landsight/resample.h"
 
 namespace landsight {
 
@@ -125,31 +125,6 @@ double ground_scale_factor(const Model& model, std::optional<double> height_m) {
 
 FrameJudgement judge_frame(const Model& model, const ImageView& image, const JudgeParams& params) {
   params.validate();
-  const double scale = params.ground_scale ? ground_scale_factor(model, params.height_m) : 1.0;
-  if (scale != 1.0 && !image.empty() && image.channels == model.dictionary.channels()) {
-    // Judged on the resampled frame; its cells and the landing choice are then given back in
-    // the caller's pixels (the same cell indices: the grid cuts both images alike).
-    const Image scaled = resample_image(image, scaled_shape(image.shape(), scale));
-    JudgeParams inner = params;
-    inner.ground_scale = false;
-    FrameJudgement out = judge_frame(model, scaled.view(), inner);
-    out.ground_scale = scale;
-    if (!out.cells.empty()) {
-      const std::vector<CellRect> rects = grid_cells(image.width, image.height, params.grid_rows, params.grid_cols);
-      std::vector<double> values;
-      for (std::size_t i = 0; i < rects.size(); ++i) {
-        out.cells[i].rect = rects[i];
-        values.push_back(out.cells[i].judgement.eps_hat);
-      }
-      GridLandingParams lp;
-      lp.rows = params.grid_rows;
-      lp.cols = params.grid_cols;
-      lp.threshold = out.threshold ? *out.threshold : std::numeric_limits<double>::infinity();
-      out.landing = choose_landing_cell(values, lp, image.width, image.height,
-                                        params.camera.resolved(image.width, image.height), *params.height_m);
-    }
-    return out;
-  }
   const int p = model.dictionary.patch_size;
   const int channels = model.dictionary.channels();
   if (image.empty() || image.width < 1 || image.height < 1) {
@@ -160,20 +135,31 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
                 std::string(pixel_format_name(model.dictionary.format)) + " textons need " +
                 std::to_string(channels));
   }
-  if (image.width < p || image.height < p) {
-    throw Error("judge: image of " + std::to_string(image.width) + "x" +
-                std::to_string(image.height) + " px is smaller than the model's " +
-                std::to_string(p) + "x" + std::to_string(p) + " px patch");
+  // The image the patches are cut from: the given one, or resampled to the model's ground
+  // scale. Cells and the landing choice are reported in the given image's pixels either way
+  // (the grid cuts both alike, so cell i is cell i).
+  const double scale = params.ground_scale ? ground_scale_factor(model, params.height_m) : 1.0;
+  Image scaled;
+  ImageView work = image;
+  if (scale != 1.0) {
+    scaled = resample_image(image, scaled_shape(image.shape(), scale));
+    work = scaled.view();
+  }
+  if (work.width < p || work.height < p) {
+    throw Error("judge: image of " + std::to_string(work.width) + "x" + std::to_string(work.height) +
+                " px" + (scale != 1.0 ? " (resampled to the model's ground scale)" : "") +
+                " is smaller than the model's " + std::to_string(p) + "x" + std::to_string(p) + " px patch");
   }
   // 0: every position.
   const int k = params.every_position ? 0 : params.patches.value_or(model.params.patches_per_image);
 
   FrameJudgement out;
   out.threshold = params.threshold ? params.threshold : obstacle_threshold(model);
+  out.ground_scale = scale;
 
-  std::vector<CellRect> rects;
+  std::vector<CellRect> rects;  // of `work`
   if (params.grid_rows > 0) {
-    rects = grid_cells(image.width, image.height, params.grid_rows, params.grid_cols);
+    rects = grid_cells(work.width, work.height, params.grid_rows, params.grid_cols);
     for (const CellRect& r : rects) {
       if (r.width < p || r.height < p) {
         throw Error("judge: grid " + std::to_string(params.grid_rows) + "x" +
@@ -187,7 +173,7 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
   // Group 0: the whole image (seed); group 1 + i: cell i (seed + 1 + i).
   std::vector<PatchPosition> positions;
   std::vector<std::size_t> sizes;
-  append_positions(0, 0, image.width, image.height, p, k, params.seed, positions);
+  append_positions(0, 0, work.width, work.height, p, k, params.seed, positions);
   sizes.push_back(positions.size());
   for (std::size_t i = 0; i < rects.size(); ++i) {
     const std::size_t before = positions.size();
@@ -202,19 +188,21 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
   const std::size_t textons = static_cast<std::size_t>(model.dictionary.textons);
   std::vector<float> histograms(sizes.size() * textons);
   TextonBatch batch(params.backend);
-  batch.configure({image.width, image.height}, model.dictionary, static_cast<int>(std::max<std::size_t>(positions.size(), 1)));
-  batch.run(image, positions, sizes, histograms);
+  batch.configure(work.shape(), model.dictionary, static_cast<int>(std::max<std::size_t>(positions.size(), 1)));
+  batch.run(work, positions, sizes, histograms);
 
   const std::span<const float> all(histograms);
   out.whole = judgement_of(model, all.subspan(0, textons), sizes[0], out.threshold);
   if (rects.empty()) return out;
 
+  const std::vector<CellRect> reported =
+      scale != 1.0 ? grid_cells(image.width, image.height, params.grid_rows, params.grid_cols) : rects;
   std::vector<double> values;
   for (std::size_t i = 0; i < rects.size(); ++i) {
     CellJudgement c;
     c.row = static_cast<int>(i) / params.grid_cols;
     c.col = static_cast<int>(i) % params.grid_cols;
-    c.rect = rects[i];
+    c.rect = reported[i];
     c.judgement = judgement_of(model, all.subspan((1 + i) * textons, textons), sizes[1 + i], out.threshold);
     values.push_back(c.judgement.eps_hat);
     out.cells.push_back(std::move(c));

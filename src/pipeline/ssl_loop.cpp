@@ -12,11 +12,11 @@
 #include <sstream>
 #include <string>
 
-#include "core/resample.h"
 #include "landsight/error.h"
 #include "landsight/flow_geometry.h"
 #include "landsight/judge.h"
 #include "landsight/metrics.h"
+#include "landsight/resample.h"
 
 namespace landsight {
 namespace {
@@ -49,6 +49,11 @@ std::uint64_t grid_cell_seed(std::uint64_t seed, std::int64_t frame, int cell) {
 }
 
 namespace {
+
+// A height above the ground the frame can be judged with (given, finite, > 0).
+bool known_height(const SslFrame& frame) {
+  return frame.height && std::isfinite(*frame.height) && *frame.height > 0;
+}
 
 double median_of(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -212,16 +217,15 @@ long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
                   " to the model's ground scale it is " + std::to_string(shape.width) + "x" +
                   std::to_string(shape.height) + " px, smaller than a patch");
     }
-    scaled_ = resample_image(frame.appearance, shape);
+    resampler_.run(frame.appearance, shape, scaled_);
     image = scaled_.view();
-    if (scaled_cells_.empty() || texton_shape_ != shape)
-      scaled_cells_ = grid_cells(shape.width, shape.height, params_.grid_rows, params_.grid_cols);
-    rects = &scaled_cells_;
   }
   if (texton_shape_ != shape) {
     texton_->configure(shape, *dictionary_, static_cast<int>(positions_.size()));
     texton_shape_ = shape;
+    if (scale != 1.0) scaled_cells_ = grid_cells(shape.width, shape.height, params_.grid_rows, params_.grid_cols);
   }
+  if (scale != 1.0) rects = &scaled_cells_;
   const std::span<PatchPosition> all(positions_);
   draw_patch_positions(0, 0, shape.width, shape.height, p,
                        params_.seed + static_cast<std::uint64_t>(frame.number), all.first(k));
@@ -293,7 +297,7 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
   // While hovering at a known height the grid cells are judged too: their patches join the
   // frame's in one texton run.
   const bool hover_grid = have_histogram && model_ && phase_ == SslPhase::appearance &&
-                          frame.height && std::isfinite(*frame.height) && *frame.height > 0;
+                          known_height(frame);
   const long patches = have_histogram ? texton_histograms(frame, hover_grid) : 0;
   if (have_histogram && model_) {
     d.have_model = true;
@@ -315,9 +319,7 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
       histograms_.emplace_back(frame_histogram().begin(), frame_histogram().end());
       targets_.push_back(d.eps_star);
       thresholds_.push_back(d.threshold);
-      heights_.push_back(frame.height && std::isfinite(*frame.height) && *frame.height > 0
-                             ? *frame.height
-                             : std::numeric_limits<double>::quiet_NaN());
+      heights_.push_back(known_height(frame) ? *frame.height : std::numeric_limits<double>::quiet_NaN());
       ++since_attempt_;
       if (samples() >= params_.min_samples && since_attempt_ >= params_.retrain_interval) {
         since_attempt_ = 0;

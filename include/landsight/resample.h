@@ -9,12 +9,34 @@
 // INTER_AREA), so that fine texture is not aliased into coarse texture. Rounds to nearest.
 #pragma once
 
+#include <vector>
+
 #include "landsight/image.h"
 
 namespace landsight {
 
-// `source` resampled to `size` (any channel count; size.width, size.height >= 1). Throws Error
-// for an empty source or size.
+// Resamples frame after frame without allocating once the sizes settle: the tap tables and the
+// intermediate rows are kept while the source and target sizes stay the same.
+class Resampler {
+ public:
+  // `source` resampled to `size` into `out` (any channel count; size.width, size.height >= 1;
+  // `out` is reallocated only when its size or channel count differs). Throws Error for an
+  // empty source or size.
+  void run(const ImageView& source, Shape size, Image& out);
+
+ private:
+  struct Taps {
+    std::vector<int> first;     // per output index: its first tap in index / weight
+    std::vector<int> index;     // source indices
+    std::vector<float> weight;  // their weights (sum 1 per output index)
+  };
+  static Taps axis_taps(int in, int out);
+  Shape from_, to_;
+  Taps tx_, ty_;
+  std::vector<float> mid_, acc_;
+};
+
+// The same, once: `source` resampled to `size`.
 Image resample_image(const ImageView& source, Shape size);
 
 // The size of an image of `shape` scaled by `scale` (> 0): each side rounded to nearest, at
