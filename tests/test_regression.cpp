@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "core/rng.h"
@@ -247,6 +248,67 @@ TEST(Regression, RecursiveLeastSquaresForgetsAndStaysFinite) {
   }
   std::printf("  worst error after the switch (lambda 0.8): %.3g\n", worst);
   EXPECT_LT(worst, 1e-3);
+}
+
+TEST(Regression, SqrtFeaturesRecoverAModelLinearInTheRoots) {
+  // Targets exactly intercept + w . sqrt(q): fitting with sqrt features recovers w and the
+  // intercept (the rows [sqrt(q), 1] have full rank), predict applies the roots, and the model
+  // says what it is linear in. Fitting the same data linearly in q cannot (it leaves a residual).
+  Rng rng(41);
+  Truth truth = random_truth(rng, kBins, 0.3);
+  std::vector<std::vector<float>> q;
+  std::vector<double> y;
+  for (int r = 0; r < 400; ++r) {
+    q.push_back(random_histogram(rng, kBins));
+    double v = truth.intercept;
+    for (int k = 0; k < kBins; ++k) v += truth.weights[static_cast<std::size_t>(k)] * std::sqrt(double(q.back()[static_cast<std::size_t>(k)]));
+    y.push_back(v);
+  }
+  RegressionParams params;
+  params.features = RegressionFeatures::sqrt;
+  const LinearRegression m = fit_regression(q, y, params);
+  EXPECT_EQ(m.features, RegressionFeatures::sqrt);
+  for (int k = 0; k < kBins; ++k) EXPECT_NEAR(m.weights[static_cast<std::size_t>(k)], truth.weights[static_cast<std::size_t>(k)], 1e-6) << k;
+  EXPECT_NEAR(m.intercept, truth.intercept, 1e-6);
+  // predict by hand on a fresh histogram.
+  const std::vector<float> h = random_histogram(rng, kBins);
+  double want = truth.intercept;
+  for (int k = 0; k < kBins; ++k) want += truth.weights[static_cast<std::size_t>(k)] * std::sqrt(double(h[static_cast<std::size_t>(k)]));
+  EXPECT_NEAR(m.predict(h), want, 1e-6);
+
+  const LinearRegression linear = fit_regression(q, y, {});
+  EXPECT_EQ(linear.features, RegressionFeatures::histogram);
+  double residual = 0.0;
+  for (std::size_t r = 0; r < q.size(); ++r) residual = std::max(residual, std::abs(linear.predict(q[r]) - y[r]));
+  EXPECT_GT(residual, 1e-3) << "a model in sqrt(q) is not linear in q";
+
+  // Ridge and the online estimate take the same features.
+  params.ridge = 1e-9;
+  const LinearRegression ridge = fit_regression(q, y, params);
+  EXPECT_EQ(ridge.features, RegressionFeatures::sqrt);
+  EXPECT_NEAR(ridge.predict(h), want, 1e-4);
+  RecursiveLeastSquares rls(kBins, 1.0, 1e-9, RegressionFeatures::sqrt);
+  for (std::size_t r = 0; r < q.size(); ++r) rls.update(q[r], y[r]);
+  EXPECT_EQ(rls.model().features, RegressionFeatures::sqrt);
+  EXPECT_NEAR(rls.model().predict(h), want, 1e-4);
+}
+
+TEST(Regression, FeatureNamesParseAndBadOnesFail) {
+  for (RegressionFeatures f : {RegressionFeatures::histogram, RegressionFeatures::sqrt}) {
+    EXPECT_EQ(parse_regression_features(regression_features_name(f)), f);
+  }
+  EXPECT_THROW(parse_regression_features("log"), Error);
+  // Square roots of a negative bin: refused, naming the histogram.
+  RegressionParams params;
+  params.features = RegressionFeatures::sqrt;
+  std::vector<std::vector<float>> q = {{0.5f, 0.5f}, {1.0f, -0.0f}, {-0.25f, 1.25f}};
+  std::vector<double> y = {1, 2, 3};
+  try {
+    fit_regression(q, y, params);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("histogram 2 has a negative bin"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Regression, BadInputThrows) {

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <string_view>
 
 #include "landsight/error.h"
 
@@ -51,12 +52,24 @@ void check_rows(std::span<const std::vector<float>> histograms, std::span<const 
 
 }  // namespace
 
+std::string_view regression_features_name(RegressionFeatures features) {
+  return features == RegressionFeatures::sqrt ? "sqrt" : "histogram";
+}
+
+RegressionFeatures parse_regression_features(std::string_view name) {
+  if (name == "histogram") return RegressionFeatures::histogram;
+  if (name == "sqrt") return RegressionFeatures::sqrt;
+  throw Error("regression features '" + std::string(name) + "': expected histogram or sqrt");
+}
+
 double LinearRegression::predict(std::span<const float> histogram) const {
   if (histogram.size() != weights.size())
     throw Error("regression: histogram has " + std::to_string(histogram.size()) +
                 " bins, the model has " + std::to_string(weights.size()) + " weights");
   double sum = intercept;
-  for (std::size_t i = 0; i < weights.size(); ++i) sum += weights[i] * histogram[i];
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    sum += weights[i] * regression_feature(features, histogram[i]);
+  }
   return sum;
 }
 
@@ -68,7 +81,16 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
   const auto n = static_cast<Eigen::Index>(histograms.size());
   const auto m = static_cast<Eigen::Index>(histograms.front().size());
 
+  const RegressionFeatures f = params.features;
+  for (std::size_t i = 0; i < histograms.size(); ++i) {
+    if (f == RegressionFeatures::sqrt) {
+      for (float v : histograms[i])
+        require(v >= 0.0f, "regression: histogram " + std::to_string(i) +
+                               " has a negative bin (sqrt features need bins >= 0)");
+    }
+  }
   LinearRegression model;
+  model.features = f;
   model.weights.assign(static_cast<std::size_t>(m), 0.0);
 
   if (params.ridge == 0.0) {
@@ -76,7 +98,7 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
     Eigen::VectorXd y(n);
     for (Eigen::Index r = 0; r < n; ++r) {
       const auto& q = histograms[static_cast<std::size_t>(r)];
-      for (Eigen::Index c = 0; c < m; ++c) a(r, c) = q[static_cast<std::size_t>(c)];
+      for (Eigen::Index c = 0; c < m; ++c) a(r, c) = regression_feature(f, q[static_cast<std::size_t>(c)]);
       a(r, m) = 1.0;
       y(r) = targets[static_cast<std::size_t>(r)];
     }
@@ -96,7 +118,7 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
     Eigen::VectorXd y(n);
     for (Eigen::Index r = 0; r < n; ++r) {
       const auto& q = histograms[static_cast<std::size_t>(r)];
-      for (Eigen::Index c = 0; c < m; ++c) qc(r, c) = q[static_cast<std::size_t>(c)];
+      for (Eigen::Index c = 0; c < m; ++c) qc(r, c) = regression_feature(f, q[static_cast<std::size_t>(c)]);
       y(r) = targets[static_cast<std::size_t>(r)];
     }
     const Eigen::RowVectorXd q_mean = qc.colwise().mean();
@@ -129,8 +151,9 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
 // at the prior's 1/delta: a direction the data never excites can be no more uncertain than
 // before any data arrived. The clip leaves theta untouched and excited directions (eigenvalues
 // far below 1/delta) unchanged.
-RecursiveLeastSquares::RecursiveLeastSquares(int features, double lambda, double delta)
-    : n_(features), lambda_(lambda), delta_(delta) {
+RecursiveLeastSquares::RecursiveLeastSquares(int features, double lambda, double delta,
+                                             RegressionFeatures map)
+    : n_(features), map_(map), lambda_(lambda), delta_(delta) {
   require(features >= 1, "rls.features: " + std::to_string(features) + " must be >= 1");
   require(std::isfinite(lambda) && lambda > 0 && lambda <= 1,
           "rls.lambda: " + std::to_string(lambda) + " must be in (0, 1]");
@@ -147,8 +170,11 @@ void RecursiveLeastSquares::update(std::span<const float> histogram, double targ
   if (histogram.size() != static_cast<std::size_t>(n_))
     throw Error("rls: histogram has " + std::to_string(histogram.size()) + " bins, expected " +
                 std::to_string(n_));
-  for (float v : histogram)
+  for (float v : histogram) {
     if (!std::isfinite(v)) throw Error("rls: histogram has a non-finite bin");
+    if (map_ == RegressionFeatures::sqrt && v < 0.0f)
+      throw Error("rls: histogram has a negative bin (sqrt features need bins >= 0)");
+  }
   if (!std::isfinite(target)) throw Error("rls: target is not finite");
 
   const Eigen::Index d = n_ + 1;
@@ -156,7 +182,7 @@ void RecursiveLeastSquares::update(std::span<const float> histogram, double targ
   Eigen::Map<Eigen::VectorXd> theta(theta_.data(), d);
   Eigen::Map<Eigen::VectorXd> x(scratch_.data(), d);
   Eigen::Map<Eigen::VectorXd> px(scratch_.data() + d, d);
-  for (Eigen::Index i = 0; i < n_; ++i) x(i) = histogram[static_cast<std::size_t>(i)];
+  for (Eigen::Index i = 0; i < n_; ++i) x(i) = regression_feature(map_, histogram[static_cast<std::size_t>(i)]);
   x(n_) = 1.0;
 
   px.noalias() = p * x;
@@ -185,6 +211,7 @@ LinearRegression RecursiveLeastSquares::model() const {
   LinearRegression m;
   m.weights.assign(theta_.begin(), theta_.begin() + n_);
   m.intercept = theta_[static_cast<std::size_t>(n_)];
+  m.features = map_;
   return m;
 }
 
