@@ -92,7 +92,7 @@ std::vector<Section> split_sections(const std::string& file) {
   }
   return out;
 }
-std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 4) {
+std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 5) {
   std::string out("LSMODEL\0", 8);
   out.append(16, '\0');
   put32(out, 8, version);
@@ -184,6 +184,7 @@ void expect_models_equal(const Model& a, const Model& b) {
   expect_same_bits(a.dictionary.values, b.dictionary.values, "dictionary");
   EXPECT_TRUE(same_bits(a.regression.intercept, b.regression.intercept));
   expect_same_bits(a.regression.weights, b.regression.weights, "weights");
+  EXPECT_EQ(a.regression.features, b.regression.features);
   const ModelParams& p = a.params;
   const ModelParams& q = b.params;
   EXPECT_EQ(p.format, q.format);
@@ -303,7 +304,7 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   const Model m = make_model(2, 2, PixelFormat::grey, false);
   const std::string b = serialize_model(m);
   EXPECT_EQ(b.substr(0, 8), std::string("LSMODEL\0", 8));
-  EXPECT_EQ(get32(b, 8), 4u);
+  EXPECT_EQ(get32(b, 8), 5u);
   EXPECT_EQ(get32(b, 12), 0u);
   EXPECT_EQ(get32(b, 16), b.size());
   EXPECT_EQ(get32(b, b.size() - 4), reference_crc(b.substr(0, b.size() - 4)));
@@ -366,6 +367,39 @@ TEST(ModelFile, ReferenceHeightRoundTripsAndVersion3FilesStillLoad) {
   }
   EXPECT_TRUE(contains(describe_model(m), "reference height: 1.71428571"));
   EXPECT_TRUE(contains(describe_model(expected), "reference height: none"));
+}
+
+TEST(ModelFile, SqrtFeaturesRoundTripAndVersion4FilesStillLoad) {
+  Model m = make_model(3, 2, PixelFormat::grey, true);
+  m.params.reference_height_m = 2.5;
+  // A histogram model has no RFEA section (the layout test above: PARM, DICT, LREG only).
+  for (const Section& s : split_sections(serialize_model(m))) EXPECT_NE(s.tag, "RFEA");
+  const std::string v4 = join_sections(split_sections(serialize_model(m)), 4);
+  m.regression.features = RegressionFeatures::sqrt;
+  const std::string bytes = serialize_model(m);
+  const Model back = deserialize_model(bytes, "sqrt.lsm");
+  expect_models_equal(m, back);
+  EXPECT_EQ(back.regression.features, RegressionFeatures::sqrt);
+  auto sections = split_sections(bytes);
+  ASSERT_EQ(sections.back().tag, "RFEA");
+  EXPECT_EQ(sections.back().flags, 1u);
+  ASSERT_EQ(sections.back().payload.size(), 4u);
+  EXPECT_EQ(get32(sections.back().payload, 0), 1u);
+  // A version 4 file as the previous release wrote it: a regression in q.
+  const Model old = deserialize_model(v4, "v4.lsm");
+  EXPECT_EQ(old.regression.features, RegressionFeatures::histogram);
+  // RFEA is no section of version 4: refused as an unknown mandatory one.
+  const std::string msg = error_of([&] { (void)deserialize_model(join_sections(sections, 4), "v4a.lsm"); });
+  EXPECT_TRUE(contains(msg, "unknown mandatory section 'RFEA'")) << msg;
+  // Codes other than sqrt are refused, naming the code.
+  for (std::uint32_t bad : {0u, 2u, 0xffffffffu}) {
+    auto s = sections;
+    put32(s.back().payload, 0, bad);
+    const std::string e = error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); });
+    EXPECT_TRUE(contains(e, "regression features code " + std::to_string(bad))) << e;
+  }
+  EXPECT_TRUE(contains(describe_model(m), "linear in sqrt(q) (features sqrt)")) << describe_model(m);
+  EXPECT_TRUE(contains(describe_model(old), "linear in q (features histogram)"));
 }
 
 TEST(ModelFile, Version2FilesStillLoad) {
@@ -533,11 +567,11 @@ TEST(ModelFile, WrongMagicAndForeignFiles) {
 
 TEST(ModelFile, FutureVersionIsRefusedByTheVersionCheck) {
   std::string b = serialize_model(make_model(2, 2, PixelFormat::grey, false));
-  put32(b, 8, 5);
-  reseal(b);  // a well-formed version-5 file: only the version check can refuse it
+  put32(b, 8, 6);
+  reseal(b);  // a well-formed version-6 file: only the version check can refuse it
   const std::string msg = error_of([&] { (void)deserialize_model(b, "future.lsm"); });
-  EXPECT_TRUE(contains(msg, "unsupported format version 5")) << msg;
-  EXPECT_TRUE(contains(msg, "versions 1 to 4")) << msg;
+  EXPECT_TRUE(contains(msg, "unsupported format version 6")) << msg;
+  EXPECT_TRUE(contains(msg, "versions 1 to 5")) << msg;
   put32(b, 8, 0);
   reseal(b);
   EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(b, "zero.lsm"); }), "unsupported format version 0"));
@@ -726,8 +760,8 @@ TEST(ModelFile, DescribeModel) {
   Model m = make_model(30, 6, PixelFormat::uyvy, true);
   m.params.source = "unit test";
   const std::string text = describe_model(m);
-  for (const char* part : {"LSMODEL version 4", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
-                           "intercept 2294.5", "30 weights in [", "naive bayes: ", "50 patches per image",
+  for (const char* part : {"LSMODEL version 5", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
+                           "intercept 2294.5", "30 weights in [", "linear in q (features histogram)", "naive bayes: ", "50 patches per image",
                            "decaying", "source: unit test", "appearance threshold: -0.0333333333 (eps-hat > it"}) {
     EXPECT_TRUE(contains(text, part)) << part << "\n" << text;
   }

@@ -140,6 +140,14 @@ TEST(Paparazzi, ExportThenImportIsTheIdentity) {
   grey.dictionary.values.resize(4 * 3 * 3);
   EXPECT_TRUE(contains(error_of([&] { export_paparazzi(grey, dir.path() / "d", dir.path() / "l"); }),
                        "uyvy"));
+  // The on-board code is linear in the histogram: a model in sqrt(q) cannot go there, and
+  // nothing is written.
+  Model roots = synthetic;
+  roots.regression.features = RegressionFeatures::sqrt;
+  EXPECT_TRUE(contains(error_of([&] { export_paparazzi(roots, dir.path() / "d2", dir.path() / "l2"); }),
+                       "linear in sqrt(q)"));
+  EXPECT_FALSE(fs::exists(dir.path() / "d2"));
+  EXPECT_FALSE(fs::exists(dir.path() / "l2"));
 }
 
 TEST(Paparazzi, BadFilesNameFileAndLine) {

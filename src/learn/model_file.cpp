@@ -40,6 +40,7 @@ constexpr char kTagNaiveBayes[4] = {'N', 'B', 'A', 'Y'};
 constexpr char kTagNovelty[4] = {'N', 'O', 'V', 'L'};
 constexpr char kTagAppearanceThreshold[4] = {'A', 'T', 'H', 'R'};
 constexpr char kTagReferenceHeight[4] = {'R', 'H', 'G', 'T'};
+constexpr char kTagRegressionFeatures[4] = {'R', 'F', 'E', 'A'};
 
 // Codes written in the file: fixed here, independent of the enums' underlying values.
 std::uint32_t format_code(PixelFormat f) {
@@ -492,6 +493,11 @@ std::string serialize_model(const Model& model) {
     t.f64(*model.params.reference_height_m);
     w.section(kTagReferenceHeight, kFlagMandatory, t.data());
   }
+  if (model.regression.features != RegressionFeatures::histogram) {
+    Writer t;
+    t.u32(1);  // sqrt, the one code written (histogram: no section)
+    w.section(kTagRegressionFeatures, kFlagMandatory, t.data());
+  }
   std::string& out = w.data();
   const std::uint64_t size = out.size() + kChecksumSize;
   for (int i = 0; i < 8; ++i) out[16 + i] = static_cast<char>((size >> (8 * i)) & 0xFFu);
@@ -571,6 +577,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   std::optional<NaiveBayesParts> nb_parts;
   std::optional<double> appearance_threshold;  // ATHR: into the params once PARM is read
   std::optional<double> reference_height;      // RHGT: likewise
+  std::optional<RegressionFeatures> features;  // RFEA: into the regression once LREG is read
   std::vector<std::string> seen;
   std::size_t pos = kHeaderSize;
   while (pos < body_end) {
@@ -616,6 +623,14 @@ Model deserialize_model(std::string_view data, const std::string& name) {
     } else if (std::memcmp(tag, kTagReferenceHeight, 4) == 0 && version >= 4) {
       reference_height = r.f64("reference height");
       r.expect_end();
+    } else if (std::memcmp(tag, kTagRegressionFeatures, 4) == 0 && version >= 5) {
+      const std::uint32_t code = r.u32("regression features");
+      if (code != static_cast<std::uint32_t>(RegressionFeatures::sqrt)) {
+        r.fail("regression features code " + std::to_string(code) +
+               " (must be 1, sqrt; histogram features are written as no section)");
+      }
+      features = RegressionFeatures::sqrt;
+      r.expect_end();
     } else if ((flags & kFlagMandatory) != 0) {
       throw Error(file + ": unknown mandatory section '" + tag_name + "' at offset " +
                   std::to_string(pos) + " (written by a newer landsight?)");
@@ -627,6 +642,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   if (!have_regression) throw Error(file + ": section 'LREG' (regression) is missing");
   model.params.appearance_threshold = appearance_threshold;
   model.params.reference_height_m = reference_height;
+  if (features) model.regression.features = *features;
   if (nb_parts) {
     if (nb_parts->mean[0].size() != static_cast<std::size_t>(model.dictionary.textons)) {
       throw Error(file + ": inconsistent contents: Naive Bayes has " +
@@ -693,7 +709,8 @@ std::string describe_model(const Model& model) {
         std::minmax_element(model.regression.weights.begin(), model.regression.weights.end());
     out << ", " << model.regression.weights.size() << " weights in [" << *lo << ", " << *hi << "]";
   }
-  out << "\n";
+  out << ", linear in " << (model.regression.features == RegressionFeatures::sqrt ? "sqrt(q)" : "q")
+      << " (features " << regression_features_name(model.regression.features) << ")\n";
   if (model.naive_bayes) {
     const NaiveBayes& nb = *model.naive_bayes;
     out << "naive bayes: yes, " << nb.features() << " features; obstacle (C1) prior " << nb.prior(0)

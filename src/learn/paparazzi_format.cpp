@@ -156,6 +156,10 @@ void export_paparazzi(const Model& model, const std::filesystem::path& dictionar
           "paparazzi export: the model's pixel format is " +
               std::string(pixel_format_name(model.dictionary.format)) +
               "; the on-board code reads uyvy only");
+  require(model.regression.features == RegressionFeatures::histogram,
+          "paparazzi export: the model's regression is linear in sqrt(q) (features sqrt); the "
+          "on-board code applies a linear map to the histogram itself (train with "
+          "ssl.features=histogram, as the ardrone2 preset does)");
   std::string dictionary;
   dictionary.reserve(model.dictionary.values.size() * 12);
   for (float v : model.dictionary.values) append_shortest(dictionary, v);
