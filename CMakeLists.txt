@@ -101,6 +101,7 @@ add_library(landsight_core STATIC
   src/core/corner_select.cpp
   src/core/pyramid.cpp
   src/core/resample.cpp
+  src/core/window_count_map.cpp
   src/core/params.cpp
   src/core/ransac_samples.cpp
   src/core/patches.cpp

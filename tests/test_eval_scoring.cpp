@@ -69,6 +69,38 @@ TEST(EvalScoring, StridedMapAtStrideOneIsTheSegmentStage) {
   EXPECT_THROW(strided_exact_map(stage->labels(), img.shape(), 4, m.regression, 16, 4, 0), Error);
 }
 
+TEST(EvalScoring, StridedMapInSqrtFeaturesIsTheSegmentStageToo) {
+  // A regression in sqrt(q): windows counted, not box sums; at stride 1 the stage's map.
+  const Image img = test_image(64, 48);
+  AppearanceModel m = test_model();
+  m.regression.features = RegressionFeatures::sqrt;
+  SegmentParams p;
+  p.window = 16;
+  p.stride = 4;
+  p.mode = SegmentMode::exact;
+  auto stage = make_segment(Backend::scalar);
+  stage->configure(img.shape(), m.dictionary, m.regression, p);
+  std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
+  stage->run(img.view(), map);
+  // Wholly on the checkerboard: its 13 x 13 positions alternate between the two phases, 85 and
+  // 84 of them, so sqrt(85 / 169) + sqrt(84 / 169) (the linear model: 1).
+  EXPECT_NEAR(map[0], std::sqrt(85.0 / 169.0) + std::sqrt(84.0 / 169.0), 1e-6);
+  const std::vector<float> one =
+      strided_exact_map(stage->labels(), img.shape(), 4, m.regression, p.window, p.stride, 1);
+  ASSERT_EQ(one.size(), map.size());
+  for (std::size_t i = 0; i < map.size(); ++i) EXPECT_NEAR(one[i], map[i], 1e-5) << i;
+  // Every second position: all of one phase, q = (1, 0, 0): sqrt 1. The flat half: 0.
+  for (int s : {2, 3}) {
+    const std::vector<float> mine =
+        strided_exact_map(stage->labels(), img.shape(), 4, m.regression, p.window, p.stride, s);
+    const int cols = stage->grid().cols;
+    if (s == 2) {
+      EXPECT_FLOAT_EQ(mine[0], 1.0f);
+    }
+    EXPECT_FLOAT_EQ(mine[static_cast<std::size_t>(cols - 1)], 0.0f) << "stride " << s;
+  }
+}
+
 TEST(EvalScoring, KeyframeWindowsScoredAgainstTheMask) {
   // One scene, one keyframe: the mask marks the checkerboard half as obstacle, so every window
   // with >= 20 % obstacle pixels reads higher than every clear one: AUC 1.

@@ -1,4 +1,4 @@
-// The segment stage (scalar) against a brute force written here: every window's histogram built
+// The segment stage (scalar) against a brute force written here (regressions in q and in sqrt(q)): every window's histogram built
 // from an independent double-precision nearest-texton search, then intercept + weights . q.
 // Exact mode within 1e-5 relative; sampled mode exactly, over the same host-drawn positions.
 #include <gtest/gtest.h>
@@ -80,7 +80,10 @@ std::vector<double> brute_exact(const TextonDictionary& d, const LinearRegressio
         for (int x = j * params.stride; x + p <= j * params.stride + params.window; ++x, ++n)
           ++counts[static_cast<std::size_t>(labels[static_cast<std::size_t>(y) * lc + x])];
       double v = reg.intercept;
-      for (int k = 0; k < d.textons; ++k) v += reg.weights[static_cast<std::size_t>(k)] * double(counts[static_cast<std::size_t>(k)]) / double(n);
+      for (int k = 0; k < d.textons; ++k) {
+        const double q = double(counts[static_cast<std::size_t>(k)]) / double(n);
+        v += reg.weights[static_cast<std::size_t>(k)] * (reg.features == RegressionFeatures::sqrt ? std::sqrt(q) : q);
+      }
       out.push_back(v);
     }
   }
@@ -126,7 +129,10 @@ TEST_P(SegmentExact, MatchesBruteForceOnSubImageViews) {
   const Image base = multi_channel_image(c.width, c.height, ch, 17u + static_cast<std::uint32_t>(c.width));
   const test::PaddedImage padded = test::embed_in_larger(base.view(), 7, 99u);
   const TextonDictionary d = dictionary_from(base.view(), c.format, c.textons, c.patch, 5u);
-  const LinearRegression reg = random_regression(c.textons, 11u);
+  for (RegressionFeatures features : {RegressionFeatures::histogram, RegressionFeatures::sqrt}) {
+  SCOPED_TRACE(std::string(regression_features_name(features)));
+  LinearRegression reg = random_regression(c.textons, 11u);
+  reg.features = features;
   SegmentParams params;
   params.window = c.window;
   params.stride = c.stride;
@@ -149,8 +155,9 @@ TEST_P(SegmentExact, MatchesBruteForceOnSubImageViews) {
     worst = std::max(worst, rel);
     ASSERT_LE(rel, 1e-5) << "window " << i << ": " << map[i] << " vs " << truth[i];
   }
-  std::printf("[segment exact %dx%d ch%d stride %d] %zu windows, worst relative deviation %.3g\n",
-              c.width, c.height, ch, c.stride, map.size(), worst);
+  std::printf("[segment exact %dx%d ch%d stride %d, features %s] %zu windows, worst relative deviation %.3g\n",
+              c.width, c.height, ch, c.stride, std::string(regression_features_name(features)).c_str(),
+              map.size(), worst);
 
   // Label grid: the texton stage's labels at every position.
   const std::vector<PatchPosition> all = all_patch_positions(base.shape(), c.patch);
@@ -169,6 +176,7 @@ TEST_P(SegmentExact, MatchesBruteForceOnSubImageViews) {
   // Run twice: identical.
   const std::vector<float> again = run_stage(*stage, padded.view);
   EXPECT_EQ(map, again);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(

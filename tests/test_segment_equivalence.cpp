@@ -35,9 +35,11 @@ std::vector<float> run(SegmentStage& stage, const ImageView& image) {
 }
 
 void compare(Backend backend, const ImageView& view, const TextonDictionary& d,
-             const SegmentParams& params, const std::string& what, Tally& tally) {
-  SCOPED_TRACE(what);
-  const LinearRegression reg = test::random_regression(d.textons, 3u);
+             const SegmentParams& params, const std::string& what, Tally& tally,
+             RegressionFeatures features = RegressionFeatures::histogram) {
+  SCOPED_TRACE(what + ", features " + std::string(regression_features_name(features)));
+  LinearRegression reg = test::random_regression(d.textons, 3u);
+  reg.features = features;
   auto reference = make_segment(Backend::scalar);
   reference->configure(view.shape(), d, reg, params);
   const std::vector<float> expect = run(*reference, view);
@@ -168,11 +170,40 @@ TEST_P(SegmentEquivalence, PaperSettingsOnAFullFrame) {
   const Image img = test::multi_channel_image(320, 240, 3, 77u);
   const TextonDictionary d = test::dictionary_from(img.view(), PixelFormat::bgr, 30, 6, 78u);
   for (SegmentMode mode : {SegmentMode::exact, SegmentMode::sampled}) {
-    SegmentParams params;  // window 50, stride 4, 50 patches
-    params.mode = mode;
-    compare(b, img.view(), d, params, std::string(segment_mode_name(mode)), tally);
+    for (RegressionFeatures f : {RegressionFeatures::histogram, RegressionFeatures::sqrt}) {
+      SegmentParams params;  // window 50, stride 4, 50 patches
+      params.mode = mode;
+      compare(b, img.view(), d, params, std::string(segment_mode_name(mode)), tally, f);
+    }
   }
   report(b, "320x240", tally);
+}
+
+TEST_P(SegmentEquivalence, SqrtFeaturesBitIdenticalOnShapesAndStrides) {
+  // A regression in sqrt(q): exact-mode windows are counted (core/window_count_map.h), not box
+  // sums; strides below, equal to and above the window's positions, and windows that just fit.
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  Tally tally;
+  std::uint32_t seed = 900;
+  const int shapes[][2] = {{23, 17}, {64, 48}, {97, 71}};
+  for (const auto& wh : shapes) {
+    const Image img = test::multi_channel_image(wh[0], wh[1], 3, seed++);
+    const TextonDictionary d = test::dictionary_from(img.view(), PixelFormat::bgr, 50, 6, seed++);
+    for (int window : {12, 17}) {
+      for (int stride : {1, 3, 7, 16}) {
+        SegmentParams params;
+        params.mode = SegmentMode::exact;
+        params.window = window;
+        params.stride = stride;
+        compare(b, img.view(), d, params,
+                std::to_string(wh[0]) + "x" + std::to_string(wh[1]) + " window " +
+                    std::to_string(window) + " stride " + std::to_string(stride),
+                tally, RegressionFeatures::sqrt);
+      }
+    }
+  }
+  report(b, "sqrt features", tally);
 }
 
 TEST_P(SegmentEquivalence, ReconfiguredStageMatches) {

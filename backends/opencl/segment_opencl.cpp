@@ -1,7 +1,9 @@
 // segment/opencl: the sliding-window roughness map (landsight/segment.h) on the shared OpenCL
 // queue (kernels/texton.cl + kernels/segment.cl as one program). The label grid is bit-exact
 // with scalar and so is the map: the device computes labels and integer box sums, the host only
-// applies the final affine step in double exactly as scalar does (devices need no fp64).
+// applies the final affine step in double exactly as scalar does (devices need no fp64). A
+// regression in sqrt(q) has no per-position weights: the host counts the windows of the label
+// grid it reads back, with the CPU driver's code (core/window_count_map.h).
 //
 // Exact mode, per run(): the image is written into a padded device image (row pitch with zero
 // values on the right, so every read is base + constant offset), then
@@ -44,6 +46,7 @@
 
 #include "core/backend_factories.h"
 #include "core/stage_checks.h"
+#include "core/window_count_map.h"
 #include "landsight/error.h"
 #include "opencl/opencl_runtime.h"
 #include "opencl/texton_opencl.h"
@@ -162,6 +165,8 @@ class SegmentOpenCl final : public SegmentStage {
     });
     if (params_.mode == SegmentMode::sampled) {
       finish_sampled(map);
+    } else if (regression_.features != RegressionFeatures::histogram) {
+      counted_.run(label_grid_.data(), map);
     } else {
       // scalar: intercept + double(box) * (1 / (scale * m^2)), in the same double operations.
       for (std::size_t w = 0; w < map.size(); ++w) {
@@ -281,6 +286,11 @@ class SegmentOpenCl final : public SegmentStage {
       weights[k] = static_cast<cl_long>(std::llround(regression_.weights[k] * fixed_scale));
     const int m = params_.window - p + 1;
     inv_scale_n_ = 1.0 / (fixed_scale * static_cast<double>(m) * m);
+    // A regression in sqrt(q): the device labels, the host counts the windows of the label grid
+    // it reads back anyway, with the CPU driver's code (core/window_count_map.h: the same map).
+    if (regression_.features != RegressionFeatures::histogram) {
+      counted_.configure(label_cols_, label_rows_, m, params_.stride, grid_.cols, grid_.rows, regression_);
+    }
     weights_buf_ = cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR,
                               weights.size() * sizeof(cl_long), weights.data());
     // Per label row: its window sums, and cols + 1 longs of prefix-sum scratch.
@@ -469,6 +479,7 @@ class SegmentOpenCl final : public SegmentStage {
   int pitch_ = 0;   // bytes per device image row
   int gpitch_ = 0;  // label positions per device grid row (multiple of kLocal)
   double inv_scale_n_ = 1.0;
+  WindowCountMap counted_;  // exact mode, features other than histogram
   std::size_t sampled_global_ = 0;
   const cl::CommandQueue* queue_ = nullptr;
 

@@ -15,7 +15,8 @@
 //    the largest weight, independent of the image size and of where the window sits), and any
 //    other backend (SIMD, or an OpenCL device without fp64) can reproduce the sums bit for bit.
 //    A double integral image would instead lose precision with the magnitude of the running sum
-//    and the cancellation of the corners.
+//    and the cancellation of the corners. A regression in sqrt(q) is not a sum of per-position
+//    weights: its windows are counted instead (core/window_count_map.h).
 // Borders: none. Windows exist only where they fit (cols = (W - window) / stride + 1; the right
 // and bottom remainder of fewer than `stride` pixels is not covered by a window start); patch
 // positions are those where the whole patch lies inside the window, so every pixel read is
@@ -32,6 +33,7 @@
 
 #include "core/backend_factories.h"
 #include "core/stage_checks.h"
+#include "core/window_count_map.h"
 #include "landsight/error.h"
 #include "scalar/texton_kernel.h"
 #include "simd/segment_driver.h"
@@ -347,10 +349,14 @@ class SegmentCpu final : public SegmentStage {
       label_cols_ = shape.width - p + 1;
       label_rows_ = shape.height - p + 1;
       label_grid_.assign(static_cast<std::size_t>(label_rows_) * label_cols_, 0);
-      integral_.assign(static_cast<std::size_t>(label_rows_ + 1) * (label_cols_ + 1), 0);
-      quantise_weights(label_grid_.size());
       const int m = params.window - p + 1;  // patch positions per window side
-      inv_scale_n_ = 1.0 / (fixed_scale_ * static_cast<double>(m) * m);
+      if (regression.features == RegressionFeatures::histogram) {
+        integral_.assign(static_cast<std::size_t>(label_rows_ + 1) * (label_cols_ + 1), 0);
+        quantise_weights(label_grid_.size());
+        inv_scale_n_ = 1.0 / (fixed_scale_ * static_cast<double>(m) * m);
+      } else {
+        counted_.configure(label_cols_, label_rows_, m, params.stride, grid_.cols, grid_.rows, regression);
+      }
       configure_labeller(shape, dictionary);
     }
     configured_ = true;
@@ -584,6 +590,10 @@ class SegmentCpu final : public SegmentStage {
     } else {
       wide_.label_grid(image, label_grid_.data());
     }
+    if (regression_.features != RegressionFeatures::histogram) {
+      counted_.run(label_grid_.data(), map);
+      return;
+    }
 
     // integral_[(y + 1) * stride + (x + 1)] = sum of q over label positions (<= x, <= y); row 0
     // and column 0 stay zero (set at configure), so a box needs no border cases.
@@ -651,6 +661,7 @@ class SegmentCpu final : public SegmentStage {
   std::vector<std::uint16_t> label_grid_;    // (H - p + 1) x (W - p + 1)
   std::vector<std::int64_t> integral_;       // (label_rows_ + 1) x (label_cols_ + 1)
   std::vector<std::int64_t> fixed_weights_;  // round(weight * fixed_scale_) per texton
+  WindowCountMap counted_;                   // exact mode, features other than histogram
   double fixed_scale_ = 1.0;
   double inv_scale_n_ = 1.0;  // 1 / (fixed_scale_ * positions per window)
 

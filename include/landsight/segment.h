@@ -8,9 +8,10 @@
 //    positions come from the host RNG: window w (raster order) uses seed + w, via
 //    draw_patch_positions, so every backend matches the same patches.
 //  - exact: every patch position inside the window (stride 1). Each image position is labelled
-//    once (the label grid: nearest texton of the patch whose top-left is there); with a linear
-//    regression eps-hat(window) = intercept + sum over its positions of weights[label] / n, one
-//    box sum of an integral image per window.
+//    once (the label grid: nearest texton of the patch whose top-left is there); with a
+//    regression in q, eps-hat(window) = intercept + sum over its positions of weights[label] / n,
+//    one box sum of an integral image per window; in sqrt(q) (RegressionFeatures), each window's
+//    histogram is counted from the grid (core/window_count_map.h).
 //    The label grid is computed exactly (the nearest texton by the integer distances of
 //    landsight/texton.h, ties to the lowest index) without testing every texton everywhere:
 //    block-sum lower bounds rule most textons out (backends/simd/segment_driver.h), never one

@@ -27,6 +27,61 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// Calls f(index, gx0, gx1, gy0, gy1) for every window of the segment stage's layout (rows x
+// cols at `stride`), with the inclusive range of s x s grid positions inside it (positions x0 ..
+// x0 + window - patch lie inside a window starting at x0).
+template <class F>
+void for_each_grid_window(int rows, int cols, int window, int patch, int stride, int s, int gw,
+                          int gh, F&& f) {
+  const int span = window - patch;
+  for (int i = 0; i < rows; ++i) {
+    const int y0 = i * stride;
+    const int gy0 = (y0 + s - 1) / s, gy1 = std::min(gh - 1, (y0 + span) / s);
+    for (int j = 0; j < cols; ++j) {
+      const int x0 = j * stride;
+      const int gx0 = (x0 + s - 1) / s, gx1 = std::min(gw - 1, (x0 + span) / s);
+      f(static_cast<std::size_t>(i) * cols + j, gx0, gx1, gy0, gy1);
+    }
+  }
+}
+
+// map_from_grid for a regression that is not linear in the histogram: per-texton integral images
+// of the label counts, then each window's histogram through the model (slow, 4 K lookups per
+// window; the eval's stride experiment only).
+std::vector<float> counted_map_from_grid(const std::uint16_t* grid_labels, int gw, int gh, int patch,
+                                         const LinearRegression& regression, int window, int stride,
+                                         int s, int cols, int rows) {
+  const std::size_t k_count = regression.weights.size();
+  const std::size_t iw = static_cast<std::size_t>(gw) + 1;
+  // [y][x][k]: the counts of texton k over grid positions (< x, < y).
+  std::vector<std::int32_t> integral(iw * (static_cast<std::size_t>(gh) + 1) * k_count, 0);
+  auto at = [&](std::size_t k, int x, int y) -> std::int32_t& {
+    return integral[(static_cast<std::size_t>(y) * iw + static_cast<std::size_t>(x)) * k_count + k];
+  };
+  std::vector<std::int32_t> line(k_count);
+  for (int y = 0; y < gh; ++y) {
+    std::fill(line.begin(), line.end(), 0);
+    for (int x = 0; x < gw; ++x) {
+      ++line[grid_labels[static_cast<std::size_t>(y) * gw + x]];
+      const std::int32_t* above = &at(0, x + 1, y);
+      std::int32_t* out = &at(0, x + 1, y + 1);
+      for (std::size_t k = 0; k < k_count; ++k) out[k] = above[k] + line[k];
+    }
+  }
+  std::vector<float> map(static_cast<std::size_t>(rows) * cols);
+  std::vector<float> histogram(k_count);
+  for_each_grid_window(rows, cols, window, patch, stride, s, gw, gh,
+                       [&](std::size_t w, int gx0, int gx1, int gy0, int gy1) {
+    const float n = static_cast<float>((gx1 - gx0 + 1) * (gy1 - gy0 + 1));
+    for (std::size_t k = 0; k < k_count; ++k) {
+      const std::int32_t c = at(k, gx1 + 1, gy1 + 1) - at(k, gx0, gy1 + 1) - at(k, gx1 + 1, gy0) + at(k, gx0, gy0);
+      histogram[k] = static_cast<float>(c) / n;
+    }
+    map[w] = static_cast<float>(regression.predict(histogram));
+  });
+  return map;
+}
+
 // The map from labels on the s x s grid of patch positions (grid_labels: gh x gw, position
 // (gx * s, gy * s)), windows laid out as the segment stage lays them.
 std::vector<float> map_from_grid(const std::uint16_t* grid_labels, int gw, int gh, Shape image,
@@ -34,6 +89,9 @@ std::vector<float> map_from_grid(const std::uint16_t* grid_labels, int gw, int g
                                  int stride, int s) {
   const int cols = (image.width - window) / stride + 1;
   const int rows = (image.height - window) / stride + 1;
+  if (regression.features != RegressionFeatures::histogram) {
+    return counted_map_from_grid(grid_labels, gw, gh, patch, regression, window, stride, s, cols, rows);
+  }
   // Integral image of the labels' weights over the grid.
   std::vector<double> integral(static_cast<std::size_t>(gw + 1) * (gh + 1), 0.0);
   auto at = [&](int x, int y) -> double& {
@@ -47,18 +105,12 @@ std::vector<float> map_from_grid(const std::uint16_t* grid_labels, int gw, int g
     }
   }
   std::vector<float> map(static_cast<std::size_t>(rows) * cols);
-  const int span = window - patch;  // positions x0 .. x0 + span lie inside the window
-  for (int i = 0; i < rows; ++i) {
-    const int y0 = i * stride;
-    const int gy0 = (y0 + s - 1) / s, gy1 = std::min(gh - 1, (y0 + span) / s);
-    for (int j = 0; j < cols; ++j) {
-      const int x0 = j * stride;
-      const int gx0 = (x0 + s - 1) / s, gx1 = std::min(gw - 1, (x0 + span) / s);
-      const double n = static_cast<double>(gx1 - gx0 + 1) * (gy1 - gy0 + 1);
-      const double sum = at(gx1 + 1, gy1 + 1) - at(gx0, gy1 + 1) - at(gx1 + 1, gy0) + at(gx0, gy0);
-      map[static_cast<std::size_t>(i) * cols + j] = static_cast<float>(regression.intercept + sum / n);
-    }
-  }
+  for_each_grid_window(rows, cols, window, patch, stride, s, gw, gh,
+                       [&](std::size_t w, int gx0, int gx1, int gy0, int gy1) {
+    const double n = static_cast<double>(gx1 - gx0 + 1) * (gy1 - gy0 + 1);
+    const double sum = at(gx1 + 1, gy1 + 1) - at(gx0, gy1 + 1) - at(gx1 + 1, gy0) + at(gx0, gy0);
+    map[w] = static_cast<float>(regression.intercept + sum / n);
+  });
   return map;
 }
 
