@@ -310,6 +310,27 @@ TEST(CliAppearance, TrainPredictSegmentRunOnTheSampleFlight) {
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out).at("ground_scale").get<double>(), 1.0);
 
+  // A regression in sqrt(q) (ssl.features): the model says so, and predict and segment judge
+  // with it (different values from the model in q, from the same dictionary and samples).
+  std::vector<std::string> train_sqrt = {"train", dir / "flight/frames", "-o", dir / "model_s.lsm",
+                                         "--set", "ssl.features=sqrt"};
+  train_sqrt.insert(train_sqrt.end(), sets.begin(), sets.end());
+  r = run_cli(train_sqrt, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_cli({"model", "info", dir / "model_s.lsm"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("linear in sqrt(q) (features sqrt)"), std::string::npos) << r.out;
+  r = run_cli({"predict", image, "--model", dir / "model_s.lsm", "--json"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const double sqrt_eps_hat = nlohmann::json::parse(r.out).at("eps_hat").get<double>();
+  EXPECT_TRUE(std::isfinite(sqrt_eps_hat));
+  EXPECT_NE(sqrt_eps_hat, j.at("eps_hat").get<double>());
+  r = run_cli({"segment", image, "--model", dir / "model_s.lsm", "-o", dir / "map_s.png", "--csv", dir / "map_s.csv"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string sqrt_csv = read_text(dir / "map_s.csv");
+  EXPECT_EQ(sqrt_csv.rfind("row,col,x,y,eps_hat\n", 0), 0u);
+  EXPECT_EQ(std::count(sqrt_csv.begin(), sqrt_csv.end(), '\n'), 1 + 48 * 68);  // windows of 50 px every 4
+
   r = run_cli({"segment", image, "--model", dir / "model.lsm", "-o", dir / "map.png", "--overlay", "--csv", dir / "map.csv"}, dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const cv::Mat png = cv::imread(dir / "map.png");

@@ -211,6 +211,15 @@ TEST(Preset, PaperIsThePaperAndLandsightIsTheDefault) {
   EXPECT_EQ(def.ssl.dictionary.patch_size, paper.ssl.dictionary.patch_size);
   EXPECT_EQ(def.segment.window, paper.segment.window);
   EXPECT_EQ(def.segment.stride, paper.segment.stride);
+  // The regression: in q everywhere (sqrt(q) is an option: it ranks frames better, places
+  // obstacles worse; presets/landsight.toml).
+  EXPECT_EQ(def.ssl.regression.features, RegressionFeatures::histogram);
+  EXPECT_EQ(paper.ssl.regression.features, RegressionFeatures::histogram);
+  EXPECT_EQ(io::load_preset("ardrone2").ssl.regression.features, RegressionFeatures::histogram);
+  io::Preset switched = def;
+  io::apply_override(switched, "ssl.features=sqrt");
+  EXPECT_EQ(switched.ssl.regression.features, RegressionFeatures::sqrt);
+  expect_error([&] { io::apply_override(switched, "ssl.features=log"); }, {"log", "histogram or sqrt"});
   const auto names = io::preset_names();
   EXPECT_NE(std::find(names.begin(), names.end(), "landsight"), names.end());
 }

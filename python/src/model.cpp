@@ -215,6 +215,10 @@ void register_model(py::module_& m) {
                              "Median height (m) of the frames the model learnt from, or None (trained "
                              "without heights, older or imported): predict with a height resamples "
                              "the image by height / it first (the preset's ssl.ground_scale).")
+      .def_property_readonly("regression_features",
+                             [](const PyModel& p) { return std::string(regression_features_name(p.model().regression.features)); },
+                             "What eps_hat is linear in: 'histogram' (the texton histogram, as the "
+                             "paper, the presets' choice) or 'sqrt' (its square roots, ssl.features).")
       .def_property_readonly("source", [](const PyModel& p) { return py::bytes(p.model().params.source).attr("decode")("utf-8", "replace"); },
                              "Where the model came from (free text).")
       .def("predict", &PyModel::predict, py::arg("image"), py::arg("patches") = py::none(),

@@ -33,7 +33,8 @@ bool same_settings(const io::Preset& a, const io::Preset& b) {
          a.select.grid_rows == b.select.grid_rows && a.ssl.texton_patches == b.ssl.texton_patches &&
          a.ssl.dictionary.textons == b.ssl.dictionary.textons &&
          a.ssl.dictionary.patch_size == b.ssl.dictionary.patch_size &&
-         a.segment.window == b.segment.window && a.segment.stride == b.segment.stride;
+         a.segment.window == b.segment.window && a.segment.stride == b.segment.stride &&
+         a.ssl.regression.features == b.ssl.regression.features;
 }
 
 bool same_recording(const io::Preset& a, const io::Preset& b) {
@@ -44,7 +45,8 @@ bool same_recording(const io::Preset& a, const io::Preset& b) {
 
 bool same_appearance(const io::Preset& a, const io::Preset& b) {
   return same_recording(a, b) && a.ssl.texton_patches == b.ssl.texton_patches &&
-         a.ssl.dictionary.textons == b.ssl.dictionary.textons;
+         a.ssl.dictionary.textons == b.ssl.dictionary.textons &&
+         a.ssl.regression.features == b.ssl.regression.features;
 }
 
 // The dictionary samples of the noise-floor rows: patches_per_image atlas patches per frame from
@@ -163,6 +165,10 @@ std::vector<DefaultsSetting> defaults_settings() {
   }
   for (int t : {15, 30, 50, 80}) {
     out.push_back({"textons", std::to_string(t), {"ssl.textons=" + std::to_string(t)}, t == 30});
+  }
+  for (const char* f : {"histogram", "sqrt"}) {
+    out.push_back({"regression features", std::string(f) == "sqrt" ? "sqrt(q)" : "q",
+                   {std::string("ssl.features=") + f}, std::string(f) == "histogram"});
   }
   for (int p : {4, 6, 8, 10}) {
     out.push_back({"patch size", std::to_string(p) + " px", {"ssl.patch_size=" + std::to_string(p)},

@@ -160,6 +160,10 @@ const std::vector<Param>& params() {
       {"ssl", "dictionary_seed", Kind::integer,
        [](Preset& p, const Value& v) { p.ssl.dictionary.seed = to_seed(v, "ssl.dictionary_seed"); }},
       {"ssl", "ridge", Kind::real, [](Preset& p, const Value& v) { p.ssl.regression.ridge = std::get<double>(v); }},
+      {"ssl", "features", Kind::text,
+       [](Preset& p, const Value& v) {
+         p.ssl.regression.features = parse_regression_features(std::get<std::string>(v));
+       }},
       {"ssl", "variance_floor_fraction", Kind::real,
        [](Preset& p, const Value& v) { p.ssl.naive_bayes.variance_floor_fraction = std::get<double>(v); }},
       {"ssl", "min_variance", Kind::real,
