@@ -1,6 +1,7 @@
 #include "bench_appearance_data.h"
 
 #include <map>
+#include <tuple>
 #include <utility>
 
 #include "bench_frames.h"
@@ -9,7 +10,7 @@
 namespace landsight::bench {
 namespace {
 
-AppearanceData make_data(int width, int height) {
+AppearanceData make_data(int width, int height, int textons) {
   const FramePair& a = frame_pair(width, height);
   AppearanceData d;
   d.colour = Image(width, height, 3);
@@ -23,6 +24,7 @@ AppearanceData make_data(int width, int height) {
   params.format = PixelFormat::bgr;
   params.patches_per_image = 2000;
   params.patch_budget = 20000;
+  params.textons = textons;
   DictionaryLearner learner(params);
   while (!learner.done()) learner.add_image(d.colour.view());
   d.dictionary = learner.dictionary();
@@ -33,10 +35,11 @@ AppearanceData make_data(int width, int height) {
 
 }  // namespace
 
-const AppearanceData& appearance_data(int width, int height) {
-  static std::map<std::pair<int, int>, AppearanceData> cache;
-  auto it = cache.find({width, height});
-  if (it == cache.end()) it = cache.emplace(std::make_pair(width, height), make_data(width, height)).first;
+const AppearanceData& appearance_data(int width, int height, int textons) {
+  static std::map<std::tuple<int, int, int>, AppearanceData> cache;
+  const auto key = std::make_tuple(width, height, textons);
+  auto it = cache.find(key);
+  if (it == cache.end()) it = cache.emplace(key, make_data(width, height, textons)).first;
   return it->second;
 }
 

@@ -1,6 +1,7 @@
 // Shared inputs of the appearance benchmarks: a 3-channel (B, G, R) image made from real
 // frames (the ris-downward camera is grey, so the channels are three different real frames),
-// and a 30-texton 6x6x3 dictionary learned from it with landsight's default schedule.
+// and a 6x6x3 dictionary learned from it with landsight's default schedule: 30 textons (the
+// paper's) unless asked for more (the landsight preset's 50).
 #pragma once
 
 #include "landsight/image.h"
@@ -15,6 +16,6 @@ struct AppearanceData {
   LinearRegression regression;  // fixed weights 0.01 * k, intercept 0.1
 };
 
-const AppearanceData& appearance_data(int width, int height);
+const AppearanceData& appearance_data(int width, int height, int textons = 30);
 
 }  // namespace landsight::bench

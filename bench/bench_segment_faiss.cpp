@@ -1,6 +1,7 @@
 // faiss/segment/320x240/exact: the peer of segment/<backend>/320x240/exact. faiss's brute-force
 // exact search (IndexFlatL2, k = 1, one OpenMP thread) labels the same 74,025 patch positions of
-// the same frame with the same dictionary (bench_appearance_data.h: 6x6x3 patches, 30 textons).
+// the same frame with the same dictionary (bench_appearance_data.h: 6x6x3 patches, 30 textons;
+// .../exact/50-textons: the landsight preset's 50, beside segment/<backend>/.../exact/50-textons).
 //
 // What each side's timed part holds (compare like with like):
 //  - segment/<backend>/.../exact times SegmentStage::run(): it reads the 8-bit image itself (its
@@ -83,9 +84,9 @@ std::string blas_library() {
   return realpath(info.dli_fname, resolved) != nullptr ? resolved : info.dli_fname;
 }
 
-void faiss_exact(benchmark::State& state, int w, int h) {
+void faiss_exact(benchmark::State& state, int w, int h, int textons) {
   omp_set_num_threads(1);
-  const AppearanceData& d = appearance_data(w, h);
+  const AppearanceData& d = appearance_data(w, h, textons);
   const TextonDictionary& dict = d.dictionary;
   const int p = dict.patch_size, ch = dict.channels();
   const int cols = w - p + 1, rows = h - p + 1, dim = static_cast<int>(dict.texton_length());
@@ -162,7 +163,10 @@ void register_segment_faiss_benchmarks() {
                                           ? ", OpenBLAS threads " + std::to_string(openblas_threads)
                                           : std::string()));
   benchmark::RegisterBenchmark("faiss/segment/320x240/exact",
-                               [](benchmark::State& s) { faiss_exact(s, 320, 240); })
+                               [](benchmark::State& s) { faiss_exact(s, 320, 240, 30); })
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("faiss/segment/320x240/exact/50-textons",
+                               [](benchmark::State& s) { faiss_exact(s, 320, 240, 50); })
       ->Unit(benchmark::kMillisecond);
 }
 

@@ -686,7 +686,12 @@ def main():
     if faiss is not None and best_ex[0] is not None:
         out.append("| peer (every position labelled) | landsight | faiss IndexFlatL2, 1 thread | faiss / landsight |")
         out.append("|---|---|---|---|")
-        out.append(f"| exact (best CPU: {best_ex[1]}) | {fmt(best_ex[0])} | {fmt(faiss)} | {faiss / best_ex[0]:.1f}x |")
+        out.append(f"| exact, 30 textons (best CPU: {best_ex[1]}) | {fmt(best_ex[0])} | {fmt(faiss)} | {faiss / best_ex[0]:.1f}x |")
+        ex50 = {b: t.get(f"segment/{b}/320x240/exact/50-textons") for b in seg_backends}
+        best50 = min(((v, b) for b, v in ex50.items() if v is not None and b != "opencl"), default=(None, None))
+        faiss50 = t.get("faiss/segment/320x240/exact/50-textons")
+        if faiss50 is not None and best50[0] is not None:
+            out.append(f"| exact, 50 textons (the landsight preset's; best CPU: {best50[1]}) | {fmt(best50[0])} | {fmt(faiss50)} | {faiss50 / best50[0]:.1f}x |")
         out.append(f"\nfaiss BLAS: {ctx.get('faiss.blas', '?')}.\n")
     others = [n for n in sorted(t) if n.startswith(("regression/", "ssl/", "texton/"))]
     if others:
