@@ -30,7 +30,10 @@
 //   faiss on OpenBLAS 0.3.21 (OPENBLAS_NUM_THREADS=1, libblas.so.3 from libopenblas0-pthread):
 //     faiss 40.4 ms, best CPU backend (avx2) 4.43 ms: 9.1x (a loaded machine); on the same
 //     machine quiet (load 1.6): faiss 21.8 ms, avx2 1.98 ms: 11.0x; again (load 0.9,
-//     results/x86-64-epyc-2core): faiss 22.75 ms, avx2 1.98 ms: 11.5x.
+//     results/x86-64-epyc-2core): faiss 22.75 ms, avx2 1.98 ms: 11.5x; the latest run there:
+//     faiss 20.60 ms, avx2 1.85 ms: 11.1x, and with the landsight preset's 50 textons faiss
+//     27.64 ms, avx2 2.89 ms: 9.6x (faiss's sgemm gains with more centroids; landsight's bounds
+//     take a second lane group).
 // The second is the fair peer (an optimised sgemm) and is short of 16x: landsight's label grid
 // costs per position one 12 x 32 int16 matrix-vector product for the bounds (24 pmaddwd at
 // AVX2), one 108-value dot product for the first texton (7 pmaddwd) and ~0.5 more for the
