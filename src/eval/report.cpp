@@ -390,6 +390,9 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
      << " | 25 | the table above; `defaults-experiments.md`: "
      << swept_values("appearance patches per frame") << ", at training and test alike |\n"
      << "| textons | " << ssl.dictionary.textons << " | 30 | `defaults-experiments.md`: " << swept_values("textons") << " |\n"
+     << "| regression linear in | "
+     << (ssl.regression.features == RegressionFeatures::sqrt ? "sqrt(q)" : "q")
+     << " | q (eq. 7) | `defaults-experiments.md`: " << swept_values("regression features") << " |\n"
      << "| patch size | " << ssl.dictionary.patch_size << " px | 6 px | `defaults-experiments.md`: " << swept_values("patch size") << " |\n"
      << "| segmentation window / stride | " << pr.segment.window << " / " << pr.segment.stride
      << " px | 50 / 4 px | section 8 scores the map; `defaults-experiments.md`: windows "
