@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "eval/scoring.h"
@@ -43,17 +44,31 @@ AppearanceModel test_model() {
   return m;
 }
 
+// The segment stage's exact map (window 16, stride 4) of img under m, and the stage for its labels.
+struct StageMap {
+  SegmentParams params;
+  std::unique_ptr<SegmentStage> stage;
+  std::vector<float> map;
+};
+StageMap exact_stage_map(const Image& img, const AppearanceModel& m) {
+  StageMap out;
+  out.params.window = 16;
+  out.params.stride = 4;
+  out.params.mode = SegmentMode::exact;
+  out.stage = make_segment(Backend::scalar);
+  out.stage->configure(img.shape(), m.dictionary, m.regression, out.params);
+  out.map.resize(static_cast<std::size_t>(out.stage->grid().rows) * out.stage->grid().cols);
+  out.stage->run(img.view(), out.map);
+  return out;
+}
+
 TEST(EvalScoring, StridedMapAtStrideOneIsTheSegmentStage) {
   const Image img = test_image(64, 48);
   const AppearanceModel m = test_model();
-  SegmentParams p;
-  p.window = 16;
-  p.stride = 4;
-  p.mode = SegmentMode::exact;
-  auto stage = make_segment(Backend::scalar);
-  stage->configure(img.shape(), m.dictionary, m.regression, p);
-  std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
-  stage->run(img.view(), map);
+  const StageMap sm = exact_stage_map(img, m);
+  const SegmentParams& p = sm.params;
+  const SegmentStage* stage = sm.stage.get();
+  const std::vector<float>& map = sm.map;
   const std::vector<float> mine =
       strided_exact_map(stage->labels(), img.shape(), 4, m.regression, p.window, p.stride, 1);
   ASSERT_EQ(mine.size(), map.size());
@@ -74,14 +89,10 @@ TEST(EvalScoring, StridedMapInSqrtFeaturesIsTheSegmentStageToo) {
   const Image img = test_image(64, 48);
   AppearanceModel m = test_model();
   m.regression.features = RegressionFeatures::sqrt;
-  SegmentParams p;
-  p.window = 16;
-  p.stride = 4;
-  p.mode = SegmentMode::exact;
-  auto stage = make_segment(Backend::scalar);
-  stage->configure(img.shape(), m.dictionary, m.regression, p);
-  std::vector<float> map(static_cast<std::size_t>(stage->grid().rows) * stage->grid().cols);
-  stage->run(img.view(), map);
+  const StageMap sm = exact_stage_map(img, m);
+  const SegmentParams& p = sm.params;
+  const SegmentStage* stage = sm.stage.get();
+  const std::vector<float>& map = sm.map;
   // Wholly on the checkerboard: its 13 x 13 positions alternate between the two phases, 85 and
   // 84 of them, so sqrt(85 / 169) + sqrt(84 / 169) (the linear model: 1).
   EXPECT_NEAR(map[0], std::sqrt(85.0 / 169.0) + std::sqrt(84.0 / 169.0), 1e-6);

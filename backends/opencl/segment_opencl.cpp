@@ -95,6 +95,7 @@ class SegmentOpenCl final : public SegmentStage {
     window_counts_ = {};
     label_grid_ = {};
     boxes_ = {};
+    counted_ = {};
     counts_.assign(static_cast<std::size_t>(textons_), 0);
     histogram_.assign(static_cast<std::size_t>(textons_), 0.0f);
 

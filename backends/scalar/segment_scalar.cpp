@@ -326,6 +326,7 @@ class SegmentCpu final : public SegmentStage {
     integral_.clear();
     integral_.shrink_to_fit();
     fixed_weights_.clear();
+    counted_ = {};
     release_labeller();
 
     if (params.mode == SegmentMode::sampled) {

@@ -82,11 +82,12 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
   const auto m = static_cast<Eigen::Index>(histograms.front().size());
 
   const RegressionFeatures f = params.features;
-  for (std::size_t i = 0; i < histograms.size(); ++i) {
-    if (f == RegressionFeatures::sqrt) {
-      for (float v : histograms[i])
-        require(v >= 0.0f, "regression: histogram " + std::to_string(i) +
-                               " has a negative bin (sqrt features need bins >= 0)");
+  if (f == RegressionFeatures::sqrt) {
+    for (std::size_t i = 0; i < histograms.size(); ++i) {
+      const bool negative = std::any_of(histograms[i].begin(), histograms[i].end(), [](float v) { return v < 0.0f; });
+      require(!negative, [&] {
+        return "regression: histogram " + std::to_string(i) + " has a negative bin (sqrt features need bins >= 0)";
+      });
     }
   }
   LinearRegression model;
