@@ -54,7 +54,7 @@ constexpr std::size_t round16(std::size_t n) { return (n + 15) & ~static_cast<st
 // Derivative columns 0 .. 8*(ng+1) are read by the template (pairs (x, x+1) of the tail group).
 constexpr int gradient_stride(int ng) { return 8 * (ng + 1) + 8; }
 
-Ws carve(void* base, int win) {
+[[gnu::always_inline]] inline Ws carve(void* base, int win) {
   Ws s{};
   s.win = win;
   s.ng = win / 8;
@@ -131,7 +131,8 @@ inline std::int64_t lanes_sum(int32x4_t v) {
 // The Scharr derivatives of the (win+1)^2 block, 8 columns at a time, sliding down the patch
 // rows: with D_r = r[u+2] - r[u] and S_r = 3 (r[u] + r[u+2]) + 10 r[u+1] for patch row r,
 // gx(v) = 3 (D_v + D_{v+2}) + 10 D_{v+1} and gy(v) = S_{v+2} - S_v.
-void gradient_block(const std::uint8_t* ip, std::ptrdiff_t is, GradientBounds valid, const Ws& s) {
+[[gnu::always_inline]] inline void gradient_block(const std::uint8_t* ip, std::ptrdiff_t is,
+                                                  GradientBounds valid, const Ws& s) {
   const int n1 = s.win + 1;
   const bool all_columns = valid.u0 == 0 && valid.u1 >= n1;
   const int16x8_t zero = vdupq_n_s16(0);
@@ -178,8 +179,9 @@ inline void add_block(float32x4_t& l11, float32x4_t& l12, float32x4_t& l22, int3
 
 constexpr int kMaxGroups = 101 / 8;  // window <= 101
 
-void prepare(const std::uint8_t* ip, std::ptrdiff_t is, int win, GradientBounds valid, Weights16 w,
-             void* wsp, float* sums) {
+[[gnu::always_inline]] inline void prepare_body(const std::uint8_t* ip, std::ptrdiff_t is, int win,
+                                                GradientBounds valid, Weights16 w, void* wsp,
+                                                float* sums) {
   const Ws s = carve(wsp, win);
   gradient_block(ip, is, valid, s);
   static const std::int16_t kIndex[8] = {0, 1, 2, 3, 4, 5, 6, 7};
@@ -289,7 +291,8 @@ int group_bound_bits(int ng) {
   return l;
 }
 
-void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, void* wsp, float* b) {
+[[gnu::always_inline]] inline void mismatch_body(const std::uint8_t* jp, std::ptrdiff_t js,
+                                                 int win, Weights16 w, void* wsp, float* b) {
   const Ws s = carve(wsp, win);
   const int l = group_bound_bits(s.ng);
   const int32x4_t bias = vdupq_n_s32(1 << l);
@@ -357,6 +360,25 @@ void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, v
   }
   b[0] = combine(vcvtq_f32_s32(sum_x), static_cast<float>(lanes_sum(vaddq_s32(vx0, vx1))));
   b[1] = combine(vcvtq_f32_s32(sum_y), static_cast<float>(lanes_sum(vaddq_s32(vy0, vy1))));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The kernels: the presets' window (21) compiled with its sizes known (groups, tail width,
+// strides), as in lk_x86.h, so that the loops over groups unroll and the rows carried down the
+// window can stay in registers instead of stack arrays; any other window runs the same code with
+// the sizes read at run time. The arithmetic, and so the result, is the same.
+inline constexpr int kCommonWindow = 21;
+
+void prepare(const std::uint8_t* ip, std::ptrdiff_t is, int win, GradientBounds valid, Weights16 w,
+             void* wsp, float* sums) {
+  if (win == kCommonWindow) return prepare_body(ip, is, kCommonWindow, valid, w, wsp, sums);
+  prepare_body(ip, is, win, valid, w, wsp, sums);
+}
+
+void mismatch(const std::uint8_t* jp, std::ptrdiff_t js, int win, Weights16 w, void* wsp,
+              float* b) {
+  if (win == kCommonWindow) return mismatch_body(jp, js, kCommonWindow, w, wsp, b);
+  mismatch_body(jp, js, win, w, wsp, b);
 }
 
 // ---------------------------------------------------------------------------------------------
