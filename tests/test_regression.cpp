@@ -2,6 +2,7 @@
 // a known linear model, the sum-to-one collinearity, ridge shrinkage, RLS vs batch.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -291,6 +292,102 @@ TEST(Regression, SqrtFeaturesRecoverAModelLinearInTheRoots) {
   for (std::size_t r = 0; r < q.size(); ++r) rls.update(q[r], y[r]);
   EXPECT_EQ(rls.model().features, RegressionFeatures::sqrt);
   EXPECT_NEAR(rls.model().predict(h), want, 1e-4);
+}
+
+TEST(Regression, LogTargetRecoversAModelLinearInTheLogOfTheTarget) {
+  // Targets t = exp(truth(q)) - c with c = M / 11, M = mean(exp(truth(q))): then c is exactly
+  // kLogTargetOffsetFraction * mean(t) (c = 0.1 (M - c)), so log(t + c) = truth(q) and the fit
+  // must give back the truth's predictions, the offset and the largest learnt value; predict
+  // answers in target units. A linear fit of the same targets leaves a residual.
+  Rng rng(43);
+  const Truth truth = random_truth(rng, kBins, -1.0);
+  std::vector<std::vector<float>> q;
+  std::vector<double> lin;
+  double m = 0.0, top = -1e300;
+  for (int r = 0; r < 400; ++r) {
+    q.push_back(random_histogram(rng, kBins));
+    lin.push_back(truth(q.back()));
+    m += std::exp(lin.back());
+    top = std::max(top, lin.back());
+  }
+  m /= static_cast<double>(lin.size());
+  ASSERT_EQ(kLogTargetOffsetFraction, 0.1);
+  const double c = m / 11.0;
+  std::vector<double> y;
+  for (double v : lin) y.push_back(std::exp(v) - c);
+  RegressionParams params;
+  params.target = RegressionTarget::log;
+  const LinearRegression model = fit_regression(q, y, params);
+  EXPECT_EQ(model.target, RegressionTarget::log);
+  EXPECT_NEAR(model.target_offset, c, 1e-12 * c);
+  EXPECT_NEAR(model.learnt_max, top, 1e-12);
+  for (std::size_t r = 0; r < q.size(); r += 37) {
+    EXPECT_NEAR(model.linear_part(q[r]), lin[r], 1e-6) << r;
+    EXPECT_NEAR(model.predict(q[r]), y[r], 1e-6 * (1.0 + std::abs(y[r]))) << r;
+  }
+  // Above the largest learnt value the linear part is capped: a histogram all in the texton of
+  // the largest weight lies beyond every training row.
+  std::size_t big = 0;
+  for (std::size_t k = 1; k < truth.weights.size(); ++k)
+    if (truth.weights[k] > truth.weights[big]) big = k;
+  std::vector<float> extreme(static_cast<std::size_t>(kBins), 0.0f);
+  extreme[big] = 1.0f;
+  ASSERT_GT(truth(extreme), top + 0.1);
+  EXPECT_DOUBLE_EQ(model.predict(extreme), std::exp(model.learnt_max) - model.target_offset);
+  EXPECT_DOUBLE_EQ(model.response(model.learnt_max + 50.0), model.response(model.learnt_max));
+  // The response is increasing below the cap, and the linear target's is the identity.
+  EXPECT_LT(model.response(top - 2.0), model.response(top - 1.0));
+  const LinearRegression linear = fit_regression(q, y, {});
+  EXPECT_EQ(linear.target, RegressionTarget::linear);
+  EXPECT_EQ(linear.response(-3.25), -3.25);
+  double residual = 0.0;
+  for (std::size_t r = 0; r < q.size(); ++r) residual = std::max(residual, std::abs(linear.predict(q[r]) - y[r]));
+  EXPECT_GT(residual, 1e-3) << "targets exponential in q are not linear in q";
+
+  // Ridge and the online estimate (given the same offset) learn the same log targets.
+  params.ridge = 1e-9;
+  const LinearRegression ridge = fit_regression(q, y, params);
+  EXPECT_EQ(ridge.target, RegressionTarget::log);
+  EXPECT_NEAR(ridge.predict(q[5]), y[5], 1e-4 * (1.0 + std::abs(y[5])));
+  RecursiveLeastSquares rls(kBins, 1.0, 1e-9, RegressionFeatures::histogram, RegressionTarget::log, c);
+  for (std::size_t r = 0; r < q.size(); ++r) rls.update(q[r], y[r]);
+  const LinearRegression online = rls.model();
+  EXPECT_EQ(online.target, RegressionTarget::log);
+  EXPECT_EQ(online.target_offset, c);
+  EXPECT_NEAR(online.learnt_max, top, 1e-12);
+  EXPECT_NEAR(online.predict(q[5]), y[5], 1e-4 * (1.0 + std::abs(y[5])));
+}
+
+TEST(Regression, LogTargetRefusesWhatItCannotLearn) {
+  for (RegressionTarget t : {RegressionTarget::linear, RegressionTarget::log}) {
+    EXPECT_EQ(parse_regression_target(regression_target_name(t)), t);
+  }
+  EXPECT_THROW(parse_regression_target("sqrt"), Error);
+  RegressionParams params;
+  params.target = RegressionTarget::log;
+  const std::vector<std::vector<float>> q = {{0.5f, 0.5f}, {1.0f, 0.0f}, {0.25f, 0.75f}};
+  try {
+    fit_regression(q, std::vector<double>{1.0, -0.5, 2.0}, params);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("target 1 is -0.5"), std::string::npos) << e.what();
+  }
+  try {
+    fit_regression(q, std::vector<double>{0.0, 0.0, 0.0}, params);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("every target is 0"), std::string::npos) << e.what();
+  }
+  // Zero targets beside positive ones are fine: the offset keeps their log finite.
+  const LinearRegression m = fit_regression(q, std::vector<double>{0.0, 1.0, 2.0}, params);
+  EXPECT_DOUBLE_EQ(m.target_offset, 0.1);
+  EXPECT_TRUE(std::isfinite(m.predict(q[0])));
+  // The online learner needs its offset up front, and a target above -offset.
+  EXPECT_THROW(RecursiveLeastSquares(2, 1.0, 1e-2, RegressionFeatures::histogram, RegressionTarget::log, 0.0), Error);
+  EXPECT_THROW(RecursiveLeastSquares(2, 1.0, 1e-2, RegressionFeatures::histogram, RegressionTarget::linear, 0.5), Error);
+  RecursiveLeastSquares rls(2, 1.0, 1e-2, RegressionFeatures::histogram, RegressionTarget::log, 0.5);
+  EXPECT_THROW(rls.update(q[0], -0.5), Error);
+  EXPECT_NO_THROW(rls.update(q[0], -0.25));
 }
 
 TEST(Regression, FeatureNamesParseAndBadOnesFail) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <utility>
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -84,6 +85,8 @@ std::vector<double> brute_exact(const TextonDictionary& d, const LinearRegressio
         const double q = double(counts[static_cast<std::size_t>(k)]) / double(n);
         v += reg.weights[static_cast<std::size_t>(k)] * (reg.features == RegressionFeatures::sqrt ? std::sqrt(q) : q);
       }
+      // A log target: eps-hat = exp(min(v, learnt_max)) - c, written out here.
+      if (reg.target == RegressionTarget::log) v = std::exp(std::min(v, reg.learnt_max)) - reg.target_offset;
       out.push_back(v);
     }
   }
@@ -129,10 +132,22 @@ TEST_P(SegmentExact, MatchesBruteForceOnSubImageViews) {
   const Image base = multi_channel_image(c.width, c.height, ch, 17u + static_cast<std::uint32_t>(c.width));
   const test::PaddedImage padded = test::embed_in_larger(base.view(), 7, 99u);
   const TextonDictionary d = dictionary_from(base.view(), c.format, c.textons, c.patch, 5u);
-  for (RegressionFeatures features : {RegressionFeatures::histogram, RegressionFeatures::sqrt}) {
-  SCOPED_TRACE(std::string(regression_features_name(features)));
+  // The regression in q and in sqrt(q), learnt on eps*; and in q on log(eps* + c), capped at a
+  // learnt maximum inside the windows' range (values 1 to 5), so that both sides of the cap occur.
+  const std::pair<RegressionFeatures, RegressionTarget> variants[] = {
+      {RegressionFeatures::histogram, RegressionTarget::linear},
+      {RegressionFeatures::sqrt, RegressionTarget::linear},
+      {RegressionFeatures::histogram, RegressionTarget::log}};
+  for (const auto& [features, target] : variants) {
+  SCOPED_TRACE(std::string(regression_features_name(features)) + ", target " +
+               std::string(regression_target_name(target)));
   LinearRegression reg = random_regression(c.textons, 11u);
   reg.features = features;
+  if (target == RegressionTarget::log) {
+    reg.target = target;
+    reg.target_offset = 0.01;
+    reg.learnt_max = 3.0;
+  }
   SegmentParams params;
   params.window = c.window;
   params.stride = c.stride;
@@ -155,9 +170,9 @@ TEST_P(SegmentExact, MatchesBruteForceOnSubImageViews) {
     worst = std::max(worst, rel);
     ASSERT_LE(rel, 1e-5) << "window " << i << ": " << map[i] << " vs " << truth[i];
   }
-  std::printf("[segment exact %dx%d ch%d stride %d, features %s] %zu windows, worst relative deviation %.3g\n",
+  std::printf("[segment exact %dx%d ch%d stride %d, features %s, target %s] %zu windows, worst relative deviation %.3g\n",
               c.width, c.height, ch, c.stride, std::string(regression_features_name(features)).c_str(),
-              map.size(), worst);
+              std::string(regression_target_name(target)).c_str(), map.size(), worst);
 
   // Label grid: the texton stage's labels at every position.
   const std::vector<PatchPosition> all = all_patch_positions(base.shape(), c.patch);

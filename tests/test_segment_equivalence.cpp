@@ -36,10 +36,18 @@ std::vector<float> run(SegmentStage& stage, const ImageView& image) {
 
 void compare(Backend backend, const ImageView& view, const TextonDictionary& d,
              const SegmentParams& params, const std::string& what, Tally& tally,
-             RegressionFeatures features = RegressionFeatures::histogram) {
-  SCOPED_TRACE(what + ", features " + std::string(regression_features_name(features)));
+             RegressionFeatures features = RegressionFeatures::histogram,
+             RegressionTarget target = RegressionTarget::linear) {
+  SCOPED_TRACE(what + ", features " + std::string(regression_features_name(features)) + ", target " +
+               std::string(regression_target_name(target)));
   LinearRegression reg = test::random_regression(d.textons, 3u);
   reg.features = features;
+  if (target == RegressionTarget::log) {
+    // Capped inside the windows' range of linear parts (1 to 5): windows on both sides.
+    reg.target = target;
+    reg.target_offset = 0.01;
+    reg.learnt_max = 3.0;
+  }
   auto reference = make_segment(Backend::scalar);
   reference->configure(view.shape(), d, reg, params);
   const std::vector<float> expect = run(*reference, view);
@@ -204,6 +212,35 @@ TEST_P(SegmentEquivalence, SqrtFeaturesBitIdenticalOnShapesAndStrides) {
     }
   }
   report(b, "sqrt features", tally);
+}
+
+TEST_P(SegmentEquivalence, LogTargetBitIdenticalOnShapesAndStrides) {
+  // A regression learnt on log(eps* + c): every map value goes through the same response
+  // (exp of the capped linear part, minus c) after the box sums or the counts.
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  Tally tally;
+  std::uint32_t seed = 950;
+  const int shapes[][2] = {{23, 17}, {97, 71}};
+  for (const auto& wh : shapes) {
+    const Image img = test::multi_channel_image(wh[0], wh[1], 3, seed++);
+    const TextonDictionary d = test::dictionary_from(img.view(), PixelFormat::bgr, 50, 6, seed++);
+    for (SegmentMode mode : {SegmentMode::exact, SegmentMode::sampled}) {
+      for (RegressionFeatures f : {RegressionFeatures::histogram, RegressionFeatures::sqrt}) {
+        for (int stride : {1, 7}) {
+          SegmentParams params;
+          params.mode = mode;
+          params.window = 17;
+          params.stride = stride;
+          compare(b, img.view(), d, params,
+                  std::to_string(wh[0]) + "x" + std::to_string(wh[1]) + " " +
+                      std::string(segment_mode_name(mode)) + " stride " + std::to_string(stride),
+                  tally, f, RegressionTarget::log);
+        }
+      }
+    }
+  }
+  report(b, "log target", tally);
 }
 
 TEST_P(SegmentEquivalence, ReconfiguredStageMatches) {

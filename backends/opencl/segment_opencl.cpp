@@ -169,9 +169,11 @@ class SegmentOpenCl final : public SegmentStage {
     } else if (regression_.features != RegressionFeatures::histogram) {
       counted_.run(label_grid_.data(), map);
     } else {
-      // scalar: intercept + double(box) * (1 / (scale * m^2)), in the same double operations.
+      // scalar: intercept + double(box) * (1 / (scale * m^2)), in the same double operations,
+      // then the target's response.
       for (std::size_t w = 0; w < map.size(); ++w) {
-        map[w] = static_cast<float>(regression_.intercept + static_cast<double>(boxes_[w]) * inv_scale_n_);
+        map[w] = static_cast<float>(
+            regression_.response(regression_.intercept + static_cast<double>(boxes_[w]) * inv_scale_n_));
       }
     }
   }

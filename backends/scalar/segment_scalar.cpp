@@ -10,7 +10,8 @@
 //  - exact: the label grid (every patch position's nearest texton, exactly, with the block-sum
 //    bounds of simd/segment_driver.h: the backend's kernel on the fast int32 path, the scalar
 //    int64 kernel on the wide one), then one integral image of per-position weights, then one
-//    4-corner box sum per window. Weights are held in int64 fixed point (see quantise_weights):
+//    4-corner box sum per window, through the target's response (LinearRegression::response:
+//    the identity, or exp(.) - c of a log target). Weights are held in int64 fixed point (see quantise_weights):
 //    the box sums are then exact integers, so the only error is the weight rounding (~2^-40 of
 //    the largest weight, independent of the image size and of where the window sits), and any
 //    other backend (SIMD, or an OpenCL device without fp64) can reproduce the sums bit for bit.
@@ -620,7 +621,7 @@ class SegmentCpu final : public SegmentStage {
       for (int j = 0; j < grid_.cols; ++j) {
         const std::size_t x0 = static_cast<std::size_t>(j) * params_.stride;
         const std::int64_t box = (bottom[x0 + m] - bottom[x0]) - (top[x0 + m] - top[x0]);
-        out[j] = static_cast<float>(intercept + static_cast<double>(box) * inv_scale_n_);
+        out[j] = static_cast<float>(regression_.response(intercept + static_cast<double>(box) * inv_scale_n_));
       }
     }
   }

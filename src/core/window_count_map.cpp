@@ -37,6 +37,8 @@ void WindowCountMap::configure(int label_cols, int label_rows, int m, int stride
   rows_ = rows;
   textons_ = static_cast<int>(regression.weights.size());
   intercept_ = regression.intercept;
+  response_ = regression;
+  response_.weights.clear();
   weights_ = regression.weights;
   const int n = m * m;
   sqrt_share_.resize(static_cast<std::size_t>(n) + 1);
@@ -97,7 +99,7 @@ void WindowCountMap::run(const std::uint16_t* labels, std::span<float> map) {
       left = x0;
       double value = intercept_;
       for (std::size_t k = 0; k < k_count; ++k) value += weights_[k] * sqrt_share_[window_[k]];
-      out[j] = static_cast<float>(value);
+      out[j] = static_cast<float>(response_.response(value));
     }
   }
 }

@@ -10,8 +10,9 @@
 //    `stride` rows that leave and adds those that enter;
 //  - along the band, a window's counts are the sum of its m columns' counts; the next window
 //    removes the `stride` columns that leave and adds those that enter;
-//  - value = intercept + sum_k weights[k] * sqrt(count_k / n) (n = m * m), with sqrt(c / n)
-//    tabulated for c = 0 .. n at configure(), summed in texton order in double.
+//  - value = response(intercept + sum_k weights[k] * sqrt(count_k / n)) (n = m * m), with
+//    sqrt(c / n) tabulated for c = 0 .. n at configure(), summed in texton order in double, and
+//    the regression target's response (identity, or exp(.) - c of a log target).
 // The counts are exact integers and the sums follow one order, so every backend that calls this
 // gives the same map bit for bit; it equals predict() on the window's histogram to within float
 // rounding of the bins (~1e-7 relative). Cost per frame: (2 * stride) column updates of K counts
@@ -39,6 +40,7 @@ class WindowCountMap {
  private:
   int label_cols_ = 0, label_rows_ = 0, m_ = 0, stride_ = 0, cols_ = 0, rows_ = 0, textons_ = 0;
   double intercept_ = 0.0;
+  LinearRegression response_;  // the regression's target fields (its response()), no weights
   std::vector<double> weights_;
   std::vector<double> sqrt_share_;         // [n + 1] sqrt(c / n)
   std::vector<std::uint32_t> column_;      // [label_cols][textons] counts over the band's rows

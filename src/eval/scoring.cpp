@@ -109,7 +109,7 @@ std::vector<float> map_from_grid(const std::uint16_t* grid_labels, int gw, int g
                        [&](std::size_t w, int gx0, int gx1, int gy0, int gy1) {
     const double n = static_cast<double>(gx1 - gx0 + 1) * (gy1 - gy0 + 1);
     const double sum = at(gx1 + 1, gy1 + 1) - at(gx0, gy1 + 1) - at(gx1 + 1, gy0) + at(gx0, gy0);
-    map[w] = static_cast<float>(regression.intercept + sum / n);
+    map[w] = static_cast<float>(regression.response(regression.intercept + sum / n));
   });
   return map;
 }

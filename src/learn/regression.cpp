@@ -62,7 +62,17 @@ RegressionFeatures parse_regression_features(std::string_view name) {
   throw Error("regression features '" + std::string(name) + "': expected histogram or sqrt");
 }
 
-double LinearRegression::predict(std::span<const float> histogram) const {
+std::string_view regression_target_name(RegressionTarget target) {
+  return target == RegressionTarget::log ? "log" : "linear";
+}
+
+RegressionTarget parse_regression_target(std::string_view name) {
+  if (name == "linear") return RegressionTarget::linear;
+  if (name == "log") return RegressionTarget::log;
+  throw Error("regression target '" + std::string(name) + "': expected linear or log");
+}
+
+double LinearRegression::linear_part(std::span<const float> histogram) const {
   if (histogram.size() != weights.size())
     throw Error("regression: histogram has " + std::to_string(histogram.size()) +
                 " bins, the model has " + std::to_string(weights.size()) + " weights");
@@ -92,7 +102,25 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
   }
   LinearRegression model;
   model.features = f;
+  model.target = params.target;
   model.weights.assign(static_cast<std::size_t>(m), 0.0);
+  // The values the linear part learns: the targets, or log(target + c).
+  std::vector<double> learnt(targets.begin(), targets.end());
+  if (params.target == RegressionTarget::log) {
+    double sum = 0.0;
+    for (std::size_t i = 0; i < learnt.size(); ++i) {
+      require(learnt[i] >= 0.0, [&] {
+        return "regression: target " + std::to_string(i) + " is " + std::to_string(learnt[i]) +
+               " (a log target needs every target >= 0)";
+      });
+      sum += learnt[i];
+    }
+    const double mean = sum / static_cast<double>(learnt.size());
+    require(mean > 0.0, "regression: every target is 0 (a log target needs a positive mean)");
+    model.target_offset = kLogTargetOffsetFraction * mean;
+    for (double& v : learnt) v = std::log(v + model.target_offset);
+    model.learnt_max = *std::max_element(learnt.begin(), learnt.end());
+  }
 
   if (params.ridge == 0.0) {
     Eigen::MatrixXd a(n, m + 1);
@@ -101,7 +129,7 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
       const auto& q = histograms[static_cast<std::size_t>(r)];
       for (Eigen::Index c = 0; c < m; ++c) a(r, c) = regression_feature(f, q[static_cast<std::size_t>(c)]);
       a(r, m) = 1.0;
-      y(r) = targets[static_cast<std::size_t>(r)];
+      y(r) = learnt[static_cast<std::size_t>(r)];
     }
     Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;
     cod.setThreshold(kRankThreshold);
@@ -120,7 +148,7 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
     for (Eigen::Index r = 0; r < n; ++r) {
       const auto& q = histograms[static_cast<std::size_t>(r)];
       for (Eigen::Index c = 0; c < m; ++c) qc(r, c) = regression_feature(f, q[static_cast<std::size_t>(c)]);
-      y(r) = targets[static_cast<std::size_t>(r)];
+      y(r) = learnt[static_cast<std::size_t>(r)];
     }
     const Eigen::RowVectorXd q_mean = qc.colwise().mean();
     const double y_mean = y.mean();
@@ -153,8 +181,18 @@ LinearRegression fit_regression(std::span<const std::vector<float>> histograms,
 // before any data arrived. The clip leaves theta untouched and excited directions (eigenvalues
 // far below 1/delta) unchanged.
 RecursiveLeastSquares::RecursiveLeastSquares(int features, double lambda, double delta,
-                                             RegressionFeatures map)
-    : n_(features), map_(map), lambda_(lambda), delta_(delta) {
+                                             RegressionFeatures map, RegressionTarget target,
+                                             double target_offset)
+    : n_(features), map_(map), target_(target), target_offset_(target_offset), lambda_(lambda),
+      delta_(delta) {
+  if (target == RegressionTarget::log) {
+    require(std::isfinite(target_offset) && target_offset > 0,
+            "rls.target_offset: " + std::to_string(target_offset) +
+                " must be finite and > 0 for a log target");
+  } else {
+    require(target_offset == 0.0, "rls.target_offset: " + std::to_string(target_offset) +
+                                      " must be 0 for a linear target");
+  }
   require(features >= 1, "rls.features: " + std::to_string(features) + " must be >= 1");
   require(std::isfinite(lambda) && lambda > 0 && lambda <= 1,
           "rls.lambda: " + std::to_string(lambda) + " must be in (0, 1]");
@@ -177,6 +215,13 @@ void RecursiveLeastSquares::update(std::span<const float> histogram, double targ
       throw Error("rls: histogram has a negative bin (sqrt features need bins >= 0)");
   }
   if (!std::isfinite(target)) throw Error("rls: target is not finite");
+  if (target_ == RegressionTarget::log) {
+    if (!(target + target_offset_ > 0.0))
+      throw Error("rls: target " + std::to_string(target) + " + offset " +
+                  std::to_string(target_offset_) + " is not > 0 (a log target needs it)");
+    target = std::log(target + target_offset_);
+    learnt_max_ = samples_ == 0 ? target : std::max(learnt_max_, target);
+  }
 
   const Eigen::Index d = n_ + 1;
   Eigen::Map<Eigen::MatrixXd> p(p_.data(), d, d);  // symmetric, so the storage order is moot
@@ -213,6 +258,9 @@ LinearRegression RecursiveLeastSquares::model() const {
   m.weights.assign(theta_.begin(), theta_.begin() + n_);
   m.intercept = theta_[static_cast<std::size_t>(n_)];
   m.features = map_;
+  m.target = target_;
+  m.target_offset = target_offset_;
+  m.learnt_max = learnt_max_;
   return m;
 }
 
