@@ -92,7 +92,7 @@ std::vector<Section> split_sections(const std::string& file) {
   }
   return out;
 }
-std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 5) {
+std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 6) {
   std::string out("LSMODEL\0", 8);
   out.append(16, '\0');
   put32(out, 8, version);
@@ -185,6 +185,9 @@ void expect_models_equal(const Model& a, const Model& b) {
   EXPECT_TRUE(same_bits(a.regression.intercept, b.regression.intercept));
   expect_same_bits(a.regression.weights, b.regression.weights, "weights");
   EXPECT_EQ(a.regression.features, b.regression.features);
+  EXPECT_EQ(a.regression.target, b.regression.target);
+  EXPECT_TRUE(same_bits(a.regression.target_offset, b.regression.target_offset));
+  EXPECT_TRUE(same_bits(a.regression.learnt_max, b.regression.learnt_max));
   const ModelParams& p = a.params;
   const ModelParams& q = b.params;
   EXPECT_EQ(p.format, q.format);
@@ -304,7 +307,7 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   const Model m = make_model(2, 2, PixelFormat::grey, false);
   const std::string b = serialize_model(m);
   EXPECT_EQ(b.substr(0, 8), std::string("LSMODEL\0", 8));
-  EXPECT_EQ(get32(b, 8), 5u);
+  EXPECT_EQ(get32(b, 8), 6u);
   EXPECT_EQ(get32(b, 12), 0u);
   EXPECT_EQ(get32(b, 16), b.size());
   EXPECT_EQ(get32(b, b.size() - 4), reference_crc(b.substr(0, b.size() - 4)));
@@ -400,6 +403,61 @@ TEST(ModelFile, SqrtFeaturesRoundTripAndVersion4FilesStillLoad) {
   }
   EXPECT_TRUE(contains(describe_model(m), "linear in sqrt(q) (features sqrt)")) << describe_model(m);
   EXPECT_TRUE(contains(describe_model(old), "linear in q (features histogram)"));
+}
+
+TEST(ModelFile, LogTargetRoundTripsAndVersion5FilesStillLoad) {
+  Model m = make_model(3, 2, PixelFormat::grey, true);
+  // A linear-target model has no RTGT section.
+  for (const Section& s : split_sections(serialize_model(m))) EXPECT_NE(s.tag, "RTGT");
+  const std::string v5 = join_sections(split_sections(serialize_model(m)), 5);
+  m.regression.target = RegressionTarget::log;
+  m.regression.target_offset = 0.0123;
+  m.regression.learnt_max = 1.75;
+  const std::string bytes = serialize_model(m);
+  const Model back = deserialize_model(bytes, "log.lsm");
+  expect_models_equal(m, back);
+  auto sections = split_sections(bytes);
+  ASSERT_EQ(sections.back().tag, "RTGT");
+  EXPECT_EQ(sections.back().flags, 1u);
+  ASSERT_EQ(sections.back().payload.size(), 20u);
+  EXPECT_EQ(get32(sections.back().payload, 0), 1u);
+  EXPECT_EQ(get64(sections.back().payload, 4), std::bit_cast<std::uint64_t>(0.0123));
+  EXPECT_EQ(get64(sections.back().payload, 12), std::bit_cast<std::uint64_t>(1.75));
+  // A version 5 file as the previous release wrote it: a linear target.
+  const Model old = deserialize_model(v5, "v5.lsm");
+  EXPECT_EQ(old.regression.target, RegressionTarget::linear);
+  EXPECT_EQ(old.regression.target_offset, 0.0);
+  // RTGT is no section of version 5: refused as an unknown mandatory one.
+  const std::string msg = error_of([&] { (void)deserialize_model(join_sections(sections, 5), "v5a.lsm"); });
+  EXPECT_TRUE(contains(msg, "unknown mandatory section 'RTGT'")) << msg;
+  // Codes other than log, a bad offset or maximum, a short payload: refused, naming the problem.
+  for (std::uint32_t bad : {0u, 2u}) {
+    auto s = sections;
+    put32(s.back().payload, 0, bad);
+    const std::string e = error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); });
+    EXPECT_TRUE(contains(e, "regression target code " + std::to_string(bad))) << e;
+  }
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    auto s = sections;
+    put64(s.back().payload, 4, std::bit_cast<std::uint64_t>(bad));
+    const std::string e = error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); });
+    EXPECT_TRUE(contains(e, "log target's offset")) << e;
+  }
+  {
+    auto s = sections;
+    put64(s.back().payload, 12, std::bit_cast<std::uint64_t>(std::numeric_limits<double>::infinity()));
+    const std::string e = error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); });
+    EXPECT_TRUE(contains(e, "learnt maximum is not finite")) << e;
+    s.back().payload.resize(12);
+    const std::string t = error_of([&] { (void)deserialize_model(join_sections(s), "short.lsm"); });
+    EXPECT_TRUE(contains(t, "RTGT")) << t;
+  }
+  // A linear target carrying an offset is inconsistent.
+  Model stray = make_model(3, 2, PixelFormat::grey, true);
+  stray.regression.target_offset = 0.5;
+  EXPECT_TRUE(contains(error_of([&] { (void)serialize_model(stray); }), "linear target")) ;
+  EXPECT_TRUE(contains(describe_model(m), "learnt on log(eps* + 0.0123) (target log")) << describe_model(m);
+  EXPECT_TRUE(contains(describe_model(old), "learnt on eps* (target linear)")) << describe_model(old);
 }
 
 TEST(ModelFile, Version2FilesStillLoad) {
@@ -567,11 +625,11 @@ TEST(ModelFile, WrongMagicAndForeignFiles) {
 
 TEST(ModelFile, FutureVersionIsRefusedByTheVersionCheck) {
   std::string b = serialize_model(make_model(2, 2, PixelFormat::grey, false));
-  put32(b, 8, 6);
-  reseal(b);  // a well-formed version-6 file: only the version check can refuse it
+  put32(b, 8, 7);
+  reseal(b);  // a well-formed version-7 file: only the version check can refuse it
   const std::string msg = error_of([&] { (void)deserialize_model(b, "future.lsm"); });
-  EXPECT_TRUE(contains(msg, "unsupported format version 6")) << msg;
-  EXPECT_TRUE(contains(msg, "versions 1 to 5")) << msg;
+  EXPECT_TRUE(contains(msg, "unsupported format version 7")) << msg;
+  EXPECT_TRUE(contains(msg, "versions 1 to 6")) << msg;
   put32(b, 8, 0);
   reseal(b);
   EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(b, "zero.lsm"); }), "unsupported format version 0"));
@@ -760,7 +818,7 @@ TEST(ModelFile, DescribeModel) {
   Model m = make_model(30, 6, PixelFormat::uyvy, true);
   m.params.source = "unit test";
   const std::string text = describe_model(m);
-  for (const char* part : {"LSMODEL version 5", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
+  for (const char* part : {"LSMODEL version 6", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
                            "intercept 2294.5", "30 weights in [", "linear in q (features histogram)", "naive bayes: ", "50 patches per image",
                            "decaying", "source: unit test", "appearance threshold: -0.0333333333 (eps-hat > it"}) {
     EXPECT_TRUE(contains(text, part)) << part << "\n" << text;

@@ -148,6 +148,15 @@ TEST(Paparazzi, ExportThenImportIsTheIdentity) {
                        "linear in sqrt(q)"));
   EXPECT_FALSE(fs::exists(dir.path() / "d2"));
   EXPECT_FALSE(fs::exists(dir.path() / "l2"));
+  // Nor a model that learnt log(eps* + c): the on-board code takes the linear map as eps-hat.
+  Model logs = synthetic;
+  logs.regression.target = RegressionTarget::log;
+  logs.regression.target_offset = 0.01;
+  logs.regression.learnt_max = 1.0;
+  EXPECT_TRUE(contains(error_of([&] { export_paparazzi(logs, dir.path() / "d3", dir.path() / "l3"); }),
+                       "target log"));
+  EXPECT_FALSE(fs::exists(dir.path() / "d3"));
+  EXPECT_FALSE(fs::exists(dir.path() / "l3"));
 }
 
 TEST(Paparazzi, BadFilesNameFileAndLine) {

@@ -2,13 +2,13 @@
 // optionally the Naive Bayes classifier) and the parameters it was learned with, in one file.
 //
 // ---------------------------------------------------------------------------------------------
-// File format ("LSMODEL", version 5; versions 1 to 4 are read too). All integers little-endian, unsigned unless noted; floats
+// File format ("LSMODEL", version 6; versions 1 to 5 are read too). All integers little-endian, unsigned unless noted; floats
 // and doubles are their IEEE 754 bit patterns (binary32 / binary64) stored as uint32 / uint64, so
 // a value reads back bit for bit on any machine.
 //
 //   offset  size  field
 //   0       8     magic "LSMODEL\0"
-//   8       4     format version (uint32): 5 (written), 1 to 5 (read)
+//   8       4     format version (uint32): 6 (written), 1 to 6 (read)
 //   12      4     reserved, 0
 //   16      8     file size in bytes (uint64), the checksum included: detects truncation
 //   24      ...   sections, back to back, until file size - 4
@@ -18,8 +18,8 @@
 // the tag must refuse the file; an unknown section without the bit is skipped; other bits are 0),
 // payload length (uint32), payload. Strings inside payloads: uint32 byte count, then UTF-8 bytes.
 // Sections (each at most once; PARM, DICT and LREG required, all written mandatory; version 1
-// has all but NOVL, ATHR, RHGT and RFEA, version 2 adds NOVL, version 3 ATHR, version 4 RHGT,
-// version 5 RFEA):
+// has all but NOVL, ATHR, RHGT, RFEA and RTGT, version 2 adds NOVL, version 3 ATHR, version 4
+// RHGT, version 5 RFEA, version 6 RTGT):
 //
 //   PARM  model parameters (ModelParams below), in this order:
 //           uint32 pixel format code (0 grey, 1 bgr, 2 yuv, 3 uyvy; equals the dictionary's)
@@ -41,6 +41,8 @@
 //   RHGT  reference height: f64, m (ModelParams::reference_height_m below)
 //   RFEA  regression features: uint32 (0 histogram, 1 sqrt; LinearRegression::features);
 //         written only for sqrt, absent = histogram (as in every file before version 5)
+//   RTGT  regression target: uint32 (0 linear, 1 log; LinearRegression::target), f64 the log
+//         target's offset c (> 0), f64 learnt_max (the cap of the linear part); written only for log, absent = linear (as in every file before version 6)
 //
 // Loading checks, in this order, and throws landsight::Error naming the file: missing/unreadable
 // file; too short or wrong magic ("not a landsight model"); unsupported version (says which, and
@@ -66,7 +68,7 @@
 
 namespace landsight {
 
-inline constexpr std::uint32_t kModelFormatVersion = 5;  // the version save_model writes
+inline constexpr std::uint32_t kModelFormatVersion = 6;  // the version save_model writes
 inline constexpr std::uint32_t kModelOldestFormatVersion = 1;  // the oldest load_model reads
 
 // How the model was learned, and what prediction needs besides the dictionary and weights.

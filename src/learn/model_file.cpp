@@ -41,6 +41,7 @@ constexpr char kTagNovelty[4] = {'N', 'O', 'V', 'L'};
 constexpr char kTagAppearanceThreshold[4] = {'A', 'T', 'H', 'R'};
 constexpr char kTagReferenceHeight[4] = {'R', 'H', 'G', 'T'};
 constexpr char kTagRegressionFeatures[4] = {'R', 'F', 'E', 'A'};
+constexpr char kTagRegressionTarget[4] = {'R', 'T', 'G', 'T'};
 
 // Codes written in the file: fixed here, independent of the enums' underlying values.
 std::uint32_t format_code(PixelFormat f) {
@@ -418,6 +419,16 @@ void Model::validate() const {
   for (std::size_t k = 0; k < regression.weights.size(); ++k) {
     check_finite(regression.weights[k], "regression weight " + std::to_string(k));
   }
+  if (regression.target == RegressionTarget::log) {
+    require(std::isfinite(regression.target_offset) && regression.target_offset > 0.0,
+            "model: the log target's offset " + std::to_string(regression.target_offset) +
+                " must be finite and > 0");
+    require(std::isfinite(regression.learnt_max),
+            "model: the log target's learnt maximum is not finite");
+  } else {
+    require(regression.target_offset == 0.0 && regression.learnt_max == 0.0,
+            "model: a linear target has an offset or a learnt maximum (must be 0)");
+  }
   if (naive_bayes) {
     const NaiveBayes& nb = *naive_bayes;
     require(nb.features() == dictionary.textons,
@@ -497,6 +508,13 @@ std::string serialize_model(const Model& model) {
     Writer t;
     t.u32(1);  // sqrt, the one code written (histogram: no section)
     w.section(kTagRegressionFeatures, kFlagMandatory, t.data());
+  }
+  if (model.regression.target != RegressionTarget::linear) {
+    Writer t;
+    t.u32(1);  // log, the one code written (linear: no section)
+    t.f64(model.regression.target_offset);
+    t.f64(model.regression.learnt_max);
+    w.section(kTagRegressionTarget, kFlagMandatory, t.data());
   }
   std::string& out = w.data();
   const std::uint64_t size = out.size() + kChecksumSize;
@@ -578,6 +596,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   std::optional<double> appearance_threshold;  // ATHR: into the params once PARM is read
   std::optional<double> reference_height;      // RHGT: likewise
   std::optional<RegressionFeatures> features;  // RFEA: into the regression once LREG is read
+  std::optional<std::array<double, 2>> log_target;  // RTGT (offset, learnt maximum): likewise
   std::vector<std::string> seen;
   std::size_t pos = kHeaderSize;
   while (pos < body_end) {
@@ -631,6 +650,15 @@ Model deserialize_model(std::string_view data, const std::string& name) {
       }
       features = RegressionFeatures::sqrt;
       r.expect_end();
+    } else if (std::memcmp(tag, kTagRegressionTarget, 4) == 0 && version >= 6) {
+      const std::uint32_t code = r.u32("regression target");
+      if (code != static_cast<std::uint32_t>(RegressionTarget::log)) {
+        r.fail("regression target code " + std::to_string(code) +
+               " (must be 1, log; a linear target is written as no section)");
+      }
+      const double offset = r.f64("log target offset");
+      log_target = std::array<double, 2>{offset, r.f64("log target's learnt maximum")};
+      r.expect_end();
     } else if ((flags & kFlagMandatory) != 0) {
       throw Error(file + ": unknown mandatory section '" + tag_name + "' at offset " +
                   std::to_string(pos) + " (written by a newer landsight?)");
@@ -643,6 +671,11 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   model.params.appearance_threshold = appearance_threshold;
   model.params.reference_height_m = reference_height;
   if (features) model.regression.features = *features;
+  if (log_target) {
+    model.regression.target = RegressionTarget::log;
+    model.regression.target_offset = (*log_target)[0];
+    model.regression.learnt_max = (*log_target)[1];
+  }
   if (nb_parts) {
     if (nb_parts->mean[0].size() != static_cast<std::size_t>(model.dictionary.textons)) {
       throw Error(file + ": inconsistent contents: Naive Bayes has " +
@@ -710,7 +743,15 @@ std::string describe_model(const Model& model) {
     out << ", " << model.regression.weights.size() << " weights in [" << *lo << ", " << *hi << "]";
   }
   out << ", linear in " << (model.regression.features == RegressionFeatures::sqrt ? "sqrt(q)" : "q")
-      << " (features " << regression_features_name(model.regression.features) << ")\n";
+      << " (features " << regression_features_name(model.regression.features) << ")";
+  if (model.regression.target == RegressionTarget::log) {
+    const LinearRegression& g = model.regression;
+    out << ", learnt on log(eps* + " << g.target_offset << ") (target log; eps-hat = exp(f(q)) - "
+        << g.target_offset << ", f capped at the learnt maximum " << g.learnt_max << ")";
+  } else {
+    out << ", learnt on eps* (target linear)";
+  }
+  out << "\n";
   if (model.naive_bayes) {
     const NaiveBayes& nb = *model.naive_bayes;
     out << "naive bayes: yes, " << nb.features() << " features; obstacle (C1) prior " << nb.prior(0)

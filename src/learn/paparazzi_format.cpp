@@ -160,6 +160,10 @@ void export_paparazzi(const Model& model, const std::filesystem::path& dictionar
           "paparazzi export: the model's regression is linear in sqrt(q) (features sqrt); the "
           "on-board code applies a linear map to the histogram itself (train with "
           "ssl.features=histogram, as the ardrone2 preset does)");
+  require(model.regression.target == RegressionTarget::linear,
+          "paparazzi export: the model's regression learnt log(eps* + c) (target log); the "
+          "on-board code takes the linear map's value as eps-hat (train with "
+          "ssl.target=linear, as the ardrone2 preset does)");
   std::string dictionary;
   dictionary.reserve(model.dictionary.values.size() * 12);
   for (float v : model.dictionary.values) append_shortest(dictionary, v);
