@@ -331,6 +331,25 @@ TEST(CliAppearance, TrainPredictSegmentRunOnTheSampleFlight) {
   EXPECT_EQ(sqrt_csv.rfind("row,col,x,y,eps_hat\n", 0), 0u);
   EXPECT_EQ(std::count(sqrt_csv.begin(), sqrt_csv.end(), '\n'), 1 + 48 * 68);  // windows of 50 px every 4
 
+  // What the regression learnt (ssl.target): log(eps* + c) by default, eps* itself on request;
+  // the two models judge the same frame differently, each in eps* units.
+  r = run_cli({"model", "info", dir / "model.lsm"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("(target log; eps-hat = exp(f(q)) - "), std::string::npos) << r.out;
+  std::vector<std::string> train_linear = {"train", dir / "flight/frames", "-o", dir / "model_l.lsm",
+                                           "--set", "ssl.target=linear"};
+  train_linear.insert(train_linear.end(), sets.begin(), sets.end());
+  r = run_cli(train_linear, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  r = run_cli({"model", "info", dir / "model_l.lsm"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("learnt on eps* (target linear)"), std::string::npos) << r.out;
+  r = run_cli({"predict", image, "--model", dir / "model_l.lsm", "--json"}, dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const double linear_eps_hat = nlohmann::json::parse(r.out).at("eps_hat").get<double>();
+  EXPECT_TRUE(std::isfinite(linear_eps_hat));
+  EXPECT_NE(linear_eps_hat, j.at("eps_hat").get<double>());
+
   r = run_cli({"segment", image, "--model", dir / "model.lsm", "-o", dir / "map.png", "--overlay", "--csv", dir / "map.csv"}, dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const cv::Mat png = cv::imread(dir / "map.png");

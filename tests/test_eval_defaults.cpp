@@ -20,10 +20,11 @@ namespace landsight::eval {
 namespace {
 
 // The fields the settings change, as one comparable tuple.
-std::array<int, 9> swept_fields(const io::Preset& p) {
+std::array<int, 10> swept_fields(const io::Preset& p) {
   return {p.select.max_corners, p.select.grid_cols,          p.select.grid_rows,
           p.ssl.texton_patches, p.ssl.dictionary.textons,    p.ssl.dictionary.patch_size,
-          p.segment.window,     p.segment.stride,            static_cast<int>(p.ssl.regression.features)};
+          p.segment.window,     p.segment.stride,            static_cast<int>(p.ssl.regression.features),
+          static_cast<int>(p.ssl.regression.target)};
 }
 
 // Per setting family, how many of its rows applied to `start` give the fields of `target`.
@@ -44,7 +45,7 @@ std::map<std::string, int> rows_matching(const io::Preset& start, const io::Pres
 TEST(EvalDefaults, EveryFamilyHoldsTheDefaultOnce) {
   const io::Preset landsight = io::load_preset("landsight");
   const std::map<std::string, int> n = rows_matching(landsight, landsight, false);
-  EXPECT_EQ(n.size(), 7u) << "corners, patches, textons, features, patch size, window, stride";
+  EXPECT_EQ(n.size(), 8u) << "corners, patches, textons, features, target, patch size, window, stride";
   for (const auto& [family, count] : n) EXPECT_EQ(count, 1) << family;
 }
 
@@ -56,7 +57,7 @@ TEST(EvalDefaults, EveryFamilyMarksThePapersValue) {
     if (!s.paper) continue;
     io::Preset p = landsight;
     for (const std::string& o : s.overrides) io::apply_override(p, o);
-    const std::array<int, 9> got = swept_fields(p), want = swept_fields(paper), base = swept_fields(landsight);
+    const std::array<int, 10> got = swept_fields(p), want = swept_fields(paper), base = swept_fields(landsight);
     for (std::size_t i = 0; i < got.size(); ++i) {
       if (got[i] != base[i]) {
         EXPECT_EQ(got[i], want[i]) << s.setting << " " << s.value << " field " << i;
@@ -68,7 +69,7 @@ TEST(EvalDefaults, EveryFamilyMarksThePapersValue) {
     if (s.paper) {
       EXPECT_TRUE(marked.insert(s.setting).second) << s.setting << " marks two paper values";
     }
-  EXPECT_EQ(marked.size(), 7u);
+  EXPECT_EQ(marked.size(), 8u);
 }
 
 TEST(EvalDefaults, TheNoiseFloorRowsChangeOnlyTheDictionarySample) {

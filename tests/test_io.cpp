@@ -220,6 +220,14 @@ TEST(Preset, PaperIsThePaperAndLandsightIsTheDefault) {
   io::apply_override(switched, "ssl.features=sqrt");
   EXPECT_EQ(switched.ssl.regression.features, RegressionFeatures::sqrt);
   expect_error([&] { io::apply_override(switched, "ssl.features=log"); }, {"log", "histogram or sqrt"});
+  // What it learns: log(eps* + c) by default (measured, presets/landsight.toml), eps* itself in
+  // the paper's and the flown code's presets.
+  EXPECT_EQ(def.ssl.regression.target, RegressionTarget::log);
+  EXPECT_EQ(paper.ssl.regression.target, RegressionTarget::linear);
+  EXPECT_EQ(io::load_preset("ardrone2").ssl.regression.target, RegressionTarget::linear);
+  io::apply_override(switched, "ssl.target=linear");
+  EXPECT_EQ(switched.ssl.regression.target, RegressionTarget::linear);
+  expect_error([&] { io::apply_override(switched, "ssl.target=sqrt"); }, {"sqrt", "linear or log"});
   const auto names = io::preset_names();
   EXPECT_NE(std::find(names.begin(), names.end(), "landsight"), names.end());
 }

@@ -219,6 +219,10 @@ void register_model(py::module_& m) {
                              [](const PyModel& p) { return std::string(regression_features_name(p.model().regression.features)); },
                              "What eps_hat is linear in: 'histogram' (the texton histogram, as the "
                              "paper, the presets' choice) or 'sqrt' (its square roots, ssl.features).")
+      .def_property_readonly("regression_target",
+                             [](const PyModel& p) { return std::string(regression_target_name(p.model().regression.target)); },
+                             "What the regression learnt: 'linear' (eps* itself, as the paper) or "
+                             "'log' (log(eps* + c), ssl.target; eps_hat is still in eps* units).")
       .def_property_readonly("source", [](const PyModel& p) { return py::bytes(p.model().params.source).attr("decode")("utf-8", "replace"); },
                              "Where the model came from (free text).")
       .def("predict", &PyModel::predict, py::arg("image"), py::arg("patches") = py::none(),

@@ -104,6 +104,8 @@ def test_model_file(cli, flight, tmp_path):
     # The obstacle threshold on eps-hat chosen on the training samples, the one predict applies.
     assert model.appearance_threshold is not None
     assert model.predict(np.zeros((240, 320, 3), np.uint8))["threshold"] == model.appearance_threshold
+    # What the regression is linear in and what it learnt: the landsight preset's q and log(eps* + c).
+    assert (model.regression_features, model.regression_target) == ("histogram", "log")
     model.save(tmp_path / "copy.lsm")
     assert (tmp_path / "copy.lsm").read_bytes() == models["bgr"].read_bytes()
 

@@ -191,7 +191,8 @@ void add_predict_command(CLI::App& app, Action& action) {
   CLI::App* cmd = app.add_subcommand("predict", "Roughness eps-hat of one still image from a model");
   cmd->footer(
       "Texton histogram of IMAGE (K random patches, or every patch position with --patches all), "
-      "eps_hat = intercept + sum w_k h_k, the Naive Bayes entropy (bits, 0 without a classifier), "
+      "eps_hat = f = intercept + sum w_k h_k (h_k or sqrt(h_k): ssl.features), or exp(f) - c for a "
+      "model that learnt log(eps* + c) (ssl.target, the landsight preset's), the Naive Bayes entropy (bits, 0 without a classifier), "
       "the novelty (distance of the histogram to the model's training histograms; 1 = the 95th "
       "percentile of held-out training frames, above ssl.max_novelty = unfamiliar: learn again; "
       "unknown / null for a model without one) and obstacle = eps_hat > threshold (--threshold, else the model's appearance threshold, chosen "

@@ -34,7 +34,8 @@ bool same_settings(const io::Preset& a, const io::Preset& b) {
          a.ssl.dictionary.textons == b.ssl.dictionary.textons &&
          a.ssl.dictionary.patch_size == b.ssl.dictionary.patch_size &&
          a.segment.window == b.segment.window && a.segment.stride == b.segment.stride &&
-         a.ssl.regression.features == b.ssl.regression.features;
+         a.ssl.regression.features == b.ssl.regression.features &&
+         a.ssl.regression.target == b.ssl.regression.target;
 }
 
 bool same_recording(const io::Preset& a, const io::Preset& b) {
@@ -46,7 +47,8 @@ bool same_recording(const io::Preset& a, const io::Preset& b) {
 bool same_appearance(const io::Preset& a, const io::Preset& b) {
   return same_recording(a, b) && a.ssl.texton_patches == b.ssl.texton_patches &&
          a.ssl.dictionary.textons == b.ssl.dictionary.textons &&
-         a.ssl.regression.features == b.ssl.regression.features;
+         a.ssl.regression.features == b.ssl.regression.features &&
+         a.ssl.regression.target == b.ssl.regression.target;
 }
 
 // The dictionary samples of the noise-floor rows: patches_per_image atlas patches per frame from
@@ -169,6 +171,10 @@ std::vector<DefaultsSetting> defaults_settings() {
   for (const char* f : {"histogram", "sqrt"}) {
     out.push_back({"regression features", std::string(f) == "sqrt" ? "sqrt(q)" : "q",
                    {std::string("ssl.features=") + f}, std::string(f) == "histogram"});
+  }
+  for (const char* t : {"linear", "log"}) {
+    out.push_back({"regression target", std::string(t) == "log" ? "log(eps* + c)" : "eps*",
+                   {std::string("ssl.target=") + t}, std::string(t) == "linear"});
   }
   for (int p : {4, 6, 8, 10}) {
     out.push_back({"patch size", std::to_string(p) + " px", {"ssl.patch_size=" + std::to_string(p)},

@@ -3,7 +3,8 @@
 //
 // One row per value of one setting, every other setting at the preset's. The settings: the
 // corners and their grid, the appearance patches per frame (training and prediction alike),
-// the textons, what the regression is linear in (q or sqrt(q)), the patch size, the
+// the textons, what the regression is linear in (q or sqrt(q)) and what it learns (eps* or
+// log(eps* + c)), the patch size, the
 // segmentation window and its stride; and, as the noise floor
 // the other rows are read against, the preset itself with its dictionaries learnt from other
 // random samples of the same frames' patches. Per row:

@@ -393,6 +393,9 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
      << "| regression linear in | "
      << (ssl.regression.features == RegressionFeatures::sqrt ? "sqrt(q)" : "q")
      << " | q (eq. 7) | `defaults-experiments.md`: " << swept_values("regression features") << " |\n"
+     << "| regression learns | "
+     << (ssl.regression.target == RegressionTarget::log ? "log(eps* + c), c = 0.1 x mean eps*" : "eps*")
+     << " | eps* (eq. 7) | `defaults-experiments.md`: " << swept_values("regression target") << " |\n"
      << "| patch size | " << ssl.dictionary.patch_size << " px | 6 px | `defaults-experiments.md`: " << swept_values("patch size") << " |\n"
      << "| segmentation window / stride | " << pr.segment.window << " / " << pr.segment.stride
      << " px | 50 / 4 px | section 8 scores the map; `defaults-experiments.md`: windows "
@@ -736,7 +739,14 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
   }
   md << "; in blocks of time, where a test frame's neighbours are not in training,";
   for (const Experiment& e : res.kfold1_blocks) md << " " << fmt(e.mean_auc, 2) << " " << e.environment;
-  md << ". The regression is linear in the histogram (eq. 7) and learns eps*, and eps* is not "
+  md << ". The regression is linear in the histogram (eq. 7) and learns "
+     << (options.record.preset.ssl.regression.target == RegressionTarget::log
+             ? "log(eps* + c) (`ssl.target`: eps* is heavy-tailed, and a fit of eps* itself spends "
+               "its weights on the few largest values; against eps*, `defaults-experiments.md` has "
+               "the row; exp() of the prediction magnifies the error of the largest ones, so the "
+               "NRMSE against eps* is higher than a fit of eps* gives)"
+             : "eps*")
+     << ", and eps* is not "
         "monotonic in what the histogram sees: it measures an obstacle's edge, a height step in "
         "the view, and falls again once an obstacle's top fills most of the view (the table "
         "after Table II: indoors, where the camera flies 1-4 m above tables and shelves, the "

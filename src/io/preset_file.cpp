@@ -164,6 +164,10 @@ const std::vector<Param>& params() {
        [](Preset& p, const Value& v) {
          p.ssl.regression.features = parse_regression_features(std::get<std::string>(v));
        }},
+      {"ssl", "target", Kind::text,
+       [](Preset& p, const Value& v) {
+         p.ssl.regression.target = parse_regression_target(std::get<std::string>(v));
+       }},
       {"ssl", "variance_floor_fraction", Kind::real,
        [](Preset& p, const Value& v) { p.ssl.naive_bayes.variance_floor_fraction = std::get<double>(v); }},
       {"ssl", "min_variance", Kind::real,

@@ -21,7 +21,8 @@
 //               textons, patch_size (px), patches_per_image, patch_budget, schedule
 //               ("constant" | "decaying" | "running_mean"), alpha, half_life (updates), init ("first_distinct" |
 //               "random_patches"), dictionary_seed; ridge, features ("histogram" | "sqrt": what the
-//               regression is linear in, landsight/regression.h); variance_floor_fraction,
+//               regression is linear in, landsight/regression.h), target ("linear" | "log": what
+//               it learns, eps* or log(eps* + c)); variance_floor_fraction,
 //               min_variance (Naive Bayes)
 //   [segment]   window (px), stride (px), patches (per window, sampled mode), mode
 //               ("sampled" | "exact"), seed
