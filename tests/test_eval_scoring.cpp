@@ -112,6 +112,32 @@ TEST(EvalScoring, StridedMapInSqrtFeaturesIsTheSegmentStageToo) {
   }
 }
 
+TEST(EvalScoring, StridedMapOfALogTargetIsTheSegmentStageToo) {
+  // A regression learnt on log(eps* + c): every window's value is exp(min(f, learnt_max)) - c of
+  // its linear part f (1 on the checkerboard, 0 on the flat half); here c = 0.5 and the cap at
+  // 0.75, so the checkerboard reads exp(0.75) - 0.5 and the flat half exp(0) - 0.5.
+  const Image img = test_image(64, 48);
+  AppearanceModel m = test_model();
+  m.regression.target = RegressionTarget::log;
+  m.regression.target_offset = 0.5;
+  m.regression.learnt_max = 0.75;
+  const StageMap sm = exact_stage_map(img, m);
+  const SegmentParams& p = sm.params;
+  const int cols = sm.stage->grid().cols;
+  EXPECT_NEAR(sm.map[0], std::exp(0.75) - 0.5, 1e-6);
+  EXPECT_NEAR(sm.map[static_cast<std::size_t>(cols - 1)], 0.5, 1e-6);
+  for (int s : {1, 2, 3}) {
+    const std::vector<float> mine =
+        strided_exact_map(sm.stage->labels(), img.shape(), 4, m.regression, p.window, p.stride, s);
+    ASSERT_EQ(mine.size(), sm.map.size());
+    if (s == 1) {
+      for (std::size_t i = 0; i < mine.size(); ++i) EXPECT_NEAR(mine[i], sm.map[i], 1e-5) << i;
+    }
+    EXPECT_NEAR(mine[0], std::exp(0.75) - 0.5, 1e-6) << "stride " << s;
+    EXPECT_NEAR(mine[static_cast<std::size_t>(cols - 1)], 0.5, 1e-6) << "stride " << s;
+  }
+}
+
 TEST(EvalScoring, KeyframeWindowsScoredAgainstTheMask) {
   // One scene, one keyframe: the mask marks the checkerboard half as obstacle, so every window
   // with >= 20 % obstacle pixels reads higher than every clear one: AUC 1.
