@@ -121,7 +121,8 @@ TEST(EvalBuiltinScenes, AppearanceKFold1) {
   for (const Experiment& e : r.kfold1) {
     std::cout << e.name << ": mean AUC " << e.mean_auc << " (vs eps* " << e.mean_auc_vs_eps
               << "), pooled " << e.pooled_auc << "\n";
-    EXPECT_GE(e.mean_auc, 0.78) << e.name;
+    // Learning log(eps* + c) (the default): 0.92 / 0.86 here; learning eps*, 0.86 / 0.84.
+    EXPECT_GE(e.mean_auc, 0.83) << e.name;
   }
   // Blocks of time: harder (a test frame's neighbours are not in training).
   for (const Experiment& e : r.kfold1_blocks) {
@@ -161,8 +162,9 @@ TEST(EvalBuiltinScenes, SegmentationWindows) {
               << " clear windows), K-fold 2 " << p.kfold2.auc() << "\n";
     EXPECT_GT(p.kfold1.positive.size(), 5000u) << env;
     EXPECT_GT(p.kfold1.negative.size(), 5000u) << env;
-    EXPECT_GE(p.kfold1.auc(), 0.83) << env;
-    EXPECT_GE(p.kfold2.auc(), 0.65) << env;
+    // At the defaults 0.97 / 0.90 (K-fold 1) and 0.92 / 0.82 (K-fold 2), indoor / outdoor.
+    EXPECT_GE(p.kfold1.auc(), 0.87) << env;
+    EXPECT_GE(p.kfold2.auc(), 0.78) << env;
   }
 }
 
@@ -177,8 +179,9 @@ TEST(EvalBuiltinScenes, LandingSafeRate) {
     EXPECT_GT(p.flying.chosen, 30) << env;
     EXPECT_GT(p.grid1.chosen, 150) << env;
     EXPECT_GE(p.flying.rate(), 0.9) << env;
-    EXPECT_GE(p.grid1.rate(), 0.8) << env;
-    EXPECT_GE(p.grid2.rate(), 0.75) << env;
+    // At the defaults 96 / 91 % (K-fold 1) and 92 / 91 % (K-fold 2), indoor / outdoor.
+    EXPECT_GE(p.grid1.rate(), 0.87) << env;
+    EXPECT_GE(p.grid2.rate(), 0.85) << env;
   }
 }
 
