@@ -42,7 +42,8 @@
 //   RFEA  regression features: uint32 (0 histogram, 1 sqrt; LinearRegression::features);
 //         written only for sqrt, absent = histogram (as in every file before version 5)
 //   RTGT  regression target: uint32 (0 linear, 1 log; LinearRegression::target), f64 the log
-//         target's offset c (> 0), f64 learnt_max (the cap of the linear part); written only for log, absent = linear (as in every file before version 6)
+//         target's offset c (> 0), f64 learnt_max (the cap of the linear part); written only
+//         for log, absent = linear (as in every file before version 6)
 //
 // Loading checks, in this order, and throws landsight::Error naming the file: missing/unreadable
 // file; too short or wrong magic ("not a landsight model"); unsupported version (says which, and

@@ -75,6 +75,11 @@ struct RegressionParams {
   RegressionTarget target = RegressionTarget::linear;
 };
 
+// Throws Error (naming the field) unless the target fields agree with the target: a log target
+// needs a finite offset > 0 and a finite learnt maximum, a linear one both 0. Model files and
+// the segment stage check a regression with it.
+void check_regression_target(const LinearRegression& regression);
+
 // Least squares on rows (feature(histogram), target), feature = params.features, target
 // transformed as params.target (the model records both; a log target needs every target >= 0
 // and a positive mean, its offset c is kLogTargetOffsetFraction * the mean). The bins of every histogram sum to 1, so

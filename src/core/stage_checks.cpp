@@ -42,10 +42,10 @@ void check_segment_configure(std::string_view stage, Shape shape, const TextonDi
   for (std::size_t k = 0; k < regression.weights.size(); ++k) {
     require(std::isfinite(regression.weights[k]), s + ": regression weight " + std::to_string(k) + " is not finite");
   }
-  if (regression.target == RegressionTarget::log) {
-    require(std::isfinite(regression.target_offset) && regression.target_offset > 0.0 &&
-                std::isfinite(regression.learnt_max),
-            s + ": the regression's log target needs a finite offset > 0 and a finite learnt maximum");
+  try {
+    check_regression_target(regression);
+  } catch (const Error& e) {
+    throw Error(s + ": " + e.what());
   }
 }
 

@@ -36,10 +36,7 @@ void WindowCountMap::configure(int label_cols, int label_rows, int m, int stride
   cols_ = cols;
   rows_ = rows;
   textons_ = static_cast<int>(regression.weights.size());
-  intercept_ = regression.intercept;
-  response_ = regression;
-  response_.weights.clear();
-  weights_ = regression.weights;
+  regression_ = regression;
   const int n = m * m;
   sqrt_share_.resize(static_cast<std::size_t>(n) + 1);
   for (int c = 0; c <= n; ++c) {
@@ -97,9 +94,9 @@ void WindowCountMap::run(const std::uint16_t* labels, std::span<float> map) {
         add_columns(left + m_, x0 + m_, false);
       }
       left = x0;
-      double value = intercept_;
-      for (std::size_t k = 0; k < k_count; ++k) value += weights_[k] * sqrt_share_[window_[k]];
-      out[j] = static_cast<float>(response_.response(value));
+      double value = regression_.intercept;
+      for (std::size_t k = 0; k < k_count; ++k) value += regression_.weights[k] * sqrt_share_[window_[k]];
+      out[j] = static_cast<float>(regression_.response(value));
     }
   }
 }

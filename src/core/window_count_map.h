@@ -39,9 +39,7 @@ class WindowCountMap {
 
  private:
   int label_cols_ = 0, label_rows_ = 0, m_ = 0, stride_ = 0, cols_ = 0, rows_ = 0, textons_ = 0;
-  double intercept_ = 0.0;
-  LinearRegression response_;  // the regression's target fields (its response()), no weights
-  std::vector<double> weights_;
+  LinearRegression regression_;
   std::vector<double> sqrt_share_;         // [n + 1] sqrt(c / n)
   std::vector<std::uint32_t> column_;      // [label_cols][textons] counts over the band's rows
   std::vector<std::uint32_t> window_;      // [textons] counts of the current window

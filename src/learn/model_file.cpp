@@ -419,16 +419,7 @@ void Model::validate() const {
   for (std::size_t k = 0; k < regression.weights.size(); ++k) {
     check_finite(regression.weights[k], "regression weight " + std::to_string(k));
   }
-  if (regression.target == RegressionTarget::log) {
-    require(std::isfinite(regression.target_offset) && regression.target_offset > 0.0,
-            "model: the log target's offset " + std::to_string(regression.target_offset) +
-                " must be finite and > 0");
-    require(std::isfinite(regression.learnt_max),
-            "model: the log target's learnt maximum is not finite");
-  } else {
-    require(regression.target_offset == 0.0 && regression.learnt_max == 0.0,
-            "model: a linear target has an offset or a learnt maximum (must be 0)");
-  }
+  check_regression_target(regression);
   if (naive_bayes) {
     const NaiveBayes& nb = *naive_bayes;
     require(nb.features() == dictionary.textons,

@@ -72,6 +72,19 @@ RegressionTarget parse_regression_target(std::string_view name) {
   throw Error("regression target '" + std::string(name) + "': expected linear or log");
 }
 
+void check_regression_target(const LinearRegression& regression) {
+  if (regression.target == RegressionTarget::log) {
+    require(std::isfinite(regression.target_offset) && regression.target_offset > 0.0,
+            "regression: the log target's offset " + std::to_string(regression.target_offset) +
+                " must be finite and > 0");
+    require(std::isfinite(regression.learnt_max),
+            "regression: the log target's learnt maximum is not finite");
+  } else {
+    require(regression.target_offset == 0.0 && regression.learnt_max == 0.0,
+            "regression: a linear target has an offset or a learnt maximum (must be 0)");
+  }
+}
+
 double LinearRegression::linear_part(std::span<const float> histogram) const {
   if (histogram.size() != weights.size())
     throw Error("regression: histogram has " + std::to_string(histogram.size()) +
