@@ -3,10 +3,10 @@ project(landsight VERSION 0.1.0 LANGUAGES CXX)
 
 # ---------------------------------------------------------------------------------------------
 # Options. AUTO = on when the toolchain/dependency is there; ON = fail if it is not.
-set(LANDSIGHT_WITH_SIMD AUTO CACHE STRING "Build the SIMD backends (sse41/avx2 on x86, neon on ARM): AUTO, ON, OFF")
+set(LANDSIGHT_WITH_SIMD AUTO CACHE STRING "Build the SIMD backends (sse41/avx2/avx512 on x86, neon on ARM): AUTO, ON, OFF")
 set(LANDSIGHT_WITH_OPENCL AUTO CACHE STRING "Build the OpenCL backend: AUTO, ON, OFF")
 set(LANDSIGHT_DEFAULT_BACKEND auto CACHE STRING
-    "Backend of every stage when neither --backend nor LANDSIGHT_BACKEND names one: auto (per stage, the fastest port on the machine), scalar, sse41, avx2, neon or opencl")
+    "Backend of every stage when neither --backend nor LANDSIGHT_BACKEND names one: auto (per stage, the fastest port on the machine), scalar, sse41, avx2, avx512, neon or opencl")
 set(LANDSIGHT_WITH_OPENCV AUTO CACHE STRING "Build the CLI, the OpenCV reference tests and peers: AUTO, ON, OFF")
 set(LANDSIGHT_WITH_FAISS AUTO CACHE STRING "Add the faiss peer (IndexFlatL2) of exact segmentation to the benchmark: AUTO, ON, OFF")
 option(LANDSIGHT_BUILD_TESTS "Build the tests" ON)
@@ -44,8 +44,8 @@ endif()
 include(cmake/flags.cmake)
 include(cmake/dependencies.cmake)
 include(cmake/backends.cmake)
-if(NOT LANDSIGHT_DEFAULT_BACKEND MATCHES "^(auto|scalar|sse41|avx2|neon|opencl)$")
-  message(FATAL_ERROR "LANDSIGHT_DEFAULT_BACKEND='${LANDSIGHT_DEFAULT_BACKEND}': use auto, scalar, sse41, avx2, neon or opencl")
+if(NOT LANDSIGHT_DEFAULT_BACKEND MATCHES "^(auto|scalar|sse41|avx2|avx512|neon|opencl)$")
+  message(FATAL_ERROR "LANDSIGHT_DEFAULT_BACKEND='${LANDSIGHT_DEFAULT_BACKEND}': use auto, scalar, sse41, avx2, avx512, neon or opencl")
 endif()
 
 # ---------------------------------------------------------------------------------------------

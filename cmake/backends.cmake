@@ -1,10 +1,13 @@
 # Decides which backends are compiled in and adds their sources to the core library.
 #
-# x86-64: the SSE4.1 and AVX2 files are compiled with their own -m flags; everything else stays
-# generic x86-64, so one binary runs on any x86-64 CPU and picks what the CPU has at run time.
+# x86-64: the SSE4.1, AVX2 and AVX-512 files are compiled with their own -m flags; everything else
+# stays generic x86-64, so one binary runs on any x86-64 CPU and picks what the CPU has at run
+# time. avx512 (F, BW, VL and VNNI) has a port of `segment` only, the one stage whose work per
+# frame fills 512-bit registers; it is compiled in wherever the compiler takes those flags.
 # ARM: NEON is part of the target ABI (armhf preset: -mfpu=neon; AArch64: always there).
 set(LANDSIGHT_HAVE_SSE41 OFF)
 set(LANDSIGHT_HAVE_AVX2 OFF)
+set(LANDSIGHT_HAVE_AVX512 OFF)
 set(LANDSIGHT_HAVE_NEON OFF)
 set(LANDSIGHT_HAVE_OPENCL OFF)
 
@@ -13,6 +16,11 @@ if(NOT LANDSIGHT_WITH_SIMD STREQUAL "OFF")
   if(_arch MATCHES "^(x86_64|AMD64|amd64)$")
     set(LANDSIGHT_HAVE_SSE41 ON)
     set(LANDSIGHT_HAVE_AVX2 ON)
+    include(CheckCXXCompilerFlag)
+    check_cxx_compiler_flag("-mavx512f -mavx512bw -mavx512vl -mavx512vnni" LANDSIGHT_AVX512_FLAGS_WORK)
+    if(LANDSIGHT_AVX512_FLAGS_WORK)
+      set(LANDSIGHT_HAVE_AVX512 ON)
+    endif()
   elseif(_arch MATCHES "^(aarch64|arm64)$")
     set(LANDSIGHT_HAVE_NEON ON)
   elseif(_arch MATCHES "^arm")
@@ -39,7 +47,7 @@ if(NOT LANDSIGHT_WITH_OPENCL STREQUAL "OFF")
   endif()
 endif()
 
-message(STATUS "landsight backends: sse41=${LANDSIGHT_HAVE_SSE41} avx2=${LANDSIGHT_HAVE_AVX2} neon=${LANDSIGHT_HAVE_NEON} opencl=${LANDSIGHT_HAVE_OPENCL} opencv=${LANDSIGHT_HAVE_OPENCV}")
+message(STATUS "landsight backends: sse41=${LANDSIGHT_HAVE_SSE41} avx2=${LANDSIGHT_HAVE_AVX2} avx512=${LANDSIGHT_HAVE_AVX512} neon=${LANDSIGHT_HAVE_NEON} opencl=${LANDSIGHT_HAVE_OPENCL} opencv=${LANDSIGHT_HAVE_OPENCV}")
 
 function(landsight_add_backends target)
   if(LANDSIGHT_HAVE_SSE41)
@@ -65,6 +73,11 @@ function(landsight_add_backends target)
     target_sources(${target} PRIVATE backends/simd/texton_avx2.cpp backends/simd/fit_avx2.cpp)
     set_source_files_properties(backends/simd/texton_avx2.cpp backends/simd/fit_avx2.cpp
                                 PROPERTIES COMPILE_OPTIONS "-mavx2")
+  endif()
+  if(LANDSIGHT_HAVE_AVX512)
+    target_sources(${target} PRIVATE backends/simd/segment_avx512.cpp)
+    set_source_files_properties(backends/simd/segment_avx512.cpp PROPERTIES COMPILE_OPTIONS
+                                "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni")
   endif()
   if(LANDSIGHT_HAVE_NEON)
     target_sources(${target} PRIVATE backends/simd/fast_neon.cpp)

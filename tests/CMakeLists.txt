@@ -152,7 +152,11 @@ if(LANDSIGHT_HAVE_OPENCV)
   endif()
   set(_picks "")
   foreach(stage IN ITEMS fast lk fit texton segment)
-    string(APPEND _picks "  ${stage} +${_port} .*")
+    if(stage STREQUAL "segment" AND LANDSIGHT_HAVE_AVX512)
+      string(APPEND _picks "  ${stage} +(avx512|${_port}) .*")  # avx512 where the CPU has it
+    else()
+      string(APPEND _picks "  ${stage} +${_port} .*")
+    endif()
   endforeach()
   set_tests_properties(cli.version cli.backends PROPERTIES LABELS core)
   set_tests_properties(cli.backends PROPERTIES

@@ -251,6 +251,7 @@ TEST(CApiFlow, NamedBackendsEqualThePipelineOnThem) {
   const auto frames = moving_frames(10, 128, 96);
   for (Backend b : kAllBackends) {
     if (test::skip_unless_available(b)) continue;
+    if (!stage_has_port("fast", b)) continue;  // avx512: a segment port only
     SCOPED_TRACE(std::string(backend_name(b)));
     compare_with_pipeline(frames, std::string(backend_name(b)).c_str(), b, 0, b == Backend::opencl);
   }

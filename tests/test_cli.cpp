@@ -142,7 +142,7 @@ TEST(Cli, BackendsTable) {
   std::string line;
   int rows = 0;
   while (std::getline(in, line) && !line.empty()) ++rows;
-  EXPECT_EQ(rows, 6);  // header + 5 backends
+  EXPECT_EQ(rows, 1 + static_cast<int>(kAllBackends.size()));  // header + a row per backend
   EXPECT_NE(r.out.find("scalar   yes       yes        fast,lk,fit,texton,segment"), std::string::npos)
       << r.out;
   // Then the default request and, per stage, what auto picks here.
@@ -182,7 +182,7 @@ TEST(Cli, Version) {
     EXPECT_NE(r.out.find(entry + (s.available ? "available (" : "unavailable (")), std::string::npos)
         << backend_name(b) << "\n" << r.out;
   }
-  EXPECT_EQ(compiled, 1 + LANDSIGHT_HAVE_SSE41 + LANDSIGHT_HAVE_AVX2 + LANDSIGHT_HAVE_NEON + LANDSIGHT_HAVE_OPENCL);
+  EXPECT_EQ(compiled, 1 + LANDSIGHT_HAVE_SSE41 + LANDSIGHT_HAVE_AVX2 + LANDSIGHT_HAVE_AVX512 + LANDSIGHT_HAVE_NEON + LANDSIGHT_HAVE_OPENCL);
   // A flag of the top-level command: no subcommand needed, and --help lists it.
   const CliResult help = run_cli({"--help"}, dir);
   EXPECT_NE(help.out.find("--version"), std::string::npos) << help.out;

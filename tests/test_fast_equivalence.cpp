@@ -204,7 +204,7 @@ TEST_P(FastEquivalence, RejectsBadShapes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, FastEquivalence,
-                         ::testing::ValuesIn(test::non_scalar_backends()), test::BackendName());
+                         ::testing::ValuesIn(test::non_scalar_backends("fast")), test::BackendName());
 
 }  // namespace
 }  // namespace landsight

@@ -156,7 +156,7 @@ TEST_P(FastOpenCVBackends, RealFramesMatchCvFast) {
             << " corners compared, " << mismatches << " mismatching cases\n";
 }
 
-std::vector<Backend> non_scalar() { return test::non_scalar_backends(); }
+std::vector<Backend> non_scalar() { return test::non_scalar_backends("fast"); }
 
 INSTANTIATE_TEST_SUITE_P(Backends, FastOpenCVBackends, ::testing::ValuesIn(non_scalar()),
                          test::BackendName());

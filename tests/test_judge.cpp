@@ -206,7 +206,7 @@ TEST(Judge, GroundScaleResamplesToTheModelsReferenceHeight) {
 
 std::vector<Backend> texton_backends() {
   std::vector<Backend> out{Backend::scalar};
-  for (Backend b : test::non_scalar_backends()) out.push_back(b);
+  for (Backend b : test::non_scalar_backends("texton")) out.push_back(b);
   return out;
 }
 
@@ -291,7 +291,7 @@ TEST_P(JudgeVsScalar, SameJudgementAsScalar) {
 
 INSTANTIATE_TEST_SUITE_P(Backends, JudgeBackends, ::testing::ValuesIn(texton_backends()),
                          test::BackendName());
-INSTANTIATE_TEST_SUITE_P(Backends, JudgeVsScalar, ::testing::ValuesIn(test::non_scalar_backends()),
+INSTANTIATE_TEST_SUITE_P(Backends, JudgeVsScalar, ::testing::ValuesIn(test::non_scalar_backends("texton")),
                          test::BackendName());
 
 }  // namespace

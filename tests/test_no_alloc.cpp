@@ -71,7 +71,7 @@ TEST_P(FastNoAlloc, RunAllocatesNothing) {
   EXPECT_GT(corners, 0u);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, FastNoAlloc, ::testing::ValuesIn(kAllBackends),
+INSTANTIATE_TEST_SUITE_P(Backends, FastNoAlloc, ::testing::ValuesIn(stage_ports("fast")),
                          test::BackendName());
 
 TEST(SelectNoAlloc, SelectAllocatesNothing) {
@@ -320,8 +320,8 @@ TEST_P(SegmentNoAlloc, RunAllocatesNothingInBothModes) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SegmentNoAlloc,
-                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon,
-                                           Backend::opencl),
+                         ::testing::Values(Backend::scalar, Backend::sse41, Backend::avx2, Backend::avx512,
+                                           Backend::neon, Backend::opencl),
                          test::BackendName());
 
 }  // namespace

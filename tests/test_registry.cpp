@@ -28,7 +28,7 @@ TEST(Registry, UnknownNameListsTheValidOnes) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'cuda'"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("scalar, sse41, avx2, neon, opencl"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("scalar, sse41, avx2, avx512, neon, opencl"), std::string::npos);
   }
 }
 
@@ -44,6 +44,7 @@ TEST(Registry, ScalarAlwaysAvailable) {
 TEST(Registry, CompiledFlagsMatchConfigHeader) {
   EXPECT_EQ(backend_status(Backend::sse41).compiled, LANDSIGHT_HAVE_SSE41 == 1);
   EXPECT_EQ(backend_status(Backend::avx2).compiled, LANDSIGHT_HAVE_AVX2 == 1);
+  EXPECT_EQ(backend_status(Backend::avx512).compiled, LANDSIGHT_HAVE_AVX512 == 1);
   EXPECT_EQ(backend_status(Backend::neon).compiled, LANDSIGHT_HAVE_NEON == 1);
   EXPECT_EQ(backend_status(Backend::opencl).compiled, LANDSIGHT_HAVE_OPENCL == 1);
 }
@@ -51,8 +52,12 @@ TEST(Registry, CompiledFlagsMatchConfigHeader) {
 TEST(Registry, UnavailableBackendFailsClearlyNeverFallsBack) {
   for (Backend b : kAllBackends) {
     const BackendStatus s = backend_status(b);
-    if (s.available) {
+    if (s.available && stage_has_port("fast", b)) {
       EXPECT_EQ(make_fast(b)->name(), "fast/" + std::string(backend_name(b)));
+      continue;
+    }
+    if (s.available) {  // avx512: segment only
+      EXPECT_THROW(make_fast(b), Error) << backend_name(b);
       continue;
     }
     try {
@@ -66,14 +71,35 @@ TEST(Registry, UnavailableBackendFailsClearlyNeverFallsBack) {
   }
 }
 
-// The matrix is full: every stage has a port to every backend compiled into this build.
+// The matrix is full but for avx512: every stage has a port to every backend compiled into this
+// build, and avx512 is a port of segment alone.
 TEST(Registry, EveryStageHasEveryCompiledBackend) {
-  std::vector<Backend> compiled;
-  for (Backend b : kAllBackends) {
-    if (backend_status(b).compiled) compiled.push_back(b);
-  }
   for (const std::string stage : {"fast", "lk", "fit", "texton", "segment"}) {
+    std::vector<Backend> compiled;
+    for (Backend b : kAllBackends) {
+      if (backend_status(b).compiled && (b != Backend::avx512 || stage == "segment")) compiled.push_back(b);
+    }
     EXPECT_EQ(stage_ports(stage), compiled) << stage;
+  }
+}
+
+// avx512 where the CPU has it: segment says its name; every other stage names the ports it has.
+TEST(Registry, Avx512IsASegmentPortOnly) {
+  if (!backend_status(Backend::avx512).available) GTEST_SKIP() << backend_status(Backend::avx512).detail;
+  EXPECT_EQ(make_segment(Backend::avx512)->name(), "segment/avx512");
+  EXPECT_EQ(auto_backend("segment"), Backend::avx512);
+  for (const std::string stage : {"fast", "lk", "fit", "texton"}) {
+    EXPECT_EQ(auto_backend(stage), Backend::avx2) << stage;
+    try {
+      if (stage == "fast") make_fast(Backend::avx512);
+      if (stage == "lk") make_lk(Backend::avx512);
+      if (stage == "fit") make_fit(Backend::avx512);
+      if (stage == "texton") make_texton(Backend::avx512);
+      FAIL() << stage << " made an avx512 stage";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("has no 'avx512' backend"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("avx2"), std::string::npos) << e.what();
+    }
   }
 }
 
@@ -81,6 +107,10 @@ TEST(Registry, EveryStageHasEveryCompiledBackend) {
 TEST(Registry, LkOnEveryAvailableBackend) {
   for (Backend b : kAllBackends) {
     const BackendStatus s = backend_status(b);
+    if (s.available && !stage_has_port("lk", b)) {
+      EXPECT_THROW(make_lk(b), Error) << backend_name(b);
+      continue;
+    }
     if (!s.available) {
       try {
         make_lk(b);
@@ -162,8 +192,11 @@ TEST(Registry, AutoPicksTheFirstAvailablePortOfThePreferenceOrder) {
     EXPECT_TRUE(stage_has_port(stage, picked)) << stage;
     EXPECT_EQ(resolve_backend(kAutoBackend, stage), picked) << stage;
     EXPECT_EQ(resolve_backend(BackendRequest{Backend::scalar}, stage), Backend::scalar) << stage;
-    // On x86 with AVX2 (every CI machine) auto must not leave a stage with an avx2 port on scalar.
-    if (stage_has_port(stage, Backend::avx2) && backend_status(Backend::avx2).available) {
+    // On x86 with AVX2 (every CI machine) auto must not leave a stage with an avx2 port on
+    // scalar; segment takes avx512 over it where the CPU has that.
+    if (stage_has_port(stage, Backend::avx512) && backend_status(Backend::avx512).available) {
+      EXPECT_EQ(picked, Backend::avx512) << stage;
+    } else if (stage_has_port(stage, Backend::avx2) && backend_status(Backend::avx2).available) {
       EXPECT_EQ(picked, Backend::avx2) << stage;
     }
     // A CPU OpenCL device (PoCL) is never picked by auto.

@@ -1,4 +1,4 @@
-// Every segment backend (sse41, avx2, neon, opencl) against segment/scalar: in exact mode the
+// Every segment backend (sse41, avx2, avx512, neon, opencl) against segment/scalar: in exact mode the
 // label grid is bit-identical (each label is the exact nearest texton, ties to the lowest
 // index, so every correct backend gives the same grid) and so is the map (the same integer box
 // sums: through the same driver on the CPU, as long integers on an OpenCL device, which leaves
@@ -279,8 +279,8 @@ TEST_P(SegmentEquivalence, ReconfiguredStageMatches) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SegmentEquivalence,
-                         ::testing::Values(Backend::sse41, Backend::avx2, Backend::neon,
-                                           Backend::opencl),
+                         ::testing::Values(Backend::sse41, Backend::avx2, Backend::avx512,
+                                           Backend::neon, Backend::opencl),
                          test::BackendName());
 
 }  // namespace

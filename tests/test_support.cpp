@@ -69,6 +69,13 @@ std::vector<Backend> non_scalar_backends() {
   return out;
 }
 
+std::vector<Backend> non_scalar_backends(std::string_view stage) {
+  std::vector<Backend> out;
+  for (Backend b : non_scalar_backends())
+    if (b != Backend::avx512 || stage == "segment") out.push_back(b);
+  return out;
+}
+
 namespace {
 bool required(Backend backend) {
   const char* list = std::getenv("LANDSIGHT_REQUIRE_BACKENDS");

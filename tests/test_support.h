@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "landsight/backend.h"
@@ -34,6 +35,10 @@ PaddedImage embed_in_larger(const ImageView& image, int pad, std::uint32_t seed)
 
 // Every backend except scalar, for equivalence tests.
 std::vector<Backend> non_scalar_backends();
+// Those of them that are meant to have a port of `stage` wherever they are compiled in: all but
+// avx512, which is a port of segment alone (its absence from the other stages is tested in
+// test_registry.cpp; listing it here would only repeat that as a failure per test).
+std::vector<Backend> non_scalar_backends(std::string_view stage);
 
 // Call at the top of a test for a backend: returns true (and calls GTEST_SKIP's equivalent via
 // the caller) when the backend is not compiled in or unavailable. When LANDSIGHT_REQUIRE_BACKENDS

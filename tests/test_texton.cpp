@@ -481,7 +481,7 @@ TEST_P(TextonEquivalence, RunErrors) {
   EXPECT_THROW(stage->configure({64, 48}, huge, 25), Error);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, TextonEquivalence, ::testing::ValuesIn(test::non_scalar_backends()),
+INSTANTIATE_TEST_SUITE_P(Backends, TextonEquivalence, ::testing::ValuesIn(test::non_scalar_backends("texton")),
                          test::BackendName());
 
 TEST(TextonPatches, DrawnPositionsAreUniformInsideTheRegionAndReproducible) {

@@ -157,6 +157,7 @@ class ThreadsFlow : public ::testing::TestWithParam<Backend> {};
 TEST_P(ThreadsFlow, PipelinesInThreadsMatchTheSerialRun) {
   const Backend backend = GetParam();
   if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
+  if (!stage_has_port("fast", backend)) GTEST_SKIP() << "no flow ports (segment only)";
   const std::vector<Image>& frames = ris_frames(kFlowFrames);
   LANDSIGHT_NEED_FRAMES(frames);
   const FlowConfig config = flow_config(backend);
@@ -178,7 +179,7 @@ TEST(ThreadsFlowMixed, EveryBackendAtOnceMatchesItsSerialRun) {
   LANDSIGHT_NEED_FRAMES(frames);
   std::vector<Backend> backends;
   for (Backend b : kAllBackends)
-    if (backend_status(b).available) backends.push_back(b);
+    if (backend_status(b).available && stage_has_port("fast", b)) backends.push_back(b);
   std::vector<std::vector<PairResult>> serial;
   for (Backend b : backends) serial.push_back(run_flow(frames, flow_config(b)));
   const int n = 2 * static_cast<int>(backends.size());
@@ -246,6 +247,7 @@ class ThreadsSsl : public ::testing::TestWithParam<Backend> {};
 TEST_P(ThreadsSsl, LoopsInThreadsMatchTheSerialRun) {
   const Backend backend = GetParam();
   if (test::skip_unless_available(backend)) GTEST_SKIP() << backend_status(backend).detail;
+  if (!stage_has_port("texton", backend)) GTEST_SKIP() << "no flow or texton ports (segment only)";
   const std::vector<Image>& frames = ris_frames(kSslFrames);
   LANDSIGHT_NEED_FRAMES(frames);
   const SslRun serial = run_ssl(frames, backend);

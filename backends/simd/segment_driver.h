@@ -1,4 +1,4 @@
-// Shared CPU driver of the `segment` stage: every CPU backend (scalar, sse41, avx2, neon) is one
+// Shared CPU driver of the `segment` stage: every CPU backend (scalar, sse41, avx2, avx512, neon) is one
 // driver (configure, sampled mode, the integral image and box sums of exact mode, all in
 // backends/scalar/segment_scalar.cpp) plus one function that writes the exact-mode label grid.
 //
@@ -157,6 +157,11 @@ const segment_driver::SegmentKernels* segment_kernels();
 #endif
 #if LANDSIGHT_HAVE_AVX2
 namespace avx2 {
+const segment_driver::SegmentKernels* segment_kernels();
+}
+#endif
+#if LANDSIGHT_HAVE_AVX512
+namespace avx512 {
 const segment_driver::SegmentKernels* segment_kernels();
 }
 #endif

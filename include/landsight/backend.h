@@ -25,14 +25,16 @@
 
 namespace landsight {
 
-enum class Backend { scalar, sse41, avx2, neon, opencl };
+// avx512 (AVX-512 F, BW, VL and VNNI on x86-64) has a port of `segment` only: the one stage
+// whose work per frame fills 512-bit registers. The others are one AVX2 port away (avx2).
+enum class Backend { scalar, sse41, avx2, avx512, neon, opencl };
 
-inline constexpr std::array<Backend, 5> kAllBackends = {Backend::scalar, Backend::sse41,
-                                                        Backend::avx2, Backend::neon,
-                                                        Backend::opencl};
+inline constexpr std::array<Backend, 6> kAllBackends = {Backend::scalar, Backend::sse41,
+                                                        Backend::avx2,   Backend::avx512,
+                                                        Backend::neon,   Backend::opencl};
 
 std::string_view backend_name(Backend backend);
-// Parses "scalar", "sse41", "avx2", "neon" or "opencl"; throws Error listing the valid names.
+// Parses "scalar", "sse41", "avx2", "avx512", "neon" or "opencl"; throws Error listing the valid names.
 Backend parse_backend(std::string_view name);
 
 struct BackendStatus {
@@ -48,7 +50,7 @@ BackendStatus backend_status(Backend backend);
 //
 // auto: per stage, the fastest port compiled in and usable on this machine, by a fixed
 // preference order (auto_preference below, measured on the boards in results/):
-//   - x86-64: avx2, then sse41, then scalar;
+//   - x86-64: avx512 (where a stage has that port: segment), then avx2, then sse41, then scalar;
 //   - ARM: neon, then scalar;
 //   - opencl only when LANDSIGHT_OPENCL_DEVICE names a device and that device is a GPU, and
 //     then only for `segment`, the one stage whose work per call (a label at every patch

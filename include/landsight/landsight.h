@@ -139,8 +139,8 @@ typedef struct ls_flow_result {
  *            flown code's) (built in) or a path to a .toml preset (anything containing '/' or
  *            ending in ".toml"); NULL = "landsight". Gives every stage's parameters and fps.
  *   camera:  frame size and intrinsics (required).
- *   backend: "auto" (per stage the fastest port here), "scalar", "sse41", "avx2", "neon",
- *            "opencl"; NULL = the library default, as the command without --backend
+ *   backend: "auto" (per stage the fastest port here), "scalar", "sse41", "avx2", "avx512",
+ *            "neon", "opencl"; NULL = the library default, as the command without --backend
  *            (LANDSIGHT_BACKEND when set, else the build default, normally auto). A named
  *            backend runs the stages that have a port to it, the others run scalar.
  * The RANSAC seed is 1, the command's default: the pair starting at frame i uses seed 1 + i.

@@ -18,7 +18,7 @@
 //    that could win or tie.
 // Output contract: map row-major rows x cols, float; exact mode within 1e-5 relative of a brute
 // force per-window histogram; the label grid bit-exact across backends, and the CPU backends'
-// maps (scalar, sse41, avx2, neon) bit-identical to each other. run() allocates nothing after
+// maps (scalar, sse41, avx2, avx512, neon) bit-identical to each other. run() allocates nothing after
 // configure().
 #pragma once
 

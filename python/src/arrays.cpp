@@ -66,7 +66,7 @@ ImageArg image_arg(const py::handle& value, const char* what, int channels) {
 Backend stage_backend(std::string_view stage, const py::handle& backend) {
   if (backend.is_none()) return resolve_backend(default_backend_request(), stage);
   if (!py::isinstance<py::str>(backend)) {
-    throw py::type_error("backend must be None or a name (auto, scalar, sse41, avx2, neon, opencl), got " +
+    throw py::type_error("backend must be None or a name (auto, scalar, sse41, avx2, avx512, neon, opencl), got " +
                          std::string(py::str(py::type::of(backend).attr("__name__"))));
   }
   return resolve_backend(parse_backend_request(backend.cast<std::string>()), stage);

@@ -47,7 +47,7 @@ Backend stage_backend(std::string_view stage, const std::string& stage_flag, con
 
 std::string backend_option_help(const std::string& stages) {
   return "Backend of " + stages + ": auto (per stage the fastest port here; `landsight backends` "
-         "shows the picks), scalar, sse41, avx2, neon, opencl (default: $LANDSIGHT_BACKEND, else " +
+         "shows the picks), scalar, sse41, avx2, avx512 (segment only), neon, opencl (default: $LANDSIGHT_BACKEND, else " +
          backend_request_name(build_default_backend()) + ")";
 }
 

@@ -24,6 +24,7 @@ std::string_view backend_name(Backend backend) {
     case Backend::scalar: return "scalar";
     case Backend::sse41: return "sse41";
     case Backend::avx2: return "avx2";
+    case Backend::avx512: return "avx512";
     case Backend::neon: return "neon";
     case Backend::opencl: return "opencl";
   }
@@ -35,7 +36,7 @@ Backend parse_backend(std::string_view name) {
     if (backend_name(b) == name) return b;
   }
   throw Error("unknown backend '" + std::string(name) +
-              "' (valid: scalar, sse41, avx2, neon, opencl)");
+              "' (valid: scalar, sse41, avx2, avx512, neon, opencl)");
 }
 
 BackendStatus backend_status(Backend backend) {
@@ -59,6 +60,13 @@ BackendStatus backend_status(Backend backend) {
       s.detail = !s.compiled ? "not compiled in (x86-64 builds only, LANDSIGHT_WITH_SIMD)"
                  : s.available ? "CPU supports AVX2"
                                : "this CPU lacks AVX2";
+      break;
+    case Backend::avx512:
+      s.compiled = LANDSIGHT_HAVE_AVX512;
+      s.available = s.compiled && cpu_has_avx512();
+      s.detail = !s.compiled ? "not compiled in (x86-64 builds whose compiler takes -mavx512vnni, LANDSIGHT_WITH_SIMD)"
+                 : s.available ? "CPU supports AVX-512 F, BW, VL and VNNI (segment only)"
+                               : "this CPU lacks one of AVX-512 F, BW, VL, VNNI";
       break;
     case Backend::neon:
       s.compiled = LANDSIGHT_HAVE_NEON;
@@ -91,7 +99,7 @@ BackendRequest parse_backend_request(std::string_view name) {
     if (backend_name(b) == name) return BackendRequest{b};
   }
   throw Error("unknown backend '" + std::string(name) +
-              "' (valid: auto, scalar, sse41, avx2, neon, opencl)");
+              "' (valid: auto, scalar, sse41, avx2, avx512, neon, opencl)");
 }
 
 BackendRequest build_default_backend() {
@@ -125,6 +133,7 @@ void require_available(Backend backend, std::string_view stage) {
 namespace {
 constexpr bool kSse41 = LANDSIGHT_HAVE_SSE41 != 0;
 constexpr bool kAvx2 = LANDSIGHT_HAVE_AVX2 != 0;
+constexpr bool kAvx512 = LANDSIGHT_HAVE_AVX512 != 0;
 constexpr bool kNeon = LANDSIGHT_HAVE_NEON != 0;
 constexpr bool kOpenCl = LANDSIGHT_HAVE_OPENCL != 0;
 
@@ -142,12 +151,13 @@ std::vector<Backend> stage_ports(std::string_view stage) {
   const auto add = [&out](bool compiled, Backend b) {
     if (compiled) out.push_back(b);
   };
-  // Every stage has a port to every backend compiled in; the names are checked all the same.
+  // Every stage has a port to every backend compiled in, except avx512: segment only.
   if (stage != "fast" && stage != "lk" && stage != "fit" && stage != "texton" && stage != "segment") {
     throw Error("unknown stage '" + std::string(stage) + "' (fast, lk, fit, texton, segment)");
   }
   add(kSse41, Backend::sse41);
   add(kAvx2, Backend::avx2);
+  add(kAvx512 && stage == "segment", Backend::avx512);
   add(kNeon, Backend::neon);
   add(kOpenCl, Backend::opencl);
   return out;
@@ -161,10 +171,11 @@ std::vector<Backend> auto_preference(std::string_view stage) {
   // Only a GPU, and only for the stage with a frame's worth of work per call (backend.h).
   if (stage == "segment" && opencl::device_is_gpu()) order.push_back(Backend::opencl);
 #endif
-  // Measured order of the CPU ports (results/<board>/table.md): AVX2's wider lanes beat
-  // SSE4.1 in every stage that has both; either beats the scalar reference.
+  // Measured order of the CPU ports (results/<board>/table.md): wider lanes win in every stage
+  // that has both ports (avx512 over avx2 over sse41); any of them beats the scalar reference.
   // push_back rather than insert of a list: GCC 12 warns falsely (-Wstringop-overflow) on that.
-  for (Backend b : {Backend::avx2, Backend::sse41, Backend::neon, Backend::scalar}) order.push_back(b);
+  for (Backend b : {Backend::avx512, Backend::avx2, Backend::sse41, Backend::neon, Backend::scalar})
+    order.push_back(b);
   return order;
 }
 
@@ -280,6 +291,9 @@ std::unique_ptr<SegmentStage> make_segment(Backend backend) {
 #endif
 #if LANDSIGHT_HAVE_NEON
     case Backend::neon: return segment_driver::make_cpu_segment_stage(neon::segment_kernels());
+#endif
+#if LANDSIGHT_HAVE_AVX512
+    case Backend::avx512: return segment_driver::make_cpu_segment_stage(avx512::segment_kernels());
 #endif
 #if LANDSIGHT_HAVE_OPENCL
     case Backend::opencl: return opencl::make_segment_stage();

@@ -26,6 +26,16 @@ bool cpu_has_avx2() {
 #endif
 }
 
+bool cpu_has_avx512() {
+#if defined(__x86_64__) || defined(__i386__)
+  // libgcc sets the AVX-512 features only when XCR0 says the OS saves the opmask and zmm state.
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512vnni");
+#else
+  return false;
+#endif
+}
+
 bool cpu_has_neon() {
 #if defined(__aarch64__)
   return true;  // Advanced SIMD is mandatory in AArch64
