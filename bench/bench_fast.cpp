@@ -71,7 +71,7 @@ void opencv_fast(benchmark::State& state, int w, int h) {
 void register_fast_benchmarks() {
   for (auto [w, h] : resolutions()) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
-    for (Backend b : kAllBackends) {
+    for (Backend b : stage_ports("fast")) {
       if (!backend_status(b).available) continue;
       auto* bm = benchmark::RegisterBenchmark(
           ("fast/" + std::string(backend_name(b)) + "/" + size).c_str(),

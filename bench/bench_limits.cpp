@@ -1,12 +1,14 @@
 // limits/peak/<isa>/<class> and limits/memory/<kernel>/<level>: this machine's limits, the
 // denominators of the roofline in table.md (with --sweeps).
 //
-// Peak: per instruction set a backend is built for (scalar, sse41, avx2 here; neon on ARM) and
+// Peak: per instruction set a backend is built for (scalar, sse41, avx2, avx512 here; neon on ARM) and
 // per element type of work.h (u8, i16, f32, f64), a loop of independent dependency chains of
 // the instructions the ports use, so that only the execution ports limit it: ops per call in
 // the counter `ops`. What counts as an op is work.h's convention: an add, a multiply or a
 // compare on one element; i16 is a subtract, a 16-bit multiply-add (pmaddwd: a multiply and an
-// add per value) and a 32-bit accumulate, the texton kernels' instructions. No FMA: the avx2 ports are compiled with -mavx2 only (their
+// add per value) and a 32-bit accumulate, the texton kernels' instructions (avx512: the subtract
+// and one VNNI vpdpwssd, which multiplies, adds the pair and accumulates, as segment/avx512
+// does). No FMA: the avx2 ports are compiled with -mavx2 only (their
 // results must equal scalar's bit for bit), so the avx2 peak is that of separate multiplies
 // and adds. The scalar loops are kept scalar (no auto-vectorisation): the one-lane peak. The
 // scalar port itself is compiled for the baseline (SSE2 on x86-64, NEON on the ARM presets),
@@ -163,6 +165,49 @@ LS_KERNEL_DOT(LS_AVX, avx2_i16, __m256i, LS_AVX_INIT_SI,
 LS_KERNEL2(LS_AVX, avx2_u8, __m256i, LS_AVX_INIT_SI,
            const __m256i t = _mm256_set1_epi8(static_cast<char>(g_small_i)), _mm256_adds_epu8, t,
            _mm256_subs_epu8, t, avx_first_si, LS_KEEP_VEC)
+
+// ---- AVX-512 (512-bit; F, BW, VL, VNNI: what segment/avx512 is compiled for) ---------------
+// GCC 12's AVX-512 intrinsics fill an unused operand from a self-initialised variable, which
+// -W(maybe-)uninitialized reports at every use (GCC bug 105593, fixed in GCC 13).
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#define LS_AVX512 __attribute__((noinline, target("avx512f,avx512bw,avx512vl,avx512vnni")))
+#define LS_AVX512_INLINE __attribute__((target("avx512f,avx512bw,avx512vl,avx512vnni"))) inline
+LS_AVX512_INLINE float avx512_first_ps(__m512 v) { return _mm512_cvtss_f32(v); }
+LS_AVX512_INLINE double avx512_first_pd(__m512d v) { return _mm512_cvtsd_f64(v); }
+LS_AVX512_INLINE int avx512_first_si(__m512i v) { return _mm_cvtsi128_si32(_mm512_castsi512_si128(v)); }
+LS_AVX512_INLINE __m512i avx512_dpwssd_self(__m512i acc, __m512i p) { return _mm512_dpwssd_epi32(acc, p, p); }
+#define LS_AVX512_INIT_PS(i) _mm512_set1_ps(1.0f + static_cast<float>(i))
+#define LS_AVX512_INIT_PD(i) _mm512_set1_pd(1.0 + (i))
+#define LS_AVX512_INIT_SI(i) _mm512_set1_epi16(static_cast<short>(i))
+LS_KERNEL2(LS_AVX512, avx512_f32, __m512, LS_AVX512_INIT_PS,
+           const __m512 one = _mm512_set1_ps(g_one_f); const __m512 tiny = _mm512_set1_ps(g_tiny_f),
+           _mm512_add_ps, tiny, _mm512_mul_ps, one, avx512_first_ps, LS_KEEP_VEC)
+LS_KERNEL2(LS_AVX512, avx512_f64, __m512d, LS_AVX512_INIT_PD,
+           const __m512d one = _mm512_set1_pd(g_one_d); const __m512d tiny = _mm512_set1_pd(g_tiny_d),
+           _mm512_add_pd, tiny, _mm512_mul_pd, one, avx512_first_pd, LS_KEEP_VEC)
+LS_KERNEL2(LS_AVX512, avx512_u8, __m512i, LS_AVX512_INIT_SI,
+           const __m512i t = _mm512_set1_epi8(static_cast<char>(g_small_i)), _mm512_adds_epu8, t,
+           _mm512_subs_epu8, t, avx512_first_si, LS_KEEP_VEC)
+// i16, written out: each trip and chain a subtract and one vpdpwssd on the 32 values.
+LS_AVX512 double avx512_i16() {
+  const __m512i t = _mm512_set1_epi16(static_cast<short>(g_small_i));
+  LS_REP6(LS_DECL, __m512i, LS_AVX512_INIT_SI)
+  for (long r = 0; r < kReps; ++r) {
+#define LS_AVX512_STEP(i, unused) p##i = _mm512_sub_epi16(p##i, t); q##i = avx512_dpwssd_self(q##i, p##i); LS_KEEP_VEC(i)
+    LS_REP6(LS_AVX512_STEP, 0)
+#undef LS_AVX512_STEP
+  }
+  double s = 0;
+  LS_REP6(LS_SUM, avx512_first_si)
+  return s;
+}
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic pop
+#endif
 #endif
 
 #if defined(LANDSIGHT_LIMITS_NEON)
@@ -226,6 +271,9 @@ std::vector<Peak> peaks_of(Backend isa) {
     case Backend::avx2:
       return {{"f32", avx2_f32, n * 2 * 8}, {"f64", avx2_f64, n * 2 * 4}, {"i16", avx2_i16, n * 3 * 16},
               {"u8", avx2_u8, n * 2 * 32}};
+    case Backend::avx512:
+      return {{"f32", avx512_f32, n * 2 * 16}, {"f64", avx512_f64, n * 2 * 8}, {"i16", avx512_i16, n * 3 * 32},
+              {"u8", avx512_u8, n * 2 * 64}};
 #endif
 #if defined(LANDSIGHT_LIMITS_NEON)
     case Backend::neon:
@@ -272,7 +320,7 @@ void memory(benchmark::State& state, bool triad, std::size_t n) {
 }  // namespace
 
 void register_limit_benchmarks() {
-  for (Backend isa : {Backend::scalar, Backend::sse41, Backend::avx2, Backend::neon}) {
+  for (Backend isa : {Backend::scalar, Backend::sse41, Backend::avx2, Backend::avx512, Backend::neon}) {
     if (!backend_status(isa).available) continue;
     for (const Peak& p : peaks_of(isa)) {
       benchmark::RegisterBenchmark(("limits/peak/" + std::string(backend_name(isa)) + "/" + p.cls).c_str(),

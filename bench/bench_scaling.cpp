@@ -273,7 +273,7 @@ void add(const std::string& name, Backend b, benchmark::TimeUnit unit, std::func
 
 void register_scaling_benchmarks() {
   const auto us = benchmark::kMicrosecond;
-  for (Backend b : kAllBackends) {
+  for (Backend b : stage_ports("fast")) {
     if (!backend_status(b).available) continue;
     const std::string bn(backend_name(b));
     for (auto [w, h] : kSizes)

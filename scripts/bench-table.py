@@ -104,7 +104,7 @@ STAGE_CASES = [  # (row label, benchmark name with {b} for the backend)
     ("segment exact, 320x240", "segment/{b}/320x240/exact"),
     ("segment sampled, 320x240", "segment/{b}/320x240/sampled"),
 ]
-ALL_BACKENDS = ["scalar", "sse41", "avx2", "neon", "opencl"]
+ALL_BACKENDS = ["scalar", "sse41", "avx2", "avx512", "neon", "opencl"]  # avx512: segment only
 
 
 def matrix(t):
@@ -198,7 +198,7 @@ def throughput():
     return out
 
 
-ISAS = ["scalar", "sse41", "avx2", "neon"]
+ISAS = ["scalar", "sse41", "avx2", "avx512", "neon"]
 CLASSES = ["u8", "i16", "f32", "f64"]
 # The element type whose peak each stage is compared with (bench/work.h, OpClass).
 STAGE_CLASS = {"fast": "u8", "lk": "f32", "fit": "f64", "texton": "i16", "segment": "i16"}
