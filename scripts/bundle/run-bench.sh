@@ -6,6 +6,8 @@
 # results/<board>/table.md` there.
 # Usage: ./run-bench.sh BOARD [--frames DIR] [benchmark flags...]
 #   (later flags win: e.g. --benchmark_repetitions=3 --benchmark_filter=segment)
+# The repetitions of all cases run in a random order (random interleaving), so that a busy spell
+# of the board slows a little of every case rather than all of a few.
 # The benchmark runs on the bundle's sample frames (frames/) unless --frames names others.
 # LANDSIGHT_RUNNER, when set, is put before the binary (CI: an emulator, qemu-aarch64 -L ...).
 # POSIX sh: boards often have busybox only.
@@ -29,7 +31,7 @@ out="$here/results/$board"
 mkdir -p "$out"
 # shellcheck disable=SC2086  # LANDSIGHT_RUNNER is a command line
 LANDSIGHT_BOARD="$board" ${LANDSIGHT_RUNNER:-} "$here/bin/landsight_bench" \
-  --benchmark_repetitions=7 --benchmark_min_time=0.5 \
+  --benchmark_repetitions=7 --benchmark_min_time=0.5 --benchmark_enable_random_interleaving=true \
   --benchmark_out="$out/bench.json.tmp" --benchmark_out_format=json "$@"
 mv "$out/bench.json.tmp" "$out/bench.json"
 echo "run-bench: wrote $out/bench.json"
