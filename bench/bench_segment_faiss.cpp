@@ -34,7 +34,11 @@
 //     faiss 20.60 ms, avx2 1.85 ms: 11.1x, and with the landsight preset's 50 textons faiss
 //     27.64 ms, avx2 2.89 ms: 9.6x (faiss's sgemm gains with more centroids; landsight's bounds
 //     take a second lane group).
-// The second is the fair peer (an optimised sgemm) and is short of 16x: landsight's label grid
+//   On a Zen 5 EPYC (x86-64-epyc-zen5-2core, repetitions interleaved), avx512: faiss 15.30 ms,
+//     avx512 1.00 ms, avx2 1.58 ms: 15.2x; 50 textons faiss 20.38 ms, avx512 1.33 ms: 15.3x.
+//     Runs with each case's repetitions back to back gave 14.9x-17.9x for the same pair as the
+//     machine's speed changed.
+// The second is the fair peer (an optimised sgemm) and is short of 16x at AVX2: landsight's label grid
 // costs per position one 12 x 32 int16 matrix-vector product for the bounds (24 pmaddwd at
 // AVX2), one 108-value dot product for the first texton (7 pmaddwd) and ~0.5 more for the
 // survivors, i.e. ~35 multiply instructions against faiss's 30 x 108 float multiply-adds.
