@@ -72,7 +72,7 @@ std::vector<Backend> non_scalar_backends() {
 std::vector<Backend> non_scalar_backends(std::string_view stage) {
   std::vector<Backend> out;
   for (Backend b : non_scalar_backends())
-    if (b != Backend::avx512 || stage == "segment") out.push_back(b);
+    if (stage_has_port(stage, b) || !backend_status(b).compiled) out.push_back(b);
   return out;
 }
 

@@ -35,9 +35,9 @@ PaddedImage embed_in_larger(const ImageView& image, int pad, std::uint32_t seed)
 
 // Every backend except scalar, for equivalence tests.
 std::vector<Backend> non_scalar_backends();
-// Those of them that are meant to have a port of `stage` wherever they are compiled in: all but
-// avx512, which is a port of segment alone (its absence from the other stages is tested in
-// test_registry.cpp; listing it here would only repeat that as a failure per test).
+// Those of them with a port of `stage` (stage_ports), and those not compiled in (their tests
+// skip, or fail when LANDSIGHT_REQUIRE_BACKENDS names them): a compiled backend without the port
+// (avx512 outside segment) is left out; test_registry.cpp tests its absence once.
 std::vector<Backend> non_scalar_backends(std::string_view stage);
 
 // Call at the top of a test for a backend: returns true (and calls GTEST_SKIP's equivalent via

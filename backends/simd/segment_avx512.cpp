@@ -29,7 +29,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <type_traits>
 
 #include "simd/segment_driver.h"
 #include "simd/segment_rows.h"
@@ -40,6 +39,8 @@ namespace {
 using segment_driver::FastTables;
 using segment_driver::RowInputs;
 using segment_driver::RowScratch;
+using segment_rows::lowest_bit;
+using segment_rows::MaskOf;
 
 // The sum of the 16 lanes.
 inline std::int32_t hsum32(__m512i v) {
@@ -107,14 +108,6 @@ struct Min {
 struct Add {
   __m512i operator()(__m512i a, __m512i b) const { return _mm512_add_epi32(a, b); }
 };
-
-template <int kSets>
-using MaskOf = std::conditional_t<kSets == 1, std::uint32_t, std::uint64_t>;
-template <class M>
-inline int lowest_bit(M m) {
-  if constexpr (sizeof(M) == 8) return __builtin_ctzll(m);
-  return __builtin_ctz(m);
-}
 
 // One output row; kPairs, kVectors and kSets as in simd/segment_x86.h.
 template <int kPairs, int kVectors, int kSets>

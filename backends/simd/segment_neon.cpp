@@ -16,7 +16,6 @@
 #include <arm_neon.h>
 
 #include <cstdint>
-#include <type_traits>
 
 #include "simd/segment_driver.h"
 #include "simd/segment_rows.h"
@@ -66,7 +65,7 @@ template <int kBlocks, int kSets>
 void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, std::uint16_t* out) {
   constexpr int kLanes = 32 * kSets;  // t.lanes
   constexpr int kVecs = 8 * kSets;
-  using Mask = std::conditional_t<kSets == 1, std::uint32_t, std::uint64_t>;
+  using Mask = segment_rows::MaskOf<kSets>;
   const std::int16_t* bw = t.block_weights;  // [block][kLanes lanes]
   int32x4_t tn[kVecs], id[kVecs];
   for (int v = 0; v < kVecs; ++v) {

@@ -259,6 +259,16 @@ inline void label_grid_by_shape(const GridJob& job) {
   }
 }
 
+// The pruning masks of the kernels: kSets lane groups of 32 textons, 32 or 64 bits (a type alias,
+// no code), and the lowest set bit of one.
+template <int kSets>
+using MaskOf = std::conditional_t<kSets == 1, std::uint32_t, std::uint64_t>;
+template <class M>
+inline int lowest_bit(M m) {
+  if constexpr (sizeof(M) == 8) return __builtin_ctzll(m);
+  return __builtin_ctz(m);
+}
+
 // 32 bits from an unaligned address.
 inline std::int32_t load32(const std::uint8_t* p) {
   std::int32_t v;

@@ -21,7 +21,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <type_traits>
 
 #include "simd/segment_driver.h"
 #include "simd/segment_rows.h"
@@ -34,6 +33,8 @@ namespace segment_x86 {
 using segment_driver::FastTables;
 using segment_driver::RowInputs;
 using segment_driver::RowScratch;
+using segment_rows::lowest_bit;
+using segment_rows::MaskOf;
 
 // sum_i a[i] * b[i] over kVectors x 16 int16 (kVectors = 0: `vectors`, a run-time count), with
 // two accumulators (integer sums: any order gives the same total).
@@ -76,15 +77,6 @@ template <class W, int kCount>
   } else {
     return W::min32(min_tree<W, kCount / 2>(v), min_tree<W, kCount / 2>(v + kCount / 2));
   }
-}
-
-// The pruning masks of kSets lane groups of 32 textons: 32 or 64 bits.
-template <int kSets>
-using MaskOf = std::conditional_t<kSets == 1, std::uint32_t, std::uint64_t>;
-template <class M>
-inline int lowest_bit(M m) {
-  if constexpr (sizeof(M) == 8) return __builtin_ctzll(m);
-  return __builtin_ctz(m);
 }
 
 // One output row. kPairs fixes the channel count (2: 1, 4: 2, 6: 3) and so the byte steps of
