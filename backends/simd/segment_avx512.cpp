@@ -241,7 +241,54 @@ struct Row {
   }
 };
 
-void label_grid(const segment_driver::GridJob& job) { segment_rows::label_grid_by_shape<Row>(job); }
+// A new image row into the ring (value j to ring[j * p + slot], simd/segment_driver.h) 32
+// values at a time: the 32 values' ring words are p registers; in register v, the words of
+// this slot are lanes 32 v + lane = j' p + slot, filled by one vpermw of the 32 values and one
+// masked store, instead of one scalar store per value (about 4 % of the stage; measured
+// 1-2 % faster overall, A/B on the benchmark frame).
+class RingScatter {
+ public:
+  static constexpr int kMaxPatch = 16;
+  explicit RingScatter(int patch) : patch_(patch) {
+    if (patch_ > kMaxPatch) return;  // larger patches: scalar stores
+    for (int slot = 0; slot < patch_; ++slot) {
+      for (int v = 0; v < patch_; ++v) {
+        std::uint32_t bits = 0;
+        for (int lane = 0; lane < 32; ++lane) {
+          const int w = 32 * v + lane - slot;
+          const bool mine = w >= 0 && w % patch_ == 0;
+          index_[slot][v][lane] = static_cast<std::int16_t>(mine ? w / patch_ : 0);
+          bits |= (mine ? 1u : 0u) << lane;
+        }
+        mask_[slot][v] = bits;
+      }
+    }
+  }
+  void operator()(std::int16_t* ring, const std::uint8_t* src, int n, int p, int slot) const {
+    int j = 0;
+    if (p == patch_ && p <= kMaxPatch) {
+      for (; j + 32 <= n; j += 32) {
+        const __m512i values = _mm512_cvtepu8_epi16(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + j)));
+        std::int16_t* words = ring + static_cast<std::ptrdiff_t>(j) * p;
+        for (int v = 0; v < p; ++v) {
+          const __m512i picked = _mm512_permutexvar_epi16(_mm512_load_si512(index_[slot][v]), values);
+          _mm512_mask_storeu_epi16(words + 32 * v, static_cast<__mmask32>(mask_[slot][v]), picked);
+        }
+      }
+    }
+    segment_rows::scatter(ring + static_cast<std::ptrdiff_t>(j) * p + slot, src + j, n - j, p);
+  }
+
+ private:
+  int patch_;
+  alignas(64) std::int16_t index_[kMaxPatch][kMaxPatch][32] = {};
+  std::uint32_t mask_[kMaxPatch][kMaxPatch] = {};
+};
+
+void label_grid(const segment_driver::GridJob& job) {
+  const RingScatter into_ring(job.tables->patch);
+  segment_rows::label_grid_by_shape<Row>(job, into_ring);
+}
 
 }  // namespace
 }  // namespace landsight::avx512

@@ -92,6 +92,12 @@ inline void scatter(std::int16_t* __restrict ring, const std::uint8_t* __restric
   }
   for (; j < n; ++j, ring += p) ring[0] = src[j];
 }
+// How a row enters the ring: scatter() (a backend may pass its own, same result).
+struct PlainScatter {
+  void operator()(std::int16_t* ring, const std::uint8_t* src, int n, int p, int slot) const {
+    scatter(ring + slot, src, n, p);
+  }
+};
 template <int CH>
 inline void channel_sums(std::int32_t* __restrict out, const std::int32_t* __restrict in, int pixels) {
   for (int x = 0; x < pixels; ++x) {
@@ -125,11 +131,11 @@ inline void make_c0(std::int32_t* __restrict c0, const std::int32_t* __restrict 
 
 // Image row r enters the ring (slot r % patch) and the hsum ring; colsq gains its squares and,
 // when `leaving` >= 0, loses those of image row `leaving`.
-template <int CH>
-inline void push_row(const GridJob& job, const Geometry& g, int r, int leaving) {
+template <int CH, class Scatter>
+inline void push_row(const GridJob& job, const Geometry& g, int r, int leaving, const Scatter& into_ring) {
   const std::uint8_t* src = image_row(job, r);
   const int p = g.patch;
-  scatter(job.prep.ring + r % p, src, g.values, p);
+  into_ring(job.prep.ring, src, g.values, p, r % p);
   if (leaving >= 0) {
     squares_swap(job.prep.colsq, src, image_row(job, leaving), g.values);
   } else {
@@ -206,15 +212,15 @@ inline void fill_inputs(const GridJob& job, const Geometry& g, int y, RowInputs&
   in.textons = t.ring_textons + static_cast<std::ptrdiff_t>(y % g.patch) * t.textons * t.padded_values;
 }
 
-template <int CH, class RowKernel>
-inline void run_rows_ch(const GridJob& job, RowKernel& kernel) {
+template <int CH, class RowKernel, class Scatter>
+inline void run_rows_ch(const GridJob& job, RowKernel& kernel, const Scatter& into_ring) {
   const Geometry g = geometry(job);
   for (int j = 0; j < g.values; ++j) job.prep.colsq[j] = 0;
-  for (int r = 0; r + 1 < g.patch; ++r) push_row<CH>(job, g, r, -1);
+  for (int r = 0; r + 1 < g.patch; ++r) push_row<CH>(job, g, r, -1, into_ring);
   int next_block = 0;
   RowInputs in;
   for (int y = 0; y < g.rows; ++y) {
-    push_row<CH>(job, g, y + g.patch - 1, y > 0 ? y - 1 : -1);
+    push_row<CH>(job, g, y + g.patch - 1, y > 0 ? y - 1 : -1, into_ring);
     for (; next_block <= y + g.block; ++next_block) make_block_row<CH>(job, g, next_block);
     make_norms<CH>(job, g, y);
     fill_inputs(job, g, y, in);
@@ -222,13 +228,14 @@ inline void run_rows_ch(const GridJob& job, RowKernel& kernel) {
   }
 }
 
-// Runs `kernel(const RowInputs&, std::uint16_t* labels_of_the_row)` for every output row.
-template <class RowKernel>
-inline void run_rows(const GridJob& job, RowKernel&& kernel) {
+// Runs `kernel(const RowInputs&, std::uint16_t* labels_of_the_row)` for every output row;
+// `into_ring(ring, src, values, patch, slot)` writes each new image row into the ring.
+template <class RowKernel, class Scatter = PlainScatter>
+inline void run_rows(const GridJob& job, RowKernel&& kernel, const Scatter& into_ring = Scatter{}) {
   switch (job.tables->channels) {
-    case 1: run_rows_ch<1>(job, kernel); break;
-    case 2: run_rows_ch<2>(job, kernel); break;
-    default: run_rows_ch<3>(job, kernel); break;
+    case 1: run_rows_ch<1>(job, kernel, into_ring); break;
+    case 2: run_rows_ch<2>(job, kernel, into_ring); break;
+    default: run_rows_ch<3>(job, kernel, into_ring); break;
   }
 }
 
@@ -236,13 +243,16 @@ inline void run_rows(const GridJob& job, RowKernel&& kernel) {
 // scratch, labels)` instantiated for the pair count of the channels and, unrolled, for the usual
 // patches' dot-product lengths (6x6: 3, 5 and 7 vectors of 16 values for 1, 2, 3 channels;
 // 0 = any length, a run-time loop).
-template <class Row>
-inline void label_grid_by_shape(const GridJob& job) {
-  auto with = [&job](auto pairs, auto vectors) {
+template <class Row, class Scatter = PlainScatter>
+inline void label_grid_by_shape(const GridJob& job, const Scatter& into_ring = Scatter{}) {
+  auto with = [&job, &into_ring](auto pairs, auto vectors) {
     const segment_driver::FastTables& t = *job.tables;
-    run_rows(job, [&](const RowInputs& in, std::uint16_t* out) {
-      Row::template run<decltype(pairs)::value, decltype(vectors)::value>(t, in, job.scratch, out);
-    });
+    run_rows(
+        job,
+        [&](const RowInputs& in, std::uint16_t* out) {
+          Row::template run<decltype(pairs)::value, decltype(vectors)::value>(t, in, job.scratch, out);
+        },
+        into_ring);
   };
   auto by_vectors = [&](auto pairs) {
     switch (job.tables->padded_values / 16) {
