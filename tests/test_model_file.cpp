@@ -2,6 +2,7 @@
 // crash), atomic writing, describe_model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -92,7 +93,7 @@ std::vector<Section> split_sections(const std::string& file) {
   }
   return out;
 }
-std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 6) {
+std::string join_sections(const std::vector<Section>& sections, std::uint32_t version = 7) {
   std::string out("LSMODEL\0", 8);
   out.append(16, '\0');
   put32(out, 8, version);
@@ -157,7 +158,11 @@ Model make_model(int textons, int patch, PixelFormat format, bool with_nb) {
     const auto h = some_histograms(textons, 40, 3);
     std::vector<bool> obstacle;
     for (int i = 0; i < 40; ++i) obstacle.push_back(i % 3 == 0);
-    m.naive_bayes = NaiveBayes::train(h, obstacle);
+    // Gaussian densities (NBAY), as every release before version 7 wrote: the files of the
+    // older versions below are built from these sections.
+    NaiveBayesParams gaussian;
+    gaussian.density = NaiveBayesDensity::gaussian;
+    m.naive_bayes = NaiveBayes::train(h, obstacle, gaussian);
     m.novelty = NoveltyModel::fit(h);
     m.params.roughness_threshold = 0.7 / 3.0;
     m.params.appearance_threshold = -0.1 / 3.0;  // eps-hat units: may be below 0
@@ -218,11 +223,16 @@ void expect_models_equal(const Model& a, const Model& b) {
     const NaiveBayes& x = *a.naive_bayes;
     const NaiveBayes& y = *b.naive_bayes;
     ASSERT_EQ(x.features(), y.features());
+    ASSERT_EQ(x.density(), y.density());
+    EXPECT_EQ(x.bins(), y.bins());
+    expect_same_bits(x.low(), y.low(), "nb range start");
+    expect_same_bits(x.width(), y.width(), "nb range width");
     for (int c = 0; c < 2; ++c) {
       EXPECT_TRUE(same_bits(x.prior(c), y.prior(c)));
       EXPECT_EQ(x.count(c), y.count(c));
       expect_same_bits(x.mean(c), y.mean(c), "nb mean");
       expect_same_bits(x.variance(c), y.variance(c), "nb variance");
+      expect_same_bits(x.probability(c), y.probability(c), "nb bin probabilities");
     }
     for (const auto& h : some_histograms(x.features(), 20, 11)) {
       const double lx = x.log_odds(h);
@@ -307,7 +317,7 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   const Model m = make_model(2, 2, PixelFormat::grey, false);
   const std::string b = serialize_model(m);
   EXPECT_EQ(b.substr(0, 8), std::string("LSMODEL\0", 8));
-  EXPECT_EQ(get32(b, 8), 6u);
+  EXPECT_EQ(get32(b, 8), 7u);
   EXPECT_EQ(get32(b, 12), 0u);
   EXPECT_EQ(get32(b, 16), b.size());
   EXPECT_EQ(get32(b, b.size() - 4), reference_crc(b.substr(0, b.size() - 4)));
@@ -339,6 +349,59 @@ TEST(ModelFile, LayoutIsAsDocumented) {
   EXPECT_EQ(get64(s2[4].payload, 20), 40u);
   EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 28)), full.novelty->mean()[0]);
   EXPECT_EQ(std::bit_cast<double>(get64(s2[4].payload, 28 + 3 * 8 + 8)), full.novelty->precision()[1]);
+}
+
+TEST(ModelFile, HistogramNaiveBayesRoundTripsAsNbhgAndIsCheckedOnLoad) {
+  Model m = make_model(3, 2, PixelFormat::grey, true);
+  const auto h = some_histograms(3, 40, 3);
+  std::vector<bool> obstacle;
+  for (int i = 0; i < 40; ++i) obstacle.push_back(i % 3 == 0);
+  NaiveBayesParams params;  // histogram densities
+  params.histogram_bins = 5;
+  m.naive_bayes = NaiveBayes::train(h, obstacle, params);
+  const std::string bytes = serialize_model(m);
+  expect_models_equal(m, deserialize_model(bytes, "nbhg.lsm"));
+  auto sections = split_sections(bytes);
+  const auto at = std::find_if(sections.begin(), sections.end(), [](const Section& s) { return s.tag == "NBHG"; });
+  ASSERT_NE(at, sections.end());
+  EXPECT_TRUE(std::none_of(sections.begin(), sections.end(), [](const Section& s) { return s.tag == "NBAY"; }));
+  EXPECT_EQ(at->flags, 1u);
+  // features, bins, 3 x (start, width), per class prior, count and 3 x 5 probabilities.
+  ASSERT_EQ(at->payload.size(), 4u + 4 + 3 * 16 + 2 * (8 + 8 + 15 * 8));
+  EXPECT_EQ(get32(at->payload, 0), 3u);
+  EXPECT_EQ(get32(at->payload, 4), 5u);
+  EXPECT_EQ(std::bit_cast<double>(get64(at->payload, 8)), m.naive_bayes->low()[0]);
+  EXPECT_EQ(std::bit_cast<double>(get64(at->payload, 16)), m.naive_bayes->width()[0]);
+  EXPECT_EQ(std::bit_cast<double>(get64(at->payload, 56)), m.naive_bayes->prior(0));
+  EXPECT_EQ(std::bit_cast<double>(get64(at->payload, 72)), m.naive_bayes->probability(0)[0]);
+  EXPECT_TRUE(contains(describe_model(m), "histogram densities (5 bins per feature)")) << describe_model(m);
+  // NBHG is no section of version 6: refused as an unknown mandatory one.
+  const std::string v6 = error_of([&] { (void)deserialize_model(join_sections(sections, 6), "v6.lsm"); });
+  EXPECT_TRUE(contains(v6, "unknown mandatory section 'NBHG'")) << v6;
+  {  // A bin probability outside (0, 1), or bins that no longer sum to 1.
+    auto s = sections;
+    auto& p = std::find_if(s.begin(), s.end(), [](const Section& x) { return x.tag == "NBHG"; })->payload;
+    put64(p, 72, std::bit_cast<std::uint64_t>(1.5));
+    const std::string e = error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); });
+    EXPECT_TRUE(contains(e, "inconsistent contents")) << e;
+    put64(p, 72, std::bit_cast<std::uint64_t>(0.5 * m.naive_bayes->probability(0)[0]));
+    const std::string f = error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); });
+    EXPECT_TRUE(contains(f, "sum to")) << f;
+  }
+  {  // One bin too few for its length, or 1 bin per feature: refused, naming the section.
+    auto s = sections;
+    auto& p = std::find_if(s.begin(), s.end(), [](const Section& x) { return x.tag == "NBHG"; })->payload;
+    put32(p, 4, 4);
+    EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); }), "NBHG"));
+    put32(p, 4, 1);
+    EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(join_sections(s), "bad.lsm"); }), "bins"));
+  }
+  {  // Both kinds of classifier in one file.
+    auto s = sections;
+    const auto gaussian = split_sections(serialize_model(make_model(3, 2, PixelFormat::grey, true)));
+    s.push_back(*std::find_if(gaussian.begin(), gaussian.end(), [](const Section& x) { return x.tag == "NBAY"; }));
+    EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(join_sections(s), "both.lsm"); }), "at most one"));
+  }
 }
 
 TEST(ModelFile, ReferenceHeightRoundTripsAndVersion3FilesStillLoad) {
@@ -625,11 +688,11 @@ TEST(ModelFile, WrongMagicAndForeignFiles) {
 
 TEST(ModelFile, FutureVersionIsRefusedByTheVersionCheck) {
   std::string b = serialize_model(make_model(2, 2, PixelFormat::grey, false));
-  put32(b, 8, 7);
-  reseal(b);  // a well-formed version-7 file: only the version check can refuse it
+  put32(b, 8, 8);
+  reseal(b);  // a well-formed version-8 file: only the version check can refuse it
   const std::string msg = error_of([&] { (void)deserialize_model(b, "future.lsm"); });
-  EXPECT_TRUE(contains(msg, "unsupported format version 7")) << msg;
-  EXPECT_TRUE(contains(msg, "versions 1 to 6")) << msg;
+  EXPECT_TRUE(contains(msg, "unsupported format version 8")) << msg;
+  EXPECT_TRUE(contains(msg, "versions 1 to 7")) << msg;
   put32(b, 8, 0);
   reseal(b);
   EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(b, "zero.lsm"); }), "unsupported format version 0"));
@@ -818,7 +881,7 @@ TEST(ModelFile, DescribeModel) {
   Model m = make_model(30, 6, PixelFormat::uyvy, true);
   m.params.source = "unit test";
   const std::string text = describe_model(m);
-  for (const char* part : {"LSMODEL version 6", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
+  for (const char* part : {"LSMODEL version 7", "novelty: yes", "textons: 30", "patch size: 6x6", "pixel format: uyvy",
                            "intercept 2294.5", "30 weights in [", "linear in q (features histogram)", "naive bayes: ", "50 patches per image",
                            "decaying", "source: unit test", "appearance threshold: -0.0333333333 (eps-hat > it"}) {
     EXPECT_TRUE(contains(text, part)) << part << "\n" << text;

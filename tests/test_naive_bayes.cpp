@@ -1,6 +1,8 @@
-// Gaussian Naive Bayes and the posterior entropy (METHOD.md stage 10) against known answers.
+// Naive Bayes (both densities: the paper's per-feature histograms and Gaussians) and the posterior
+// entropy (METHOD.md stage 10) against known answers.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -15,6 +17,18 @@ namespace landsight {
 namespace {
 
 constexpr int kBins = 30;
+
+NaiveBayesParams gaussian() {
+  NaiveBayesParams p;
+  p.density = NaiveBayesDensity::gaussian;
+  return p;
+}
+NaiveBayesParams gaussian_floor(double fraction, double min_variance) {
+  NaiveBayesParams p = gaussian();
+  p.variance_floor_fraction = fraction;
+  p.min_variance = min_variance;
+  return p;
+}
 
 // Dirichlet(1) over the bins in [lo, hi), plus `leak` spread uniformly over all bins.
 std::vector<float> concentrated_histogram(Rng& rng, int lo, int hi, double leak) {
@@ -31,7 +45,7 @@ std::vector<float> concentrated_histogram(Rng& rng, int lo, int hi, double leak)
   return q;
 }
 
-TEST(NaiveBayes, SeparableClassesAreConfident) {
+void expect_separable_classes_confident(const NaiveBayesParams& params) {
   Rng rng(21);
   std::vector<std::vector<float>> q;
   std::vector<bool> obstacle;
@@ -41,8 +55,9 @@ TEST(NaiveBayes, SeparableClassesAreConfident) {
                    : concentrated_histogram(rng, 15, 30, 0.05));
     obstacle.push_back(c1);
   }
-  const NaiveBayes nb = NaiveBayes::train(q, obstacle);
+  const NaiveBayes nb = NaiveBayes::train(q, obstacle, params);
   EXPECT_EQ(nb.features(), kBins);
+  EXPECT_EQ(nb.density(), params.density);
   EXPECT_EQ(nb.count(0), 67);
   EXPECT_EQ(nb.count(1), 133);
   EXPECT_NEAR(nb.prior(0), 67.0 / 200.0, 1e-15);
@@ -64,7 +79,12 @@ TEST(NaiveBayes, SeparableClassesAreConfident) {
   EXPECT_LT(worst_h, 0.1);
 }
 
-TEST(NaiveBayes, EntropyNearOneAtTheDecisionBoundary) {
+TEST(NaiveBayes, SeparableClassesAreConfident) {
+  expect_separable_classes_confident(NaiveBayesParams{});  // histogram densities
+  expect_separable_classes_confident(gaussian());
+}
+
+TEST(NaiveBayes, GaussianEntropyNearOneAtTheDecisionBoundary) {
   // Two bins, q = [a, 1 - a]; class C1 has a around 0.3, C2 the same offsets around 0.5, equal
   // counts: same variances, so the boundary is a = 0.4 exactly.
   std::vector<std::vector<float>> q;
@@ -77,7 +97,7 @@ TEST(NaiveBayes, EntropyNearOneAtTheDecisionBoundary) {
       obstacle.push_back(c == 0);
     }
   }
-  const NaiveBayes nb = NaiveBayes::train(q, obstacle);
+  const NaiveBayes nb = NaiveBayes::train(q, obstacle, gaussian());
   const double p_mid = nb.posterior(std::vector<float>{0.4f, 0.6f});
   std::printf("  posterior at the boundary %.6f, entropy %.6f\n", p_mid, entropy(p_mid));
   EXPECT_NEAR(p_mid, 0.5, 1e-3);
@@ -102,7 +122,7 @@ TEST(NaiveBayes, EntropyNearOneAtTheDecisionBoundary) {
     oq.push_back(concentrated_histogram(rng, 0, kBins, 0.0));
     ol.push_back(r % 2 == 0);
   }
-  const NaiveBayes onb = NaiveBayes::train(oq, ol);
+  const NaiveBayes onb = NaiveBayes::train(oq, ol, gaussian());
   double mean_h = 0.0;
   const int tests = 500;
   for (int t = 0; t < tests; ++t)
@@ -112,13 +132,11 @@ TEST(NaiveBayes, EntropyNearOneAtTheDecisionBoundary) {
   EXPECT_GT(mean_h, 0.9);
 }
 
-TEST(NaiveBayes, PosteriorMatchesDirectFormulaWhereThatIsRepresentable) {
+TEST(NaiveBayes, GaussianPosteriorMatchesDirectFormulaWhereThatIsRepresentable) {
   std::vector<std::vector<float>> q = {
       {0.1f, 0.9f}, {0.3f, 0.7f}, {0.6f, 0.4f}, {0.8f, 0.2f}, {0.7f, 0.3f}};
   std::vector<bool> obstacle = {false, false, true, true, true};
-  NaiveBayesParams params;
-  params.variance_floor_fraction = 0.0;
-  params.min_variance = 1e-3;
+  const NaiveBayesParams params = gaussian_floor(0.0, 1e-3);
   const NaiveBayes nb = NaiveBayes::train(q, obstacle, params);
   // Hand-computed statistics: C1 bin 0 {0.6, 0.8, 0.7}: mean 0.7, MLE var 0.02/3.
   EXPECT_NEAR(nb.mean(0)[0], 0.7, 1e-7);
@@ -142,23 +160,23 @@ TEST(NaiveBayes, PosteriorMatchesDirectFormulaWhereThatIsRepresentable) {
   EXPECT_NEAR(nb.log_odds(x), std::log(joint[0] / joint[1]), 1e-9);
 }
 
-TEST(NaiveBayes, VarianceFloor) {
+TEST(NaiveBayes, GaussianVarianceFloor) {
   // Bin 1 is constant (0) in C1 and varies in C2; bin 2 is 0 everywhere.
   std::vector<std::vector<float>> q = {
       {1.0f, 0.0f, 0.0f}, {1.0f, 0.0f, 0.0f}, {0.5f, 0.5f, 0.0f}, {0.7f, 0.3f, 0.0f}};
   std::vector<bool> obstacle = {true, true, false, false};
-  const NaiveBayesParams params;  // defaults: 1e-2 of the overall variance + 1e-6
+  const NaiveBayesParams params = gaussian();  // defaults: 1e-2 of the overall variance + 1e-6
   const NaiveBayes nb = NaiveBayes::train(q, obstacle, params);
   // Bin 1 over all four rows: mean 0.2, var (0.04 + 0.04 + 0.09 + 0.01) / 4 = 0.045.
   EXPECT_NEAR(nb.variance(0)[1], 1e-2 * 0.045 + 1e-6, 1e-9);
   EXPECT_NEAR(nb.variance(1)[1], 0.01 + 1e-2 * 0.045 + 1e-6, 1e-8);
   EXPECT_NEAR(nb.variance(0)[2], 1e-6, 1e-12);
   EXPECT_NEAR(nb.variance(1)[2], 1e-6, 1e-12);
-  EXPECT_THROW(NaiveBayes::train(q, obstacle, {0.0, 0.0}), Error);
-  EXPECT_THROW(NaiveBayes::train(q, obstacle, {-1.0, 1e-6}), Error);
+  EXPECT_THROW(NaiveBayes::train(q, obstacle, gaussian_floor(0.0, 0.0)), Error);
+  EXPECT_THROW(NaiveBayes::train(q, obstacle, gaussian_floor(-1.0, 1e-6)), Error);
 }
 
-TEST(NaiveBayes, ExtremeInputsGiveNoNaN) {
+TEST(NaiveBayes, GaussianExtremeInputsGiveNoNaN) {
   Rng rng(23);
   std::vector<std::vector<float>> q;
   std::vector<bool> obstacle;
@@ -169,7 +187,7 @@ TEST(NaiveBayes, ExtremeInputsGiveNoNaN) {
                    : concentrated_histogram(rng, 5, 10, 0.0));
     obstacle.push_back(c1);
   }
-  const NaiveBayes nb = NaiveBayes::train(q, obstacle);
+  const NaiveBayes nb = NaiveBayes::train(q, obstacle, gaussian());
   const float big = std::numeric_limits<float>::max();
   const float tiny = std::numeric_limits<float>::denorm_min();
   std::vector<std::vector<float>> inputs;
@@ -204,6 +222,113 @@ TEST(NaiveBayes, ExtremeInputsGiveNoNaN) {
   std::vector<float> c1_like(kBins, 0.0f);
   c1_like[0] = 1.0f;
   EXPECT_GT(nb.posterior(c1_like), 0.999);
+  std::vector<float> bad(kBins, 0.0f);
+  bad[3] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_THROW(nb.posterior(bad), Error);
+  EXPECT_THROW(nb.posterior(std::vector<float>(kBins - 1, 0.0f)), Error);
+}
+
+// The paper's classifier (PRTools naivebc): per feature, the training range cut into bins, add-one
+// counts per class. Every number below is worked out by hand.
+TEST(NaiveBayes, HistogramDensitiesByHand) {
+  // Feature 0 spans [0, 1] (4 bins of 0.25, the low end in bin 1); feature 1 is constant.
+  const std::vector<std::vector<float>> q = {
+      {0.0f, 0.5f}, {0.4f, 0.5f}, {1.0f, 0.5f},  // C1: bins 0, 1, 3
+      {0.2f, 0.5f}, {0.6f, 0.5f}};               // C2: bins 0, 2
+  const std::vector<bool> obstacle = {true, true, true, false, false};
+  NaiveBayesParams params;
+  params.histogram_bins = 4;
+  const NaiveBayes nb = NaiveBayes::train(q, obstacle, params);
+  ASSERT_EQ(nb.density(), NaiveBayesDensity::histogram);
+  EXPECT_EQ(nb.bins(), 4);
+  EXPECT_EQ(nb.low()[0], 0.0);
+  EXPECT_EQ(nb.width()[0], 1.0);
+  EXPECT_EQ(nb.width()[1], 0.0);
+  EXPECT_NEAR(nb.prior(0), 0.6, 1e-15);
+  // (count + 1) / (n_c + bins): C1 (1, 1, 0, 1) + 1 over 7, C2 (1, 0, 1, 0) + 1 over 6.
+  const double c1[] = {2.0 / 7, 2.0 / 7, 1.0 / 7, 2.0 / 7};
+  const double c2[] = {2.0 / 6, 1.0 / 6, 2.0 / 6, 1.0 / 6};
+  for (int b = 0; b < 4; ++b) {
+    EXPECT_NEAR(nb.probability(0)[static_cast<std::size_t>(b)], c1[b], 1e-15) << "bin " << b;
+    EXPECT_NEAR(nb.probability(1)[static_cast<std::size_t>(b)], c2[b], 1e-15) << "bin " << b;
+  }
+  // log odds = log(0.6 / 0.4) + log(p1(bin) / p2(bin)); feature 1 (constant) adds nothing.
+  auto expected = [&](int bin) { return std::log(1.5 * c1[bin] / c2[bin]); };
+  EXPECT_NEAR(nb.log_odds(std::vector<float>{0.3f, 0.9f}), expected(1), 1e-12);
+  EXPECT_NEAR(nb.log_odds(std::vector<float>{0.25f, 0.0f}), expected(0), 1e-12);   // bin edge: lower bin
+  EXPECT_NEAR(nb.log_odds(std::vector<float>{0.2501f, 0.5f}), expected(1), 1e-12);
+  EXPECT_NEAR(nb.log_odds(std::vector<float>{0.0f, 0.5f}), expected(0), 1e-12);    // the range's low end
+  EXPECT_NEAR(nb.log_odds(std::vector<float>{-5.0f, 0.5f}), expected(0), 1e-12);   // below: first bin
+  EXPECT_NEAR(nb.log_odds(std::vector<float>{7.0f, 0.5f}), expected(3), 1e-12);    // above: last bin
+  EXPECT_NEAR(nb.log_odds(std::vector<float>{0.55f, 0.5f}), expected(2), 1e-12);
+  const double d = expected(2);
+  EXPECT_NEAR(nb.posterior(std::vector<float>{0.55f, 0.5f}), 1.0 / (1.0 + std::exp(-d)), 1e-12);
+  EXPECT_EQ(nb.is_obstacle(std::vector<float>{0.55f, 0.5f}), d > 0);
+  EXPECT_TRUE(nb.mean(0).empty());
+  // The constant feature's samples all count in its first bin: (3 + 1) / 7 and (2 + 1) / 6.
+  EXPECT_NEAR(nb.probability(0)[4], 4.0 / 7, 1e-15);
+  EXPECT_NEAR(nb.probability(1)[4], 3.0 / 6, 1e-15);
+  // Rebuilt from its parameters (as a model file holds them), it gives the same log odds.
+  const NaiveBayes again = NaiveBayes::from_histogram_parameters(
+      {nb.prior(0), nb.prior(1)}, {nb.count(0), nb.count(1)}, nb.bins(), nb.low(), nb.width(),
+      {nb.probability(0), nb.probability(1)});
+  EXPECT_EQ(again.log_odds(std::vector<float>{0.55f, 0.3f}), nb.log_odds(std::vector<float>{0.55f, 0.3f}));
+}
+
+TEST(NaiveBayes, HistogramRebuildsFromItsParametersAndRefusesBadOnes) {
+  Rng rng(24);
+  std::vector<std::vector<float>> q;
+  std::vector<bool> obstacle;
+  for (int r = 0; r < 120; ++r) {
+    const bool c1 = r % 4 == 0;
+    q.push_back(c1 ? concentrated_histogram(rng, 0, 20, 0.1) : concentrated_histogram(rng, 10, 30, 0.1));
+    obstacle.push_back(c1);
+  }
+  const NaiveBayes nb = NaiveBayes::train(q, obstacle);
+  const std::array<double, 2> prior = {nb.prior(0), nb.prior(1)};
+  const std::array<long, 2> count = {nb.count(0), nb.count(1)};
+  const std::array<std::vector<double>, 2> prob = {nb.probability(0), nb.probability(1)};
+  const NaiveBayes again = NaiveBayes::from_histogram_parameters(prior, count, nb.bins(), nb.low(), nb.width(), prob);
+  for (int t = 0; t < 50; ++t) {
+    const auto h = concentrated_histogram(rng, 0, 30, 0.0);
+    EXPECT_EQ(again.log_odds(h), nb.log_odds(h));
+  }
+  auto bad_prob = prob;
+  bad_prob[0][3] += 0.01;  // a feature's bins no longer sum to 1
+  EXPECT_THROW(NaiveBayes::from_histogram_parameters(prior, count, nb.bins(), nb.low(), nb.width(), bad_prob), Error);
+  EXPECT_THROW(NaiveBayes::from_histogram_parameters(prior, count, 1, nb.low(), nb.width(), prob), Error);
+  EXPECT_THROW(NaiveBayes::from_histogram_parameters({0.0, 1.0}, count, nb.bins(), nb.low(), nb.width(), prob), Error);
+  std::vector<double> negative = nb.width();
+  negative[2] = -1.0;
+  EXPECT_THROW(NaiveBayes::from_histogram_parameters(prior, count, nb.bins(), nb.low(), negative, prob), Error);
+  EXPECT_THROW(NaiveBayes::from_histogram_parameters(prior, count, nb.bins(), std::vector<double>(29, 0.0), nb.width(), prob), Error);
+  NaiveBayesParams one_bin;
+  one_bin.histogram_bins = 1;
+  EXPECT_THROW(NaiveBayes::train(q, obstacle, one_bin), Error);
+  EXPECT_EQ(parse_naive_bayes_density("gaussian"), NaiveBayesDensity::gaussian);
+  EXPECT_EQ(parse_naive_bayes_density(to_string(NaiveBayesDensity::histogram)), NaiveBayesDensity::histogram);
+  EXPECT_THROW(parse_naive_bayes_density("kernel"), Error);
+}
+
+TEST(NaiveBayes, HistogramExtremeInputsGiveNoNaN) {
+  Rng rng(25);
+  std::vector<std::vector<float>> q;
+  std::vector<bool> obstacle;
+  for (int r = 0; r < 60; ++r) {
+    const bool c1 = r % 2 == 0;
+    q.push_back(c1 ? concentrated_histogram(rng, 0, 5, 0.0) : concentrated_histogram(rng, 5, 10, 0.0));
+    obstacle.push_back(c1);
+  }
+  const NaiveBayes nb = NaiveBayes::train(q, obstacle);
+  const float big = std::numeric_limits<float>::max();
+  for (const auto& in : {std::vector<float>(kBins, 0.0f), std::vector<float>(kBins, big),
+                         std::vector<float>(kBins, -big), std::vector<float>(kBins, 1.0f)}) {
+    const double p = nb.posterior(in);
+    ASSERT_TRUE(std::isfinite(p));
+    EXPECT_GE(p, 0.0);
+    EXPECT_LE(p, 1.0);
+    EXPECT_TRUE(std::isfinite(entropy(p)));
+  }
   std::vector<float> bad(kBins, 0.0f);
   bad[3] = std::numeric_limits<float>::quiet_NaN();
   EXPECT_THROW(nb.posterior(bad), Error);
@@ -252,7 +377,9 @@ TEST(NaiveBayes, TrainingNeedsBothClasses) {
   EXPECT_THROW(NaiveBayes::train_thresholded(q, roughness, 2.0), Error);  // none above 2
   const NaiveBayes nb = NaiveBayes::train_thresholded(q, roughness, 1.5);
   EXPECT_EQ(nb.count(0), 1);
-  EXPECT_NEAR(nb.mean(0)[0], 0.2, 1e-7);  // the row with roughness 2 is C1
+  // The row with roughness 2 is C1: its feature 0, 0.2, is the range's low end (bin 1 of 10),
+  // (1 + 1) / (1 + 10).
+  EXPECT_NEAR(nb.probability(0)[0], 2.0 / 11.0, 1e-15);
   EXPECT_THROW(nb.prior(2), Error);
 }
 

@@ -481,8 +481,12 @@ TEST(SslLoop, HighEntropyFallsBackToLearning) {
   // Two identical classes with equal priors: posterior 0.5, entropy 1 bit on every histogram.
   Model uncertain = *trained.model;
   const NaiveBayes& nb = *uncertain.naive_bayes;
-  uncertain.naive_bayes = NaiveBayes::from_parameters({0.5, 0.5}, {10, 10}, {nb.mean(0), nb.mean(0)},
-                                                      {nb.variance(0), nb.variance(0)});
+  uncertain.naive_bayes =
+      nb.density() == NaiveBayesDensity::histogram
+          ? NaiveBayes::from_histogram_parameters({0.5, 0.5}, {10, 10}, nb.bins(), nb.low(), nb.width(),
+                                                  {nb.probability(0), nb.probability(0)})
+          : NaiveBayes::from_parameters({0.5, 0.5}, {10, 10}, {nb.mean(0), nb.mean(0)},
+                                        {nb.variance(0), nb.variance(0)});
   SslParams p = ssl_params(PixelFormat::grey);
   SelfSupervisedLoop loop;
   loop.configure({kWidth, kHeight}, flow_config(), p, uncertain);

@@ -2,13 +2,13 @@
 // optionally the Naive Bayes classifier) and the parameters it was learned with, in one file.
 //
 // ---------------------------------------------------------------------------------------------
-// File format ("LSMODEL", version 6; versions 1 to 5 are read too). All integers little-endian, unsigned unless noted; floats
+// File format ("LSMODEL", version 7; versions 1 to 6 are read too). All integers little-endian, unsigned unless noted; floats
 // and doubles are their IEEE 754 bit patterns (binary32 / binary64) stored as uint32 / uint64, so
 // a value reads back bit for bit on any machine.
 //
 //   offset  size  field
 //   0       8     magic "LSMODEL\0"
-//   8       4     format version (uint32): 6 (written), 1 to 6 (read)
+//   8       4     format version (uint32): 7 (written), 1 to 7 (read)
 //   12      4     reserved, 0
 //   16      8     file size in bytes (uint64), the checksum included: detects truncation
 //   24      ...   sections, back to back, until file size - 4
@@ -18,8 +18,8 @@
 // the tag must refuse the file; an unknown section without the bit is skipped; other bits are 0),
 // payload length (uint32), payload. Strings inside payloads: uint32 byte count, then UTF-8 bytes.
 // Sections (each at most once; PARM, DICT and LREG required, all written mandatory; version 1
-// has all but NOVL, ATHR, RHGT, RFEA and RTGT, version 2 adds NOVL, version 3 ATHR, version 4
-// RHGT, version 5 RFEA, version 6 RTGT):
+// has all but NOVL, ATHR, RHGT, RFEA, RTGT and NBHG, version 2 adds NOVL, version 3 ATHR,
+// version 4 RHGT, version 5 RFEA, version 6 RTGT, version 7 NBHG; at most one of NBAY and NBHG):
 //
 //   PARM  model parameters (ModelParams below), in this order:
 //           uint32 pixel format code (0 grey, 1 bgr, 2 yuv, 3 uyvy; equals the dictionary's)
@@ -33,7 +33,11 @@
 //         then textons * patch^2 * channels f32 values (texton, row, column, channel)
 //   LREG  linear regression: uint32 n (= textons), f64 intercept, n f64 weights
 //   NBAY  Naive Bayes: uint32 features (= textons), then per class (C1 = obstacle, C2):
-//         f64 prior, int64 count, features f64 means, features f64 variances (floor included)
+//         f64 prior, int64 count, features f64 means, features f64 variances (floor included);
+//         the Gaussian densities (NaiveBayesDensity::gaussian)
+//   NBHG  Naive Bayes with histogram densities: uint32 features (= textons), uint32 bins per
+//         feature, per feature f64 range start and f64 range width, then per class (C1, C2):
+//         f64 prior, int64 count, features * bins f64 bin probabilities (feature-major)
 //   NOVL  novelty (landsight/novelty.h): uint32 features (= textons), f64 reference distance,
 //         f64 reference quantile, int64 samples, features f64 means, then
 //         features * features f64 precision values (row-major)
@@ -69,7 +73,7 @@
 
 namespace landsight {
 
-inline constexpr std::uint32_t kModelFormatVersion = 6;  // the version save_model writes
+inline constexpr std::uint32_t kModelFormatVersion = 7;  // the version save_model writes
 inline constexpr std::uint32_t kModelOldestFormatVersion = 1;  // the oldest load_model reads
 
 // How the model was learned, and what prediction needs besides the dictionary and weights.

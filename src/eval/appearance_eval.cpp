@@ -218,7 +218,7 @@ AppearanceResult test_appearance(const AppearanceModel& model,
                                  const std::vector<FrameRef>& test) {
   AppearanceResult out;
   AtlasHistograms histograms(model.dictionary, model.test_patches);
-  std::vector<bool> truth, nb_decision;
+  std::vector<bool> truth, nb_decision, nb_moving_decision;
   std::vector<double> moving_pred, moving_eps;
   std::vector<bool> moving_label;
   double entropy_sum = 0.0;
@@ -241,6 +241,7 @@ AppearanceResult test_appearance(const AppearanceModel& model,
       moving_pred.push_back(eps_hat);
       moving_eps.push_back(appearance_target(rec, r, model.relative_target));
       moving_label.push_back(r.eps_star > r.threshold);
+      if (model.naive_bayes) nb_moving_decision.push_back(nb_decision.back());
     }
   }
   out.frames = static_cast<int>(test.size());
@@ -260,9 +261,12 @@ AppearanceResult test_appearance(const AppearanceModel& model,
   out.threshold = model.threshold;
   if (model.naive_bayes && !test.empty()) {
     out.naive_bayes_error = confusion(nb_decision, truth).error();
+    out.naive_bayes_label_error =
+        moving_label.empty() ? kNaN : confusion(nb_moving_decision, moving_label).error();
     out.mean_entropy = entropy_sum / static_cast<double>(test.size());
   } else {
     out.naive_bayes_error = kNaN;
+    out.naive_bayes_label_error = kNaN;
     out.mean_entropy = kNaN;
   }
   return out;

@@ -97,6 +97,9 @@ struct AppearanceResult {
   double appearance_threshold = 0.0;  // the model's, applied in `confusion`
   double threshold = 0.0;             // the model's median eps* threshold (the paper's rule)
   double naive_bayes_error = 0.0;  // NaN without a classifier
+  // Against its own kind of label: eps* > threshold on the moving test frames (NaN without a
+  // classifier or such frames).
+  double naive_bayes_label_error = 0.0;
   double mean_entropy = 0.0;       // bits; NaN without a classifier
   std::vector<RocPoint> roc;       // empty when AUC is NaN
   std::vector<double> eps_hat;     // per test frame, in test order

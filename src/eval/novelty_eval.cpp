@@ -212,11 +212,15 @@ std::string novelty_markdown(const std::vector<NoveltyRow>& rows, double thresho
        << fixed(100 * r.own_above, 1) << " % / "
        << fixed(100 * r.novel_above, 1) << " % |\n";
   }
-  md << "\nWhy the entropy falls: it measures how close a histogram lies to the boundary between "
-        "the two classes, not how far it lies from the training data. A frame of another "
-        "environment is far from both class means; the two Gaussian log likelihoods then differ "
-        "by a large amount, the posterior saturates and the entropy goes to 0. The self-"
-        "supervised loop therefore goes back to learning on the novelty (`ssl.max_novelty`, "
+  md << "\nWhy the entropy is no novelty signal: it measures how close a histogram lies to the "
+        "boundary between the two classes, not how far it lies from the training data. With "
+        "Gaussian densities (`ssl.naive_bayes_density = \"gaussian\"`) a frame of another "
+        "environment is far from both class means; the two log likelihoods then differ by a "
+        "large amount, the posterior saturates and the entropy goes to 0: it falls on unfamiliar "
+        "ground (AUC well under 0.5). With the paper's histogram densities (the default) a value "
+        "outside a feature's training range counts in its end bin, so an unfamiliar frame reads "
+        "like the familiar frames nearest to it, and the entropy neither falls nor rises much "
+        "(AUC near 0.5). The self-supervised loop therefore goes back to learning on the novelty (`ssl.max_novelty`, "
         "here " << fixed(threshold, 2) << "), the paper's entropy rule (`ssl.max_entropy`) "
         "beside it.\n\n";
   return md.str();

@@ -72,6 +72,7 @@ json appearance_json(const AppearanceResult& r) {
           {"threshold", number(r.threshold)},
           {"confusion_eps_threshold", confusion_json(r.confusion_eps_threshold)},
           {"naive_bayes_error", number(r.naive_bayes_error)},
+          {"naive_bayes_label_error", number(r.naive_bayes_label_error)},
           {"mean_entropy", number(r.mean_entropy)},
           {"roc", roc_json(r.roc)}};
 }
@@ -619,13 +620,23 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
   md << "## 4. Two environments: the Naive Bayes classifier outside its training environment\n\n"
      << "Trained on the first " << pct(ctx.train_fraction, 0)
      << " % of every scene of one environment (classes from eps*, self-supervised); error "
-        "(FP + FN) / n against the ground truth.\n\n"
-     << "| trained on | tested on | frames | Naive Bayes error % | mean entropy (bits) | AUC of "
-        "eps-hat | error of the training labels % |\n|---|---|---|---|---|---|---|\n";
+        "(FP + FN) / n against the ground truth; beside it, on the same frames, the error of the "
+        "regression's own rule (eps-hat > the model's appearance threshold), and the classifier's "
+        "error against its own kind of label (eps* > threshold, the moving test frames). "
+        "Densities: "
+     << to_string(options.record.preset.ssl.naive_bayes.density)
+     << (options.record.preset.ssl.naive_bayes.density == NaiveBayesDensity::histogram
+             ? " (" + std::to_string(options.record.preset.ssl.naive_bayes.histogram_bins) + " bins per feature)"
+             : std::string())
+     << " (`ssl.naive_bayes_density`).\n\n"
+     << "| trained on | tested on | frames | Naive Bayes error % | eps-hat > threshold error % | "
+        "Naive Bayes error against eps* labels % | mean entropy (bits) | AUC of "
+        "eps-hat | error of the training labels % |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const TransferRow& t : res.transfer) {
     md << "| " << t.train_environment << " | " << t.test_environment
        << (t.same ? " (held-out part)" : "") << " | " << t.result.frames << " | "
-       << pct(t.result.naive_bayes_error, 2) << " | " << fmt(t.result.mean_entropy, 3) << " | "
+       << pct(t.result.naive_bayes_error, 2) << " | " << pct(t.result.confusion.error(), 2) << " | "
+       << pct(t.result.naive_bayes_label_error, 2) << " | " << fmt(t.result.mean_entropy, 3) << " | "
        << fmt(t.result.auc, 2) << " | " << pct(t.training_label_error, 1) << " |\n";
   }
   md << "\nPaper: 4.67 % on the training environment, 11.37 % on the other.\n\n";
@@ -759,20 +770,27 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
         "also respond to the ground's own texture changes. "
         "NRMSE normalises by the range of eps* in the test part, so a test part with little "
         "variation (the hover, or no obstacle) gives a large NRMSE for a small error.\n"
-     << "- **Entropy.** The Naive Bayes classifier is over-confident on texton histograms (30 "
-        "correlated bins treated as independent): its entropy stays low on frames it classifies "
-        "wrongly, also in the other environment. Across the K-fold 2 folds the correlation of "
-        "mean entropy with AUC is " << fmt(entropy_auc_r, 2)
+     << "- **Entropy.** The Naive Bayes classifier is over-confident on texton histograms (its "
+        "correlated bins are treated as independent, each adding its evidence): its entropy "
+        "stays low on frames it classifies wrongly, also in the other environment. Across the "
+        "K-fold 2 folds the correlation of mean entropy with AUC is " << fmt(entropy_auc_r, 2)
      << " (the paper reports higher entropy where the AUC is poor, i.e. a negative "
-        "correlation). The variance floor (`--set ssl.variance_floor_fraction=...`) trades "
-        "confidence for calibration.\n"
+        "correlation). The classifier is the paper's, PRTools' naivebc (each feature's training "
+        "range in equal bins, add-one counts: `ssl.naive_bayes_density`, `ssl.naive_bayes_bins`); "
+        "Gaussian densities are the other choice, where a variance floor "
+        "(`ssl.variance_floor_fraction`) trades confidence for calibration.\n"
      << "- **Two environments.** The classifier learns the self-supervised labels (eps* above "
         "the threshold), not the truth; their own error on the training frames is";
   for (const TransferRow& t : res.transfer) {
     if (t.same) md << " " << pct(t.training_label_error, 1) << " % (" << t.train_environment << ")";
   }
   md << ", which bounds how well it can match the ground truth. The paper's numbers are against "
-        "its own labels.\n"
+        "its own labels. The columns of section 4 separate the reasons for the rest: the "
+        "regression's own rule on the same frames (the appearance carries the information where "
+        "it errs less than the classifier), and the classifier against its own kind of label "
+        "(where that error is high too, the per-feature densities, pooled over the environment's "
+        "grounds and each feature taken alone, do not capture the labels: a model of the "
+        "features' joint distribution would be needed, which Naive Bayes is not).\n"
      << "- **Timing.** Ours ran on a desktop x86 core with the scalar reference, the paper's on "
         "the drone's ARM Cortex-A8; `results/<board>/` has the benchmarks of every backend.\n";
 

@@ -168,6 +168,12 @@ const std::vector<Param>& params() {
        [](Preset& p, const Value& v) {
          p.ssl.regression.target = parse_regression_target(std::get<std::string>(v));
        }},
+      {"ssl", "naive_bayes_density", Kind::text,
+       [](Preset& p, const Value& v) {
+         p.ssl.naive_bayes.density = parse_naive_bayes_density(std::get<std::string>(v));
+       }},
+      {"ssl", "naive_bayes_bins", Kind::integer,
+       [](Preset& p, const Value& v) { p.ssl.naive_bayes.histogram_bins = to_int(v, "ssl.naive_bayes_bins"); }},
       {"ssl", "variance_floor_fraction", Kind::real,
        [](Preset& p, const Value& v) { p.ssl.naive_bayes.variance_floor_fraction = std::get<double>(v); }},
       {"ssl", "min_variance", Kind::real,

@@ -22,8 +22,8 @@
 //               ("constant" | "decaying" | "running_mean"), alpha, half_life (updates), init ("first_distinct" |
 //               "random_patches"), dictionary_seed; ridge, features ("histogram" | "sqrt": what the
 //               regression is linear in, landsight/regression.h), target ("linear" | "log": what
-//               it learns, eps* or log(eps* + c)); variance_floor_fraction,
-//               min_variance (Naive Bayes)
+//               it learns, eps* or log(eps* + c)); Naive Bayes: naive_bayes_density
+//               ("histogram" | "gaussian"), naive_bayes_bins, variance_floor_fraction, min_variance
 //   [segment]   window (px), stride (px), patches (per window, sampled mode), mode
 //               ("sampled" | "exact"), seed
 // An unknown section or key is an error naming it and the file (a typo must not silently keep

@@ -37,6 +37,7 @@ constexpr char kTagParams[4] = {'P', 'A', 'R', 'M'};
 constexpr char kTagDictionary[4] = {'D', 'I', 'C', 'T'};
 constexpr char kTagRegression[4] = {'L', 'R', 'E', 'G'};
 constexpr char kTagNaiveBayes[4] = {'N', 'B', 'A', 'Y'};
+constexpr char kTagNaiveBayesHistogram[4] = {'N', 'B', 'H', 'G'};
 constexpr char kTagNovelty[4] = {'N', 'O', 'V', 'L'};
 constexpr char kTagAppearanceThreshold[4] = {'A', 'T', 'H', 'R'};
 constexpr char kTagReferenceHeight[4] = {'R', 'H', 'G', 'T'};
@@ -166,6 +167,19 @@ std::string regression_payload(const LinearRegression& r) {
 std::string naive_bayes_payload(const NaiveBayes& nb) {
   Writer w;
   w.u32(static_cast<std::uint32_t>(nb.features()));
+  if (nb.density() == NaiveBayesDensity::histogram) {
+    w.u32(static_cast<std::uint32_t>(nb.bins()));
+    for (int i = 0; i < nb.features(); ++i) {
+      w.f64(nb.low()[static_cast<std::size_t>(i)]);
+      w.f64(nb.width()[static_cast<std::size_t>(i)]);
+    }
+    for (int c = 0; c < 2; ++c) {
+      w.f64(nb.prior(c));
+      w.i64(static_cast<std::int64_t>(nb.count(c)));
+      for (double v : nb.probability(c)) w.f64(v);
+    }
+    return std::move(w.data());
+  }
   for (int c = 0; c < 2; ++c) {
     w.f64(nb.prior(c));
     w.i64(static_cast<std::int64_t>(nb.count(c)));
@@ -331,15 +345,63 @@ LinearRegression read_regression(Reader& r) {
 }
 
 struct NaiveBayesParts {
+  NaiveBayesDensity density = NaiveBayesDensity::gaussian;
+  std::uint32_t features = 0;
   std::array<double, 2> prior{};
   std::array<long, 2> count{};
   std::array<std::vector<double>, 2> mean;
   std::array<std::vector<double>, 2> variance;
+  int bins = 0;
+  std::vector<double> low, width;
+  std::array<std::vector<double>, 2> probability;
 };
+
+long read_class_count(Reader& r, int c) {
+  const std::int64_t count = r.i64("count");
+  if (count < 1 || count > std::numeric_limits<long>::max()) {
+    r.fail("class " + std::to_string(c + 1) + " sample count " + std::to_string(count) +
+           " (must be >= 1)");
+  }
+  return static_cast<long>(count);
+}
+
+NaiveBayesParts read_naive_bayes_histogram(Reader& r) {
+  NaiveBayesParts parts;
+  parts.density = NaiveBayesDensity::histogram;
+  const std::uint32_t n = r.u32("feature count");
+  const std::uint32_t bins = r.u32("bins per feature");
+  if (n == 0 || bins < 2 || bins > 10000) {
+    r.fail(std::to_string(n) + " features of " + std::to_string(bins) +
+           " bins (need >= 1 features of 2..10000 bins)");
+  }
+  // n < 2^32 and bins <= 10000: no product below overflows 64 bits.
+  const std::uint64_t need = 16 * std::uint64_t(n) + 2 * (16 + 8 * std::uint64_t(n) * bins);
+  if (r.left() != need) {
+    r.fail(std::to_string(n) + " features of " + std::to_string(bins) + " bins need " +
+           std::to_string(need) + " bytes, the section holds " + std::to_string(r.left()));
+  }
+  parts.features = n;
+  parts.bins = static_cast<int>(bins);
+  parts.low.resize(n);
+  parts.width.resize(n);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    parts.low[i] = r.f64("range start");
+    parts.width[i] = r.f64("range width");
+  }
+  for (int c = 0; c < 2; ++c) {
+    parts.prior[c] = r.f64("prior");
+    parts.count[c] = read_class_count(r, c);
+    parts.probability[c].resize(std::size_t(n) * bins);
+    for (double& v : parts.probability[c]) v = r.f64("bin probabilities");
+  }
+  r.expect_end();
+  return parts;
+}
 
 NaiveBayesParts read_naive_bayes(Reader& r) {
   NaiveBayesParts parts;
   const std::uint32_t n = r.u32("feature count");
+  parts.features = n;
   const std::uint64_t per_class = 16 + 16 * std::uint64_t(n);
   if (r.left() != 2 * per_class) {
     r.fail(std::to_string(n) + " features need " + std::to_string(2 * per_class) +
@@ -347,12 +409,7 @@ NaiveBayesParts read_naive_bayes(Reader& r) {
   }
   for (int c = 0; c < 2; ++c) {
     parts.prior[c] = r.f64("prior");
-    const std::int64_t count = r.i64("count");
-    if (count < 1 || count > std::numeric_limits<long>::max()) {
-      r.fail("class " + std::to_string(c + 1) + " sample count " + std::to_string(count) +
-             " (must be >= 1)");
-    }
-    parts.count[c] = static_cast<long>(count);
+    parts.count[c] = read_class_count(r, c);
     parts.mean[c].resize(n);
     for (double& v : parts.mean[c]) v = r.f64("means");
     parts.variance[c].resize(n);
@@ -391,6 +448,9 @@ NoveltyModel read_novelty(Reader& r) {
 
 NaiveBayes rebuild_naive_bayes(const NaiveBayesParts& p, const std::string& context) {
   try {
+    if (p.density == NaiveBayesDensity::histogram) {
+      return NaiveBayes::from_histogram_parameters(p.prior, p.count, p.bins, p.low, p.width, p.probability);
+    }
     return NaiveBayes::from_parameters(p.prior, p.count, p.mean, p.variance);
   } catch (const Error& e) {
     throw Error(context + ": inconsistent contents: " + e.what());
@@ -430,6 +490,12 @@ void Model::validate() const {
       require(std::isfinite(nb.prior(c)) && nb.prior(c) > 0 && nb.prior(c) < 1,
               "model: " + cls + "prior " + std::to_string(nb.prior(c)) + " (must be in (0, 1))");
       require(nb.count(c) >= 1, "model: " + cls + "has no samples");
+      if (nb.density() == NaiveBayesDensity::histogram) {
+        for (double v : nb.probability(c)) {
+          require(std::isfinite(v) && v > 0 && v < 1, "model: " + cls + "has a bin probability outside (0, 1)");
+        }
+        continue;
+      }
       for (int i = 0; i < nb.features(); ++i) {
         check_finite(nb.mean(c)[i], cls + "mean " + std::to_string(i));
         const double v = nb.variance(c)[i];
@@ -482,7 +548,8 @@ std::string serialize_model(const Model& model) {
   w.section(kTagDictionary, kFlagMandatory, dictionary_payload(model.dictionary));
   w.section(kTagRegression, kFlagMandatory, regression_payload(model.regression));
   if (model.naive_bayes) {
-    w.section(kTagNaiveBayes, kFlagMandatory, naive_bayes_payload(*model.naive_bayes));
+    w.section(model.naive_bayes->density() == NaiveBayesDensity::histogram ? kTagNaiveBayesHistogram : kTagNaiveBayes,
+              kFlagMandatory, naive_bayes_payload(*model.naive_bayes));
   }
   if (model.novelty) w.section(kTagNovelty, kFlagMandatory, novelty_payload(*model.novelty));
   if (model.params.appearance_threshold) {
@@ -623,8 +690,10 @@ Model deserialize_model(std::string_view data, const std::string& name) {
     } else if (std::memcmp(tag, kTagRegression, 4) == 0) {
       model.regression = read_regression(r);
       have_regression = true;
-    } else if (std::memcmp(tag, kTagNaiveBayes, 4) == 0) {
-      nb_parts = read_naive_bayes(r);
+    } else if (std::memcmp(tag, kTagNaiveBayes, 4) == 0 ||
+               (std::memcmp(tag, kTagNaiveBayesHistogram, 4) == 0 && version >= 7)) {
+      if (nb_parts) throw Error(file + ": sections 'NBAY' and 'NBHG' both hold a Naive Bayes (at most one may)");
+      nb_parts = std::memcmp(tag, kTagNaiveBayes, 4) == 0 ? read_naive_bayes(r) : read_naive_bayes_histogram(r);
     } else if (std::memcmp(tag, kTagNovelty, 4) == 0 && version >= 2) {
       model.novelty = read_novelty(r);
     } else if (std::memcmp(tag, kTagAppearanceThreshold, 4) == 0 && version >= 3) {
@@ -668,9 +737,9 @@ Model deserialize_model(std::string_view data, const std::string& name) {
     model.regression.learnt_max = (*log_target)[1];
   }
   if (nb_parts) {
-    if (nb_parts->mean[0].size() != static_cast<std::size_t>(model.dictionary.textons)) {
+    if (nb_parts->features != static_cast<std::uint32_t>(model.dictionary.textons)) {
       throw Error(file + ": inconsistent contents: Naive Bayes has " +
-                  std::to_string(nb_parts->mean[0].size()) + " features, the dictionary " +
+                  std::to_string(nb_parts->features) + " features, the dictionary " +
                   std::to_string(model.dictionary.textons) + " textons (must be equal)");
     }
     model.naive_bayes = rebuild_naive_bayes(*nb_parts, file);
@@ -745,7 +814,11 @@ std::string describe_model(const Model& model) {
   out << "\n";
   if (model.naive_bayes) {
     const NaiveBayes& nb = *model.naive_bayes;
-    out << "naive bayes: yes, " << nb.features() << " features; obstacle (C1) prior " << nb.prior(0)
+    out << "naive bayes: yes, " << nb.features() << " features, "
+        << (nb.density() == NaiveBayesDensity::histogram
+                ? "histogram densities (" + std::to_string(nb.bins()) + " bins per feature)"
+                : std::string("Gaussian densities"))
+        << "; obstacle (C1) prior " << nb.prior(0)
         << " (" << nb.count(0) << " samples), not obstacle (C2) prior " << nb.prior(1) << " ("
         << nb.count(1) << " samples)\n";
   } else {

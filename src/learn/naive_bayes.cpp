@@ -1,4 +1,4 @@
-// Two-class Gaussian Naive Bayes; see landsight/naive_bayes.h for the contract.
+// Two-class Naive Bayes (histogram or Gaussian densities); see landsight/naive_bayes.h for the contract.
 //
 // Why log space: with 30 bins and variances near the 1e-6 floor, one class's likelihood can be
 // exp(-1e5) or smaller, far below the smallest double; products of densities underflow to 0/0.
@@ -31,7 +31,42 @@ void check_histogram(std::span<const float> q, std::size_t bins, const char* who
 
 }  // namespace
 
+const char* to_string(NaiveBayesDensity d) {
+  return d == NaiveBayesDensity::histogram ? "histogram" : "gaussian";
+}
+
+NaiveBayesDensity parse_naive_bayes_density(const std::string& name) {
+  if (name == "histogram") return NaiveBayesDensity::histogram;
+  if (name == "gaussian") return NaiveBayesDensity::gaussian;
+  throw Error("naive_bayes.density: '" + name + "' (must be histogram or gaussian)");
+}
+
+namespace {
+
+// The bin of value q in a feature's range [low, low + width]: PRTools' rule, ceil(bins * (q -
+// low) / width) clamped to 1..bins (the range's low end is in bin 1), 0-based here. A feature
+// constant in training (width 0) has its samples in bin 1, so that its probabilities sum to 1
+// like every other feature's; log_odds() leaves it out.
+int histogram_bin(double q, double low, double width, int bins) {
+  if (!(width > 0)) return 0;  // a constant feature: every value in bin 1 (and no evidence)
+  const double t = std::ceil(bins * ((q - low) / width));
+  if (!(t >= 1.0)) return 0;
+  if (t >= bins) return bins - 1;
+  return static_cast<int>(t) - 1;
+}
+
+// A stored class's prior and sample count (from_parameters, from_histogram_parameters).
+void check_class(const std::string& cls, double prior, long count) {
+  require(std::isfinite(prior) && prior > 0 && prior < 1,
+          "naive_bayes: prior of " + cls + " = " + std::to_string(prior) + " is not in (0, 1)");
+  require(count >= 1, "naive_bayes: count of " + cls + " = " + std::to_string(count) + " must be >= 1");
+}
+
+}  // namespace
+
 void NaiveBayesParams::validate() const {
+  require(histogram_bins >= 2 && histogram_bins <= 10000,
+          "naive_bayes.histogram_bins: " + std::to_string(histogram_bins) + " must be in 2..10000");
   require(std::isfinite(variance_floor_fraction) && variance_floor_fraction >= 0,
           "naive_bayes.variance_floor_fraction: " + std::to_string(variance_floor_fraction) +
               " must be finite and >= 0");
@@ -74,6 +109,42 @@ NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
                 std::to_string(nb.count_[0]) + " obstacle (C1) and " +
                 std::to_string(nb.count_[1]) + " not-obstacle (C2)");
 
+  const auto n = static_cast<double>(histograms.size());
+  for (int c = 0; c < 2; ++c) nb.prior_[c] = static_cast<double>(nb.count_[c]) / n;
+  nb.features_ = static_cast<int>(m);
+  nb.density_ = params.density;
+  if (params.density == NaiveBayesDensity::histogram) {
+    const int bins = params.histogram_bins;
+    nb.bins_ = bins;
+    nb.low_.assign(m, 0.0);
+    nb.width_.assign(m, 0.0);
+    for (std::size_t i = 0; i < m; ++i) {
+      double lo = histograms[0][i], hi = lo;
+      for (const auto& h : histograms) {
+        lo = std::min(lo, static_cast<double>(h[i]));
+        hi = std::max(hi, static_cast<double>(h[i]));
+      }
+      nb.low_[i] = lo;
+      nb.width_[i] = hi - lo;
+    }
+    std::vector<long> counts[2];
+    for (int c = 0; c < 2; ++c) counts[c].assign(m * static_cast<std::size_t>(bins), 0);
+    for (std::size_t r = 0; r < histograms.size(); ++r) {
+      const int c = obstacle[r] ? 0 : 1;
+      for (std::size_t i = 0; i < m; ++i) {
+        ++counts[c][i * static_cast<std::size_t>(bins) + static_cast<std::size_t>(nb.bin_of(i, histograms[r][i]))];
+      }
+    }
+    for (int c = 0; c < 2; ++c) {
+      nb.prob_[c].resize(counts[c].size());
+      for (std::size_t j = 0; j < counts[c].size(); ++j) {
+        nb.prob_[c][j] = (static_cast<double>(counts[c][j]) + 1.0) / (static_cast<double>(nb.count_[c]) + bins);
+      }
+    }
+    nb.finish();
+    return nb;
+  }
+
   // Two passes (mean, then squared deviations) rather than sum of squares: the bins are small
   // fractions with tiny variances, where E[x^2] - E[x]^2 cancels catastrophically.
   std::vector<double> mean_all(m, 0.0);
@@ -88,7 +159,6 @@ NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
       mean_all[i] += histograms[r][i];
     }
   }
-  const auto n = static_cast<double>(histograms.size());
   for (std::size_t i = 0; i < m; ++i) {
     mean_all[i] /= n;
     for (int c = 0; c < 2; ++c) nb.mean_[c][i] /= static_cast<double>(nb.count_[c]);
@@ -104,7 +174,6 @@ NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
     }
   }
   for (int c = 0; c < 2; ++c) {
-    nb.prior_[c] = static_cast<double>(nb.count_[c]) / n;
     for (std::size_t i = 0; i < m; ++i) {
       double v = nb.var_[c][i] / static_cast<double>(nb.count_[c]) +
                  params.variance_floor_fraction * (var_all[i] / n) + params.min_variance;
@@ -119,6 +188,13 @@ NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
 }
 
 void NaiveBayes::finish() {
+  if (density_ == NaiveBayesDensity::histogram) {
+    log_ratio_.resize(prob_[0].size());
+    for (std::size_t j = 0; j < log_ratio_.size(); ++j) log_ratio_[j] = std::log(prob_[0][j]) - std::log(prob_[1][j]);
+    log_norm_[0] = std::log(prior_[0]);
+    log_norm_[1] = std::log(prior_[1]);
+    return;
+  }
   for (int c = 0; c < 2; ++c) {
     inv_var_[c].assign(var_[c].size(), 0.0);
     double log_norm = std::log(prior_[c]);
@@ -139,10 +215,7 @@ NaiveBayes NaiveBayes::from_parameters(const std::array<double, 2>& prior,
   NaiveBayes nb;
   for (int c = 0; c < 2; ++c) {
     const std::string cls = c == 0 ? "C1" : "C2";
-    require(std::isfinite(prior[c]) && prior[c] > 0 && prior[c] < 1,
-            "naive_bayes: prior of " + cls + " = " + std::to_string(prior[c]) + " is not in (0, 1)");
-    require(count[c] >= 1, "naive_bayes: count of " + cls + " = " + std::to_string(count[c]) +
-                               " must be >= 1");
+    check_class(cls, prior[c], count[c]);
     require(mean[c].size() == m && variance[c].size() == m,
             "naive_bayes: " + cls + " has " + std::to_string(mean[c].size()) + " means and " +
                 std::to_string(variance[c].size()) + " variances, expected " + std::to_string(m));
@@ -156,6 +229,53 @@ NaiveBayes NaiveBayes::from_parameters(const std::array<double, 2>& prior,
     nb.mean_[c] = mean[c];
     nb.var_[c] = variance[c];
   }
+  nb.features_ = static_cast<int>(m);
+  nb.density_ = NaiveBayesDensity::gaussian;
+  nb.finish();
+  return nb;
+}
+
+NaiveBayes NaiveBayes::from_histogram_parameters(const std::array<double, 2>& prior,
+                                                 const std::array<long, 2>& count, int bins,
+                                                 const std::vector<double>& low,
+                                                 const std::vector<double>& width,
+                                                 const std::array<std::vector<double>, 2>& probability) {
+  const std::size_t m = low.size();
+  require(m >= 1, "naive_bayes: parameters have no features");
+  require(bins >= 2 && bins <= 10000, "naive_bayes: " + std::to_string(bins) + " bins per feature (must be 2..10000)");
+  require(width.size() == m, "naive_bayes: " + std::to_string(m) + " range starts but " +
+                                 std::to_string(width.size()) + " range widths");
+  for (std::size_t i = 0; i < m; ++i) {
+    require(std::isfinite(low[i]) && std::isfinite(width[i]) && width[i] >= 0,
+            "naive_bayes: the range of feature " + std::to_string(i) + " is not finite with width >= 0");
+  }
+  NaiveBayes nb;
+  for (int c = 0; c < 2; ++c) {
+    const std::string cls = c == 0 ? "C1" : "C2";
+    check_class(cls, prior[c], count[c]);
+    require(probability[c].size() == m * static_cast<std::size_t>(bins),
+            "naive_bayes: " + cls + " has " + std::to_string(probability[c].size()) +
+                " bin probabilities, expected " + std::to_string(m * static_cast<std::size_t>(bins)));
+    for (std::size_t i = 0; i < m; ++i) {
+      double sum = 0.0;
+      for (int b = 0; b < bins; ++b) {
+        const double v = probability[c][i * static_cast<std::size_t>(bins) + static_cast<std::size_t>(b)];
+        require(std::isfinite(v) && v > 0 && v < 1,
+                "naive_bayes: a bin probability of " + cls + " is not in (0, 1)");
+        sum += v;
+      }
+      require(std::abs(sum - 1.0) < 1e-6, "naive_bayes: the bin probabilities of " + cls + ", feature " +
+                                              std::to_string(i) + " sum to " + std::to_string(sum) + ", not 1");
+    }
+    nb.prior_[c] = prior[c];
+    nb.count_[c] = count[c];
+    nb.prob_[c] = probability[c];
+  }
+  nb.features_ = static_cast<int>(m);
+  nb.density_ = NaiveBayesDensity::histogram;
+  nb.bins_ = bins;
+  nb.low_ = low;
+  nb.width_ = width;
   nb.finish();
   return nb;
 }
@@ -177,8 +297,19 @@ NaiveBayes NaiveBayes::train_thresholded(std::span<const std::vector<float>> his
   return train(histograms, obstacle, params);
 }
 
+int NaiveBayes::bin_of(std::size_t i, double q) const { return histogram_bin(q, low_[i], width_[i], bins_); }
+
 double NaiveBayes::log_odds(std::span<const float> histogram) const {
-  check_histogram(histogram, mean_[0].size(), "naive_bayes");
+  check_histogram(histogram, static_cast<std::size_t>(features_), "naive_bayes");
+  if (density_ == NaiveBayesDensity::histogram) {
+    double d = log_norm_[0] - log_norm_[1];
+    for (std::size_t i = 0; i < histogram.size(); ++i) {
+      if (!(width_[i] > 0)) continue;  // constant in training: no evidence
+      const double q = std::clamp(static_cast<double>(histogram[i]), -kMaxBin, kMaxBin);
+      d += log_ratio_[i * static_cast<std::size_t>(bins_) + static_cast<std::size_t>(bin_of(i, q))];
+    }
+    return d;
+  }
   double joint[2];
   for (int c = 0; c < 2; ++c) {
     double quad = 0.0;
