@@ -191,6 +191,54 @@ TEST(Landing, GridChoosesLowestCellAndDisplacement) {
   EXPECT_NEAR(ar.move_y_m, 0.0, 1e-12);
 }
 
+TEST(Landing, GridNeighbourWeightAvoidsTheCellBesideAnObstacle) {
+  const Intrinsics camera;
+  GridLandingParams params;
+  params.threshold = 1.0;
+  // Cell 2 (top right) is the lowest but sits beside the obstacle in cell 1; cell 6 (bottom
+  // left) is a little higher with calm neighbours.
+  //   0.8 3.0 0.2
+  //   0.6 0.7 0.6
+  //   0.3 0.5 0.9
+  const std::vector<double> v = {0.8, 3.0, 0.2, 0.6, 0.7, 0.6, 0.3, 0.5, 0.9};
+  EXPECT_EQ(choose_landing_cell(v, params, 320, 240, camera, 1.0).index, 2);  // the paper's rule
+  params.neighbour_weight = 0.5;
+  const GridChoice c = choose_landing_cell(v, params, 320, 240, camera, 1.0);
+  // Risks: cell 2 0.2 + 0.5 * 3.0 = 1.7; cell 6 0.3 + 0.5 * max(0.6, 0.7, 0.5) = 0.65; cell 3
+  // 0.6 + 0.5 * 3.0 = 2.1; cell 7 0.5 + 0.5 * 0.9 = 0.95; cell 8 0.9 + 0.5 * 0.7 = 1.25.
+  EXPECT_EQ(c.index, 6);
+  EXPECT_DOUBLE_EQ(c.value, 0.3);
+  EXPECT_DOUBLE_EQ(c.risk, 0.65);
+  EXPECT_FALSE(c.no_safe_cell);
+  // Only cells below the threshold are landing places, however low their risk: the safe cell 0
+  // (0.85 + 0.5 * 5 = 3.35) beats the unsafe cell 8 (0.95 + 0.5 * 1 = 1.45) at threshold 0.9.
+  GridLandingParams tight = params;
+  tight.threshold = 0.9;
+  const std::vector<double> u = {0.85, 5.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.95};
+  const GridChoice t = choose_landing_cell(u, tight, 320, 240, camera, 1.0);
+  EXPECT_EQ(t.index, 0);
+  EXPECT_DOUBLE_EQ(t.risk, 3.35);
+  // No safe cell: the lowest risk is reported, flagged: cell 6, 2.1 + 0.5 * 2.05 = 3.125 (every
+  // cell beside cell 1's 9.0 is above 6).
+  const std::vector<double> high = {2.0, 9.0, 2.0, 2.0, 2.0, 2.0, 2.1, 2.05, 2.2};
+  const GridChoice h = choose_landing_cell(high, params, 320, 240, camera, 1.0);
+  EXPECT_TRUE(h.no_safe_cell);
+  EXPECT_EQ(h.index, 6);
+  EXPECT_DOUBLE_EQ(h.risk, 3.125);
+  // NaN neighbours count as none; a 1 x 1 grid has no neighbour: its own value.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<double> holes = {nan, 0.4, nan, nan, nan, nan, nan, nan, nan};
+  EXPECT_DOUBLE_EQ(choose_landing_cell(holes, params, 320, 240, camera, 1.0).risk, 0.4);
+  GridLandingParams one = params;
+  one.rows = one.cols = 1;
+  EXPECT_DOUBLE_EQ(choose_landing_cell(std::vector<double>{0.4}, one, 320, 240, camera, 1.0).risk, 0.4);
+  // The weight must be finite and >= 0.
+  params.neighbour_weight = -0.1;
+  EXPECT_THROW(choose_landing_cell(v, params, 320, 240, camera, 1.0), Error);
+  params.neighbour_weight = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(choose_landing_cell(v, params, 320, 240, camera, 1.0), Error);
+}
+
 TEST(Landing, GridTiesNoSafeCellAndNaN) {
   GridLandingParams params;
   params.threshold = 1.0;

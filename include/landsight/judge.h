@@ -62,6 +62,9 @@ struct JudgeParams {
   // A grid of rows x cols cells (0 x 0 = no grid); each cell must hold one patch.
   int grid_rows = 0;
   int grid_cols = 0;
+  // The landing choice's weight of a cell's roughest neighbour (GridLandingParams::
+  // neighbour_weight): landsight's default, as SslParams; 0 = the paper's lowest cell.
+  double neighbour_weight = 0.5;
   // Obstacle threshold on eps-hat: unset = the model's (obstacle_threshold in model.h: its
   // appearance threshold, else its roughness threshold); without one the obstacle flags are
   // unknown and every cell counts as safe for the landing choice.

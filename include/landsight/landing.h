@@ -99,15 +99,23 @@ struct GridLandingParams {
   int rows = 3;
   int cols = 3;
   double threshold = 0.0;  // eps-hat units: a cell is safe when its value < threshold (strict)
+  // How much the roughest of a cell's (up to 8) neighbours counts against it: among the safe
+  // cells the one with the lowest risk = value + neighbour_weight * (largest neighbour value)
+  // is chosen. 0 = the paper's rule, the lowest cell. An obstacle next to a cell often reaches
+  // into it while the cell's own histogram, mostly ground, still reads low; landsight's
+  // default (SslParams::grid_neighbour_weight) is measured in results/paper-experiments.md.
+  double neighbour_weight = 0.0;  // >= 0, finite
   void validate() const;   // throws Error naming the field
 };
 
 struct GridChoice {
   bool no_safe_cell = true;  // every cell >= threshold (or NaN): stay / keep searching
-  int index = -1;            // lowest finite cell, row-major (ties: lowest index); -1 if all NaN.
-                             // Filled even when no_safe_cell, for display.
+  int index = -1;            // the safe cell of lowest risk, row-major (ties: lowest index); with
+                             // no safe cell the finite cell of lowest risk, for display; -1 if
+                             // all NaN.
   int row = -1, col = -1;
   double value = 0.0;        // its eps-hat
+  double risk = 0.0;         // value + neighbour_weight * its roughest neighbour's value
   double offset_x_px = 0.0;  // cell centre - principal point, px (+x right in the image)
   double offset_y_px = 0.0;  // px (+y down in the image)
   double move_x_m = 0.0;     // offset_x_px * height / fx, m; 0 when no_safe_cell

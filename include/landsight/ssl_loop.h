@@ -115,6 +115,10 @@ struct SslParams {
   bool ground_scale = true;
   int grid_rows = 3;
   int grid_cols = 3;
+  // The hovering landing's weight of a cell's roughest neighbour (GridLandingParams::
+  // neighbour_weight; 0 = the paper's lowest cell). Measured: results/paper-experiments.md,
+  // section 9.
+  double grid_neighbour_weight = 0.5;
   RoughnessThresholdParams threshold;
   DictionaryLearningParams dictionary;  // format must match the appearance images
   RegressionParams regression;

@@ -201,6 +201,7 @@ int run_demo(const DemoOptions& o) {
     jp.patches = params.texton_patches;
     jp.grid_rows = params.grid_rows;
     jp.grid_cols = params.grid_cols;
+    jp.neighbour_weight = params.grid_neighbour_weight;
     jp.camera = flight.camera();
     jp.backend = params.texton_backend;
     for (const synth::SynthFrame& h : hover) {

@@ -96,6 +96,7 @@ int run_predict(const PredictOptions& o) {
   if (o.height_opt->count() > 0) jp.height_m = o.height;
   jp.camera = preset.camera;
   jp.ground_scale = preset.ssl.ground_scale;
+  jp.neighbour_weight = preset.ssl.grid_neighbour_weight;
   jp.backend = backend;
   const FrameJudgement judged = judge_frame(model, image, jp);
   const Judgement& whole = judged.whole;

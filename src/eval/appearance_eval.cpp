@@ -61,6 +61,7 @@ AppearanceOptions appearance_options(const SslParams& ssl) {
   o.naive_bayes = ssl.naive_bayes;
   o.train_patches = ssl.texton_patches;
   o.test_patches = ssl.texton_patches;
+  o.grid_neighbour_weight = ssl.grid_neighbour_weight;
   o.calibrate_threshold = ssl.calibrate_threshold;
   return o;
 }
@@ -203,6 +204,7 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
   model.appearance_threshold = model.threshold;
   model.samples = static_cast<int>(q.size());
   model.test_patches = options.test_patches;
+  model.grid_neighbour_weight = options.grid_neighbour_weight;
   model.relative_target = options.relative_target;
   const bool both = std::find(obstacle.begin(), obstacle.end(), true) != obstacle.end() &&
                     std::find(obstacle.begin(), obstacle.end(), false) != obstacle.end();

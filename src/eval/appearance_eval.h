@@ -50,6 +50,7 @@ struct AppearanceOptions {
   // the atlas's (random positions, so any prefix is a random sample); 0 = every atlas patch.
   int train_patches = 0;
   int test_patches = 0;
+  double grid_neighbour_weight = 0.0;  // the hovering landing's rule (SslParams)
   // Learn eps* relative to eq. 8 (eps* / du, du = V f dh / (h (h - dh)) per frame, unfloored,
   // the scene's dh) instead of eps* itself: for an obstacle of height H much lower than the
   // camera, eps* / du is about H / dh whatever the height and speed (height_eval.h measures
@@ -78,6 +79,7 @@ struct AppearanceModel {
   double appearance_threshold = 0.0;
   int samples = 0;                        // regression samples
   int test_patches = 0;                   // AppearanceOptions::test_patches, for testing
+  double grid_neighbour_weight = 0.0;     // AppearanceOptions::grid_neighbour_weight
   bool relative_target = false;           // AppearanceOptions::relative_target
 };
 

@@ -63,6 +63,10 @@ FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
     out.segmented = segment_keyframes(model, records, fold.test, eval.record.preset.segment,
                                       scoring == Scoring::all_strides);
     out.grid_landing = grid_landing(model, records, fold.test);
+    AppearanceModel lowest = model;
+    lowest.grid_neighbour_weight = 0.0;
+    out.grid_landing_lowest =
+        model.grid_neighbour_weight == 0.0 ? out.grid_landing : grid_landing(lowest, records, fold.test);
   }
   if (scoring == Scoring::stride_one) {
     auto point = [&](const AppearanceModel& m, int train_k) {
@@ -316,6 +320,8 @@ EvalResults analyse(std::vector<SceneRecord> records_in, RealSequenceResult real
       }
       for (std::size_t s = 0; s < f.grid_landing.size(); ++s) {
         (first ? out.scores[s].grid_kfold1 : out.scores[s].grid_kfold2).add(f.grid_landing[s]);
+        (first ? out.scores[s].grid_kfold1_lowest : out.scores[s].grid_kfold2_lowest)
+            .add(f.grid_landing_lowest[s]);
       }
     }
   }

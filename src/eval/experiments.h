@@ -82,6 +82,7 @@ struct FoldResult {
   // scene (index = scene; empty elsewhere).
   std::vector<SegmentedScene> segmented;
   std::vector<LandingScore> grid_landing;
+  std::vector<LandingScore> grid_landing_lowest;  // the same with the paper's rule, the lowest cell
   // K-fold 2 only: the appearance patches per frame measured (kPatchSweep).
   std::vector<PatchSweepPoint> patch_sweep;
 };
@@ -94,6 +95,7 @@ struct SceneScores {
   std::array<double, kPositionStrides.size()> kfold1_stride_auc{};  // per position stride
   double kfold1_auc = 0.0, kfold2_auc = 0.0;
   LandingScore grid_kfold1, grid_kfold2;  // hovering, appearance
+  LandingScore grid_kfold1_lowest, grid_kfold2_lowest;  // the same, the paper's lowest cell
   FlyingLanding flying;                   // eps* waypoint
 };
 

@@ -230,7 +230,7 @@ cv::Mat segmentation_plot(const KeyFrame& key, const AppearanceModel& model, con
 struct Pooled {
   WindowScores k1, k2;
   std::array<WindowScores, kPositionStrides.size()> strides;
-  LandingScore grid1, grid2, fly, fly_flight;
+  LandingScore grid1, grid2, grid1_lowest, grid2_lowest, fly, fly_flight;
 };
 
 std::string rate_text(const LandingScore& l) {
@@ -252,6 +252,8 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
       p->k2.append(sc.kfold2);
       p->grid1.add(sc.grid_kfold1);
       p->grid2.add(sc.grid_kfold2);
+      p->grid1_lowest.add(sc.grid_kfold1_lowest);
+      p->grid2_lowest.add(sc.grid_kfold2_lowest);
       p->fly.add(sc.flying.stretches);
       p->fly_flight.add(sc.flying.flight);
     }
@@ -312,9 +314,15 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
      << " m square) below the camera. Also once over the whole flight, as the paper flew it.\n"
      << "- **Hovering, 3x3 grid from appearance** (paper Section VII-B): on the same frames as "
         "section 8, eps-hat of each cell from K random patches in the cell (`judge_frame`, as "
-        "`landsight predict --grid 3x3`), the lowest cell chosen; free: none of the cell's pixels "
+        "`landsight predict --grid 3x3`); free: none of the cell's pixels "
         "sees an obstacle. Models of K-fold 1 (the scene's other frames trained it) and K-fold 2 "
-        "(an unseen flight).\n\n"
+        "(an unseen flight). The cell chosen: the paper's, the lowest; landsight's "
+        "(`ssl.grid_neighbour_weight`, here "
+     << fmt(options.record.preset.ssl.grid_neighbour_weight, 2)
+     << "), among the cells below the threshold the one of lowest risk = its eps-hat + the "
+        "weight x the eps-hat of its roughest neighbour, because an obstacle beside a cell often "
+        "reaches into it while the cell's histogram, mostly ground, still reads low. The "
+        "columns per scene use the preset's rule; the pooled rows give both.\n\n"
      << "The share is free / chosen; \"chosen\" leaves out the decisions where the strategy found "
         "no place (no safe run) and the frames where no place was free.\n\n"
      << "| scene | env | eps* waypoint, per stretch | eps* waypoint, whole flight | grid, K-fold 1 | grid, K-fold 2 |\n"
@@ -330,7 +338,13 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
        << " | " << rate_text(p.grid1) << " | " << rate_text(p.grid2) << " |\n";
   }
   md << "| **pooled** | all | " << rate_text(all.fly) << " | " << rate_text(all.fly_flight) << " | "
-     << rate_text(all.grid1) << " | " << rate_text(all.grid2) << " |\n\n"
+     << rate_text(all.grid1) << " | " << rate_text(all.grid2) << " |\n";
+  for (const auto& [name, p] : env) {
+    md << "| **pooled, the paper's lowest cell** | " << name << " | | | " << rate_text(p.grid1_lowest)
+       << " | " << rate_text(p.grid2_lowest) << " |\n";
+  }
+  md << "| **pooled, the paper's lowest cell** | all | | | " << rate_text(all.grid1_lowest) << " | "
+     << rate_text(all.grid2_lowest) << " |\n\n"
      << "Paper: 11 landing flights with the eps* waypoint (AR.Drone 2, indoors), \"all landings "
         "were successful and on flat/non-obstacle ground\", 4 of them rather close to obstacles; "
         "with the appearance grid 3 flights (two indoors at about 3.5 m, one outdoors at about "
@@ -960,7 +974,9 @@ void write_report(const std::filesystem::path& outdir, const EvalResults& res,
                  {{"eps_waypoint_stretches", landing_json(sc.flying.stretches)},
                   {"eps_waypoint_flight", landing_json(sc.flying.flight)},
                   {"grid_kfold1", landing_json(sc.grid_kfold1)},
-                  {"grid_kfold2", landing_json(sc.grid_kfold2)}}}};
+                  {"grid_kfold2", landing_json(sc.grid_kfold2)},
+                  {"grid_kfold1_lowest_cell", landing_json(sc.grid_kfold1_lowest)},
+                  {"grid_kfold2_lowest_cell", landing_json(sc.grid_kfold2_lowest)}}}};
     }
     scenes.push_back(
         {{"name", r.name},

@@ -254,6 +254,7 @@ std::vector<LandingScore> grid_landing(const AppearanceModel& model,
   JudgeParams params;
   params.grid_rows = kLandingGridRows;
   params.grid_cols = kLandingGridCols;
+  params.neighbour_weight = model.grid_neighbour_weight;
   params.threshold = model.appearance_threshold;
   params.backend = fastest_cpu("texton");
   for (std::size_t s = 0; s < records.size(); ++s) {

@@ -168,6 +168,8 @@ const std::vector<Param>& params() {
        [](Preset& p, const Value& v) {
          p.ssl.regression.target = parse_regression_target(std::get<std::string>(v));
        }},
+      {"ssl", "grid_neighbour_weight", Kind::real,
+       [](Preset& p, const Value& v) { p.ssl.grid_neighbour_weight = std::get<double>(v); }},
       {"ssl", "naive_bayes_density", Kind::text,
        [](Preset& p, const Value& v) {
          p.ssl.naive_bayes.density = parse_naive_bayes_density(std::get<std::string>(v));

@@ -17,7 +17,7 @@
 //               retrain_interval, holdout_fraction, max_nrmse, max_entropy (bits),
 //               max_novelty (0 = off), entropy_frames, min_speed (m/s), fixed_threshold (px/frame), min_threshold
 //               (px/frame), flow_in_appearance (bool), calibrate_threshold (bool), ground_scale (bool), grid_rows,
-//               grid_cols, seed; dictionary learning: format ("grey" | "bgr" | "yuv" | "uyvy"),
+//               grid_cols, grid_neighbour_weight, seed; dictionary learning: format ("grey" | "bgr" | "yuv" | "uyvy"),
 //               textons, patch_size (px), patches_per_image, patch_budget, schedule
 //               ("constant" | "decaying" | "running_mean"), alpha, half_life (updates), init ("first_distinct" |
 //               "random_patches"), dictionary_seed; ridge, features ("histogram" | "sqrt": what the

@@ -79,6 +79,9 @@ void JudgeParams::validate() const {
                 " (both >= 1, or 0x0 for no grid)");
   }
   if (threshold && !std::isfinite(*threshold)) throw Error("judge: threshold must be finite");
+  if (!(std::isfinite(neighbour_weight) && neighbour_weight >= 0)) {
+    throw Error("judge: neighbour_weight " + std::to_string(neighbour_weight) + " (must be finite and >= 0)");
+  }
   if (height_m && !(std::isfinite(*height_m) && *height_m > 0)) {
     throw Error("judge: height " + std::to_string(*height_m) + " m (must be > 0)");
   }
@@ -210,6 +213,7 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
   GridLandingParams lp;
   lp.rows = params.grid_rows;
   lp.cols = params.grid_cols;
+  lp.neighbour_weight = params.neighbour_weight;
   // No threshold: every cell counts as safe, so the lowest one is still reported.
   lp.threshold = out.threshold ? *out.threshold : std::numeric_limits<double>::infinity();
   const Intrinsics camera = params.camera.resolved(image.width, image.height);

@@ -1,7 +1,9 @@
 // Landing strategies; see landsight/landing.h for the contracts.
 #include "landsight/landing.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "landsight/error.h"
@@ -111,6 +113,8 @@ void GridLandingParams::validate() const {
   require(rows >= 1, "landing.grid.rows: " + std::to_string(rows) + " must be >= 1");
   require(cols >= 1, "landing.grid.cols: " + std::to_string(cols) + " must be >= 1");
   require(!std::isnan(threshold), "landing.grid.threshold: must not be NaN");
+  require(std::isfinite(neighbour_weight) && neighbour_weight >= 0,
+          "landing.grid.neighbour_weight: " + std::to_string(neighbour_weight) + " must be finite and >= 0");
 }
 
 GridChoice choose_landing_cell(std::span<const double> cell_values, const GridLandingParams& params,
@@ -129,13 +133,33 @@ GridChoice choose_landing_cell(std::span<const double> cell_values, const GridLa
       grid_cells(image_width, image_height, params.rows, params.cols);
   const Intrinsics cam = camera.resolved(image_width, image_height);
 
+  // Risk of cell i: its value plus the weighted value of its roughest finite neighbour (none: 0).
+  auto risk_of = [&](int i) {
+    const double v = cell_values[static_cast<std::size_t>(i)];
+    if (params.neighbour_weight == 0) return v;
+    const int r0 = i / params.cols, c0 = i % params.cols;
+    double worst = -std::numeric_limits<double>::infinity();
+    for (int r = std::max(0, r0 - 1); r <= std::min(params.rows - 1, r0 + 1); ++r) {
+      for (int c = std::max(0, c0 - 1); c <= std::min(params.cols - 1, c0 + 1); ++c) {
+        const double n = cell_values[static_cast<std::size_t>(r * params.cols + c)];
+        if ((r != r0 || c != c0) && !std::isnan(n)) worst = std::max(worst, n);
+      }
+    }
+    return worst == -std::numeric_limits<double>::infinity() ? v : v + params.neighbour_weight * worst;
+  };
   GridChoice choice;
-  for (std::size_t i = 0; i < cell_values.size(); ++i) {
-    const double v = cell_values[i];
-    if (std::isnan(v)) continue;                 // no estimate for this cell: never chosen
-    if (choice.index < 0 || v < choice.value) {  // strict: ties keep the lowest index
-      choice.index = static_cast<int>(i);
+  bool chosen_safe = false;
+  for (int i = 0; i < static_cast<int>(cell_values.size()); ++i) {
+    const double v = cell_values[static_cast<std::size_t>(i)];
+    if (std::isnan(v)) continue;  // no estimate for this cell: never chosen
+    const bool safe = v < params.threshold;
+    const double risk = risk_of(i);
+    // A safe cell beats an unsafe one; then the lower risk (strict: ties keep the lowest index).
+    if (choice.index < 0 || (safe && !chosen_safe) || (safe == chosen_safe && risk < choice.risk)) {
+      choice.index = i;
       choice.value = v;
+      choice.risk = risk;
+      chosen_safe = safe;
     }
   }
   if (choice.index < 0) return choice;  // every cell NaN

@@ -90,6 +90,8 @@ void SslParams::validate() const {
         "must be >= 0 px per frame");
   check(grid_rows >= 1, "grid_rows", grid_rows, "must be >= 1");
   check(grid_cols >= 1, "grid_cols", grid_cols, "must be >= 1");
+  check(std::isfinite(grid_neighbour_weight) && grid_neighbour_weight >= 0, "grid_neighbour_weight",
+        grid_neighbour_weight, "must be finite and >= 0");
   check(std::isfinite(regression.ridge) && regression.ridge >= 0, "regression.ridge",
         regression.ridge, "must be >= 0");
   threshold.validate();
@@ -343,7 +345,8 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
             std::span<const float>(histograms_all_).subspan((1 + c) * textons, textons));
       }
       d.grid = choose_landing_cell(
-          cell_values_, GridLandingParams{params_.grid_rows, params_.grid_cols, d.threshold},
+          cell_values_,
+          GridLandingParams{params_.grid_rows, params_.grid_cols, d.threshold, params_.grid_neighbour_weight},
           shape_.width, shape_.height, camera_, *frame.height);
     }
     d.unfamiliar = d.entropy > params_.max_entropy ||
