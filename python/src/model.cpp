@@ -177,6 +177,7 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
     landing["col"] = choice.col;
     landing["index"] = choice.index;
     landing["eps_hat"] = choice.value;
+    landing["risk"] = choice.risk;
     landing["safe"] = judged.threshold ? py::object(py::bool_(!choice.no_safe_cell)) : py::object(py::none());
     landing["offset_x_px"] = choice.offset_x_px;
     landing["offset_y_px"] = choice.offset_y_px;

@@ -130,6 +130,7 @@ int run_predict(const PredictOptions& o) {
                           {"col", choice->col},
                           {"index", choice->index},
                           {"eps_hat", choice->value},
+                          {"risk", choice->risk},
                           {"safe", threshold ? nlohmann::json(!choice->no_safe_cell) : nlohmann::json(nullptr)},
                           {"offset_x_px", choice->offset_x_px},
                           {"offset_y_px", choice->offset_y_px}};
