@@ -54,6 +54,26 @@ CASES = [
 ]
 
 
+def expect_landing_rule(got, weight=0.5):
+    """The landing cell by the landsight preset's rule, worked out from the cells: among the cells
+    below the threshold, the lowest risk = eps-hat + weight x the roughest neighbour's eps-hat."""
+    cells = got["cells"]
+    at = {(c["row"], c["col"]): c["eps_hat"] for c in cells}
+
+    def risk(c):
+        near = [at[(r, k)] for r in range(c["row"] - 1, c["row"] + 2) for k in range(c["col"] - 1, c["col"] + 2)
+                if (r, k) in at and (r, k) != (c["row"], c["col"])]
+        return c["eps_hat"] + (weight * max(near) if near else 0.0)
+
+    threshold = got["threshold"]
+    safe = [i for i, c in enumerate(cells) if threshold is None or c["eps_hat"] < threshold]
+    pool = safe or list(range(len(cells)))
+    best = min(pool, key=lambda i: (risk(cells[i]), i))
+    assert got["landing"]["index"] == best
+    assert got["landing"]["eps_hat"] == cells[best]["eps_hat"]
+    assert got["landing"]["risk"] == pytest.approx(risk(cells[best]), rel=1e-12, abs=1e-15)
+
+
 @pytest.mark.parametrize("fmt", ["bgr", "grey", "uyvy"])
 @pytest.mark.parametrize("case", range(len(CASES)))
 def test_equal_to_the_command(cli, flight, fmt, case, tmp_path):
@@ -77,7 +97,7 @@ def test_equal_to_the_command(cli, flight, fmt, case, tmp_path):
     assert got == want
     assert ("cells" in got) == ("grid" in kwargs)
     if "grid" in kwargs:
-        assert got["landing"]["eps_hat"] == min(c["eps_hat"] for c in got["cells"])
+        expect_landing_rule(got)
     assert sum(got["histogram"]) == pytest.approx(1.0, abs=1e-5)
 
 
