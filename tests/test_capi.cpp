@@ -578,6 +578,7 @@ void expect_same(ls_model* model, const ls_frame_judgement& c, const FrameJudgem
     EXPECT_EQ(c.landing.eps_hat, g.value);
     EXPECT_EQ(c.landing.offset_x_px, g.offset_x_px);
     EXPECT_EQ(c.landing.offset_y_px, g.offset_y_px);
+    EXPECT_EQ(c.landing.risk, g.risk);
     if (p.height_m) {
       EXPECT_EQ(c.landing.move_x_m, g.move_x_m);
       EXPECT_EQ(c.landing.move_y_m, g.move_y_m);
@@ -630,6 +631,17 @@ TEST(CApiJudge, GreyModelEqualsJudgeFrameOnGreyAndOnUyvyLuma) {
   ls_frame_judgement cu{};
   ASSERT_EQ(ls_judge(h.model, &u.frame, &o, &cu), LS_OK) << ls_model_last_error(h.model);
   expect_same(h.model, cu, d, params_3x3());
+
+  // The landing rule: 0.5 by default (the landsight preset's), 0 = the paper's lowest cell.
+  EXPECT_EQ(o.neighbour_weight, 0.5);
+  ls_judge_options paper = o;
+  paper.neighbour_weight = 0.0;
+  JudgeParams lowest = params_3x3();
+  lowest.neighbour_weight = 0.0;
+  ls_frame_judgement cp{};
+  ASSERT_EQ(ls_judge(h.model, &g.frame, &paper, &cp), LS_OK) << ls_model_last_error(h.model);
+  expect_same(h.model, cp, judge_frame(m, img.view(), lowest), lowest);
+  EXPECT_EQ(cp.landing.risk, cp.landing.eps_hat);
 }
 
 TEST(CApiJudge, UyvyModelTakesUyvyFramesAsTheyAre) {
@@ -783,6 +795,11 @@ TEST(CApiJudgeBadInput, Judge) {
   ls_judge_options b = o;
   b.grid_cols = 0;
   bad_option(b, "grid 3x0 is invalid");
+  b = o;
+  b.neighbour_weight = -0.5;
+  bad_option(b, "neighbour_weight -0.5 is invalid");
+  b.neighbour_weight = std::numeric_limits<double>::quiet_NaN();
+  bad_option(b, "neighbour_weight nan is invalid");
   b = o;
   b.grid_rows = -1;
   bad_option(b, "grid -1x3");

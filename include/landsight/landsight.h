@@ -233,11 +233,14 @@ typedef struct ls_judge_options {
   double height_m;   /* height above the ground in m (> 0) for the landing move; NaN = unknown */
   double fx, fy;     /* px, for the landing move */
   double cx, cy;     /* px, principal point for the landing offsets; negative = image centre */
+  double neighbour_weight;  /* the landing cell: among the safe cells the lowest risk = eps-hat +
+                               this x its roughest neighbour's eps-hat; 0 = the paper's lowest
+                               cell; finite, >= 0 */
 } ls_judge_options;
 
 /* Fills the defaults, those of `landsight predict`: no grid, the model's K, seed 1, the model's
  * threshold, height unknown, the default ("landsight") preset's camera (fx 343.1211, fy 348.5053,
- * centre; the same as "paper"). */
+ * centre; the same as "paper") and landing rule (neighbour_weight 0.5; "paper": 0). */
 ls_status ls_judge_options_init(ls_judge_options* options);
 
 typedef struct ls_judgement {
@@ -251,7 +254,8 @@ typedef struct ls_judgement {
 } ls_judgement;
 
 typedef struct ls_landing {
-  int row, col;         /* the lowest cell (ties: lowest row-major index) */
+  int row, col;         /* the chosen cell: among the safe cells the lowest risk (ties: lowest
+                           row-major index; with no safe cell the lowest risk of all) */
   int index;            /* row * grid_cols + col */
   int safe;             /* 1 = its eps-hat < threshold, 0 = no cell is safe, LS_UNKNOWN = no
                            threshold (the lowest cell is still reported) */
@@ -261,6 +265,7 @@ typedef struct ls_landing {
   double move_x_m;      /* offset * height / f, m; 0 when no cell is safe; NaN when the height
                            is unknown */
   double move_y_m;
+  double risk;          /* eps_hat + neighbour_weight x its roughest neighbour's eps-hat */
 } ls_landing;
 
 typedef struct ls_frame_judgement {

@@ -103,7 +103,11 @@ JudgeParams judge_params(const ls_judge_options& o) {
   if (!std::isnan(o.height_m) && !(std::isfinite(o.height_m) && o.height_m > 0)) {
     fail(LS_INVALID_ARGUMENT, "height_m " + number_text(o.height_m) + " is invalid: must be > 0 m, or NaN = unknown");
   }
+  if (!(std::isfinite(o.neighbour_weight) && o.neighbour_weight >= 0)) {
+    fail(LS_INVALID_ARGUMENT, "neighbour_weight " + number_text(o.neighbour_weight) + " is invalid: finite and >= 0");
+  }
   JudgeParams p;
+  p.neighbour_weight = o.neighbour_weight;
   if (o.patches == LS_EVERY_POSITION) {
     p.every_position = true;
   } else if (o.patches > 0) {
@@ -195,6 +199,7 @@ ls_status ls_judge_options_init(ls_judge_options* options) {
     o.fy = camera.fy;
     o.cx = camera.cx;
     o.cy = camera.cy;
+    o.neighbour_weight = JudgeParams{}.neighbour_weight;  // landsight's default rule
     *options = o;
   });
 }
@@ -231,6 +236,7 @@ ls_status ls_judge(ls_model* model, const ls_frame* frame, const ls_judge_option
       r.landing.offset_y_px = c.offset_y_px;
       r.landing.move_x_m = params.height_m ? c.move_x_m : kNaN;
       r.landing.move_y_m = params.height_m ? c.move_y_m : kNaN;
+      r.landing.risk = c.risk;
     }
     model->last = std::move(fj);
     model->have_last = true;
