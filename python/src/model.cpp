@@ -132,10 +132,11 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
     throw py::value_error("height = " + std::to_string(*params.height_m) + " is invalid: must be > 0 m");
   }
   // The camera of `landsight predict`: the preset's (landsight unless named), with `camera` over it,
-  // and its ssl.ground_scale.
+  // its ssl.ground_scale and its landing rule (ssl.grid_neighbour_weight).
   const io::Preset chosen = make_preset(preset, camera, py::none());
   params.camera = chosen.camera;
   params.ground_scale = chosen.ssl.ground_scale;
+  params.neighbour_weight = chosen.ssl.grid_neighbour_weight;
   params.backend = stage_backend("texton", backend);
 
   FrameJudgement judged;

@@ -98,6 +98,10 @@ def test_equal_to_the_command(cli, flight, fmt, case, tmp_path):
     assert ("cells" in got) == ("grid" in kwargs)
     if "grid" in kwargs:
         expect_landing_rule(got)
+        # The paper's preset: the lowest cell.
+        paper = model.predict(frame, preset="paper", **kwargs)
+        assert paper["landing"]["eps_hat"] == min(c["eps_hat"] for c in paper["cells"])
+        expect_landing_rule(paper, weight=0.0)
     assert sum(got["histogram"]) == pytest.approx(1.0, abs=1e-5)
 
 
