@@ -416,7 +416,18 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
      << " px | 50 / 4 px | section 8 scores the map; `defaults-experiments.md`: windows "
      << swept_values("segmentation window") << ", strides " << swept_values("segmentation stride") << " |\n"
      << "| segmentation mode | " << segment_mode_name(pr.segment.mode)
-     << " | sampled (50 patches per window) | section 8 (exact; position strides 1-3) |\n";
+     << " | sampled (50 patches per window) | section 8 (exact; position strides 1-3) |\n"
+     << "| hovering landing cell | "
+     << (ssl.grid_neighbour_weight > 0
+             ? "lowest eps-hat + " + fmt(ssl.grid_neighbour_weight, 2) + " x the roughest neighbour's"
+             : std::string("lowest eps-hat"))
+     << " | lowest eps-hat | section 9: both rules, pooled |\n"
+     << "| Naive Bayes densities | " << to_string(ssl.naive_bayes.density)
+     << (ssl.naive_bayes.density == NaiveBayesDensity::histogram
+             ? " (" + std::to_string(ssl.naive_bayes.histogram_bins) + " equal bins per feature)"
+             : std::string())
+     << " | histogram (PRTools naivebc, 10 bins) | section 4; presets/landsight.toml has the "
+        "Gaussian's and other bin counts' errors |\n";
 }
 
 std::string markdown(const EvalResults& res, const EvalOptions& options, const ReportContext& ctx,
