@@ -45,17 +45,26 @@ std::vector<float> concentrated_histogram(Rng& rng, int lo, int hi, double leak)
   return q;
 }
 
-void expect_separable_classes_confident(const NaiveBayesParams& params) {
-  Rng rng(21);
+// rows histograms: every `every`-th one C1 (concentrated on bins [lo1, hi1)), the rest C2 (on
+// [lo2, hi2)), drawn in row order from rng.
+struct TwoClasses {
   std::vector<std::vector<float>> q;
   std::vector<bool> obstacle;
-  for (int r = 0; r < 200; ++r) {
-    const bool c1 = r % 3 == 0;  // unequal priors: 1/3 obstacle
-    q.push_back(c1 ? concentrated_histogram(rng, 0, 15, 0.05)
-                   : concentrated_histogram(rng, 15, 30, 0.05));
-    obstacle.push_back(c1);
+};
+TwoClasses two_classes(Rng& rng, int rows, int every, int lo1, int hi1, int lo2, int hi2, double leak) {
+  TwoClasses t;
+  for (int r = 0; r < rows; ++r) {
+    const bool c1 = r % every == 0;
+    t.q.push_back(c1 ? concentrated_histogram(rng, lo1, hi1, leak) : concentrated_histogram(rng, lo2, hi2, leak));
+    t.obstacle.push_back(c1);
   }
-  const NaiveBayes nb = NaiveBayes::train(q, obstacle, params);
+  return t;
+}
+
+void expect_separable_classes_confident(const NaiveBayesParams& params) {
+  Rng rng(21);
+  const TwoClasses d = two_classes(rng, 200, 3, 0, 15, 15, 30, 0.05);  // unequal priors: 1/3 obstacle
+  const NaiveBayes nb = NaiveBayes::train(d.q, d.obstacle, params);
   EXPECT_EQ(nb.features(), kBins);
   EXPECT_EQ(nb.density(), params.density);
   EXPECT_EQ(nb.count(0), 67);
@@ -178,16 +187,9 @@ TEST(NaiveBayes, GaussianVarianceFloor) {
 
 TEST(NaiveBayes, GaussianExtremeInputsGiveNoNaN) {
   Rng rng(23);
-  std::vector<std::vector<float>> q;
-  std::vector<bool> obstacle;
-  for (int r = 0; r < 60; ++r) {
-    const bool c1 = r % 2 == 0;
-    // Bins 0..9 only: bins 10..29 have zero variance in both classes (floor only).
-    q.push_back(c1 ? concentrated_histogram(rng, 0, 5, 0.0)
-                   : concentrated_histogram(rng, 5, 10, 0.0));
-    obstacle.push_back(c1);
-  }
-  const NaiveBayes nb = NaiveBayes::train(q, obstacle, gaussian());
+  // Bins 0..9 only: bins 10..29 have zero variance in both classes (floor only).
+  const TwoClasses d = two_classes(rng, 60, 2, 0, 5, 5, 10, 0.0);
+  const NaiveBayes nb = NaiveBayes::train(d.q, d.obstacle, gaussian());
   const float big = std::numeric_limits<float>::max();
   const float tiny = std::numeric_limits<float>::denorm_min();
   std::vector<std::vector<float>> inputs;
@@ -277,14 +279,8 @@ TEST(NaiveBayes, HistogramDensitiesByHand) {
 
 TEST(NaiveBayes, HistogramRebuildsFromItsParametersAndRefusesBadOnes) {
   Rng rng(24);
-  std::vector<std::vector<float>> q;
-  std::vector<bool> obstacle;
-  for (int r = 0; r < 120; ++r) {
-    const bool c1 = r % 4 == 0;
-    q.push_back(c1 ? concentrated_histogram(rng, 0, 20, 0.1) : concentrated_histogram(rng, 10, 30, 0.1));
-    obstacle.push_back(c1);
-  }
-  const NaiveBayes nb = NaiveBayes::train(q, obstacle);
+  const TwoClasses d = two_classes(rng, 120, 4, 0, 20, 10, 30, 0.1);
+  const NaiveBayes nb = NaiveBayes::train(d.q, d.obstacle);
   const std::array<double, 2> prior = {nb.prior(0), nb.prior(1)};
   const std::array<long, 2> count = {nb.count(0), nb.count(1)};
   const std::array<std::vector<double>, 2> prob = {nb.probability(0), nb.probability(1)};
@@ -304,7 +300,7 @@ TEST(NaiveBayes, HistogramRebuildsFromItsParametersAndRefusesBadOnes) {
   EXPECT_THROW(NaiveBayes::from_histogram_parameters(prior, count, nb.bins(), std::vector<double>(29, 0.0), nb.width(), prob), Error);
   NaiveBayesParams one_bin;
   one_bin.histogram_bins = 1;
-  EXPECT_THROW(NaiveBayes::train(q, obstacle, one_bin), Error);
+  EXPECT_THROW(NaiveBayes::train(d.q, d.obstacle, one_bin), Error);
   EXPECT_EQ(parse_naive_bayes_density("gaussian"), NaiveBayesDensity::gaussian);
   EXPECT_EQ(parse_naive_bayes_density(to_string(NaiveBayesDensity::histogram)), NaiveBayesDensity::histogram);
   EXPECT_THROW(parse_naive_bayes_density("kernel"), Error);
@@ -312,14 +308,8 @@ TEST(NaiveBayes, HistogramRebuildsFromItsParametersAndRefusesBadOnes) {
 
 TEST(NaiveBayes, HistogramExtremeInputsGiveNoNaN) {
   Rng rng(25);
-  std::vector<std::vector<float>> q;
-  std::vector<bool> obstacle;
-  for (int r = 0; r < 60; ++r) {
-    const bool c1 = r % 2 == 0;
-    q.push_back(c1 ? concentrated_histogram(rng, 0, 5, 0.0) : concentrated_histogram(rng, 5, 10, 0.0));
-    obstacle.push_back(c1);
-  }
-  const NaiveBayes nb = NaiveBayes::train(q, obstacle);
+  const TwoClasses d = two_classes(rng, 60, 2, 0, 5, 5, 10, 0.0);
+  const NaiveBayes nb = NaiveBayes::train(d.q, d.obstacle);
   const float big = std::numeric_limits<float>::max();
   for (const auto& in : {std::vector<float>(kBins, 0.0f), std::vector<float>(kBins, big),
                          std::vector<float>(kBins, -big), std::vector<float>(kBins, 1.0f)}) {

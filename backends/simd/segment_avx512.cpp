@@ -281,8 +281,10 @@ class RingScatter {
 
  private:
   int patch_;
-  alignas(64) std::int16_t index_[kMaxPatch][kMaxPatch][32] = {};
-  std::uint32_t mask_[kMaxPatch][kMaxPatch] = {};
+  // Only [slot < patch][v < patch] is filled and read: left uninitialised beyond, so that the
+  // per-frame construction writes no more than it uses.
+  alignas(64) std::int16_t index_[kMaxPatch][kMaxPatch][32];
+  std::uint32_t mask_[kMaxPatch][kMaxPatch];
 };
 
 void label_grid(const segment_driver::GridJob& job) {

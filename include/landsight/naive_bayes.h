@@ -21,6 +21,7 @@
 namespace landsight {
 
 enum class NaiveBayesDensity { histogram, gaussian };
+inline constexpr int kMaxNaiveBayesBins = 10000;  // histogram bins per feature: 2 .. this
 // "histogram" / "gaussian"; parse throws Error naming the accepted names.
 const char* to_string(NaiveBayesDensity d);
 NaiveBayesDensity parse_naive_bayes_density(const std::string& name);
@@ -32,7 +33,7 @@ struct NaiveBayesParams {
   // the Gaussian's 33.5 %, outdoors 34.5 % against 21.0 %, and its entropy no longer falls on
   // unfamiliar ground.
   NaiveBayesDensity density = NaiveBayesDensity::histogram;
-  int histogram_bins = 10;  // >= 2; PRTools' naivebc default
+  int histogram_bins = 10;  // 2 .. kMaxNaiveBayesBins; PRTools' naivebc default
   // Gaussian only.
   // Variance floor, added to every class variance (both are >= 0, not both 0):
   //   var_used(c, i) = var(c, i) + variance_floor_fraction * var_all(i) + min_variance
@@ -111,7 +112,6 @@ class NaiveBayes {
   long count_[2] = {0, 0};
   int bins_ = 0;
   std::vector<double> low_, width_;
-  int bin_of(std::size_t feature, double q) const;  // 0 .. bins_ - 1
   std::vector<double> prob_[2];
   // Histogram: per feature and bin, log p(bin|C1) - log p(bin|C2).
   std::vector<double> log_ratio_;

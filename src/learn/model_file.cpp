@@ -370,11 +370,11 @@ NaiveBayesParts read_naive_bayes_histogram(Reader& r) {
   parts.density = NaiveBayesDensity::histogram;
   const std::uint32_t n = r.u32("feature count");
   const std::uint32_t bins = r.u32("bins per feature");
-  if (n == 0 || bins < 2 || bins > 10000) {
-    r.fail(std::to_string(n) + " features of " + std::to_string(bins) +
-           " bins (need >= 1 features of 2..10000 bins)");
+  if (n == 0 || bins < 2 || bins > static_cast<std::uint32_t>(kMaxNaiveBayesBins)) {
+    r.fail(std::to_string(n) + " features of " + std::to_string(bins) + " bins (need >= 1 features of 2.." +
+           std::to_string(kMaxNaiveBayesBins) + " bins)");
   }
-  // n < 2^32 and bins <= 10000: no product below overflows 64 bits.
+  // n < 2^32 and bins <= kMaxNaiveBayesBins (1e4): no product below overflows 64 bits.
   const std::uint64_t need = 16 * std::uint64_t(n) + 2 * (16 + 8 * std::uint64_t(n) * bins);
   if (r.left() != need) {
     r.fail(std::to_string(n) + " features of " + std::to_string(bins) + " bins need " +

@@ -65,8 +65,9 @@ void check_class(const std::string& cls, double prior, long count) {
 }  // namespace
 
 void NaiveBayesParams::validate() const {
-  require(histogram_bins >= 2 && histogram_bins <= 10000,
-          "naive_bayes.histogram_bins: " + std::to_string(histogram_bins) + " must be in 2..10000");
+  require(histogram_bins >= 2 && histogram_bins <= kMaxNaiveBayesBins,
+          "naive_bayes.histogram_bins: " + std::to_string(histogram_bins) + " must be in 2.." +
+              std::to_string(kMaxNaiveBayesBins));
   require(std::isfinite(variance_floor_fraction) && variance_floor_fraction >= 0,
           "naive_bayes.variance_floor_fraction: " + std::to_string(variance_floor_fraction) +
               " must be finite and >= 0");
@@ -132,7 +133,7 @@ NaiveBayes NaiveBayes::train(std::span<const std::vector<float>> histograms,
     for (std::size_t r = 0; r < histograms.size(); ++r) {
       const int c = obstacle[r] ? 0 : 1;
       for (std::size_t i = 0; i < m; ++i) {
-        ++counts[c][i * static_cast<std::size_t>(bins) + static_cast<std::size_t>(nb.bin_of(i, histograms[r][i]))];
+        ++counts[c][i * static_cast<std::size_t>(bins) + static_cast<std::size_t>(histogram_bin(histograms[r][i], nb.low_[i], nb.width_[i], bins))];
       }
     }
     for (int c = 0; c < 2; ++c) {
@@ -242,7 +243,9 @@ NaiveBayes NaiveBayes::from_histogram_parameters(const std::array<double, 2>& pr
                                                  const std::array<std::vector<double>, 2>& probability) {
   const std::size_t m = low.size();
   require(m >= 1, "naive_bayes: parameters have no features");
-  require(bins >= 2 && bins <= 10000, "naive_bayes: " + std::to_string(bins) + " bins per feature (must be 2..10000)");
+  require(bins >= 2 && bins <= kMaxNaiveBayesBins, "naive_bayes: " + std::to_string(bins) +
+                                                       " bins per feature (must be 2.." +
+                                                       std::to_string(kMaxNaiveBayesBins) + ")");
   require(width.size() == m, "naive_bayes: " + std::to_string(m) + " range starts but " +
                                  std::to_string(width.size()) + " range widths");
   for (std::size_t i = 0; i < m; ++i) {
@@ -297,7 +300,6 @@ NaiveBayes NaiveBayes::train_thresholded(std::span<const std::vector<float>> his
   return train(histograms, obstacle, params);
 }
 
-int NaiveBayes::bin_of(std::size_t i, double q) const { return histogram_bin(q, low_[i], width_[i], bins_); }
 
 double NaiveBayes::log_odds(std::span<const float> histogram) const {
   check_histogram(histogram, static_cast<std::size_t>(features_), "naive_bayes");
@@ -306,7 +308,7 @@ double NaiveBayes::log_odds(std::span<const float> histogram) const {
     for (std::size_t i = 0; i < histogram.size(); ++i) {
       if (!(width_[i] > 0)) continue;  // constant in training: no evidence
       const double q = std::clamp(static_cast<double>(histogram[i]), -kMaxBin, kMaxBin);
-      d += log_ratio_[i * static_cast<std::size_t>(bins_) + static_cast<std::size_t>(bin_of(i, q))];
+      d += log_ratio_[i * static_cast<std::size_t>(bins_) + static_cast<std::size_t>(histogram_bin(q, low_[i], width_[i], bins_))];
     }
     return d;
   }
