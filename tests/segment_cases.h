@@ -188,6 +188,30 @@ inline std::vector<StressCase> stress_cases() {
       cases.push_back(std::move(c));
     }
   }
+  {  // Pixels and textons at the byte extremes 0 and 255, where the byte products' p - 128 and
+     // unsigned texton bytes reach their ends (kernels with byte products).
+    StressCase c{"byte_extremes", Image(41, 33, 3, 0), {}};
+    Rng rng(31);
+    for (int y = 0; y < c.image.height(); ++y)
+      for (int x = 0; x < c.image.width(); ++x)
+        for (int ch = 0; ch < 3; ++ch) c.image.at(x, y, ch) = rng.below(3) == 0 ? 255 : (rng.below(2) ? 0 : 254);
+    c.dictionary = empty_dictionary(PixelFormat::bgr, 6);
+    for (int k = 0; k < 40; ++k) {
+      for (std::size_t i = 0; i < c.dictionary.texton_length(); ++i)
+        c.dictionary.values.push_back(rng.below(2) ? 255.0f : (rng.below(4) == 0 ? 1.0f : 0.0f));
+      ++c.dictionary.textons;
+    }
+    cases.push_back(std::move(c));
+  }
+  {  // Integer textons beyond one byte (values up to 555): the int16 products, not the byte
+     // ones, in both lane-group counts (20 and 40 textons).
+    for (int textons : {20, 40}) {
+      StressCase c{"beyond_bytes" + std::to_string(textons), multi_channel_image(45, 34, 3, 60u), {}};
+      c.dictionary = dictionary_from(c.image.view(), PixelFormat::bgr, textons, 6, 61u);
+      for (std::size_t i = 0; i < c.dictionary.values.size(); i += 7) c.dictionary.values[i] += 300.0f;
+      cases.push_back(std::move(c));
+    }
+  }
   {  // One texton, far outside the pixel range (negative block sums and weights).
     StressCase c{"one_texton", multi_channel_image(25, 22, 1, 5u), {}};
     c.dictionary = empty_dictionary(PixelFormat::grey, 4);
