@@ -174,13 +174,14 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   const std::int32_t* enorm = kBytes ? t.byte_norms : tnorm;
   const std::int32_t scale = -2 * t.block_area;
   std::int32_t* best_e = s.best;
-  std::uint32_t* live_mask = s.list;
-  std::uint32_t* live_high = s.list + in.cols + kLanes;
-  for (int i = 0; i < kLanes; ++i) live_mask[in.cols + i] = live_high[in.cols + i] = 0;
 
   constexpr int kChunk = 64;
   alignas(64) std::int32_t g_buf[kChunk * kTextonLanes];
   alignas(64) std::int32_t h_buf[kChunk];
+  // The live textons of each position of the chunk (bits 0-31, and 32-63 in live_high), then
+  // 16 zeros: a group of 16 read past the chunk's last position sees no survivors there.
+  alignas(64) std::uint32_t live_mask[kChunk + kLanes] = {};
+  alignas(64) std::uint32_t live_high[kChunk + kLanes] = {};
   for (int x0 = 0; x0 < in.cols; x0 += kChunk) {
     const int n = in.cols - x0 < kChunk ? in.cols - x0 : kChunk;
     // Passes 1 and 2 in groups of 16 positions, whose reductions run side by side (reduce16).
@@ -238,42 +239,46 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
                   << (kLanes * v);
       }
       const Mask live = ~pruned & ~(Mask{1} << out[x]);
-      live_mask[x] = static_cast<std::uint32_t>(live);
-      if constexpr (kSets == 2) live_high[x] = static_cast<std::uint32_t>(live >> 32);
+      live_mask[i] = static_cast<std::uint32_t>(live);
+      if constexpr (kSets == 2) live_high[i] = static_cast<std::uint32_t>(live >> 32);
     }
-  }
-
-  for (int x0 = 0; x0 < in.cols; x0 += kLanes) {
-    __m512i m = _mm512_loadu_si512(live_mask + x0);
-    if constexpr (kSets == 2) m = _mm512_or_si512(m, _mm512_loadu_si512(live_high + x0));
-    std::uint32_t any = _mm512_test_epi32_mask(m, m);
-    while (any != 0) {
-      const int x = x0 + __builtin_ctz(any);
-      any &= any - 1;
-      const std::int16_t* patch = ring + x * patch_step;
-      Mask live = live_mask[x];
-      if constexpr (kSets == 2) live |= static_cast<Mask>(live_high[x]) << 32;
-      std::int32_t be = best_e[x];
-      int best = out[x];
-      do {
-        const int k = lowest_bit(live);
-        live &= live - 1;
-        std::int32_t e;
-        if constexpr (kBytes) {
-          e = hsum32(dot_bytes<kFull>(tbytes + static_cast<std::ptrdiff_t>(k) * bs, ring8 + x * patch_step,
-                                      values, tail)) *
-                  scale +
-              enorm[k];
-        } else {
-          e = hsum32(dot_lanes<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors)) +
-              tnorm[k];
-        }
-        if (e < be || (e == be && k < best)) {
-          be = e;
-          best = k;
-        }
-      } while (live != 0);
-      out[x] = static_cast<std::uint16_t>(best);
+    if (n < kChunk) {
+      for (int i = n; i < n + kLanes; ++i) live_mask[i] = live_high[i] = 0;
+    }
+    // The survivors' exact distances, chunk by chunk, while the chunk's patches are in cache
+    // (measured 1-3 % faster than one pass over the whole row after its pruning).
+    for (int i0 = 0; i0 < n; i0 += kLanes) {
+      __m512i m = _mm512_load_si512(live_mask + i0);
+      if constexpr (kSets == 2) m = _mm512_or_si512(m, _mm512_load_si512(live_high + i0));
+      std::uint32_t any = _mm512_test_epi32_mask(m, m);
+      while (any != 0) {
+        const int i = i0 + __builtin_ctz(any), x = x0 + i;
+        any &= any - 1;
+        Mask live = live_mask[i];
+        if constexpr (kSets == 2) live |= static_cast<Mask>(live_high[i]) << 32;
+        const std::int16_t* patch = ring + x * patch_step;
+        std::int32_t be = best_e[x];
+        int best = out[x];
+        do {
+          const int k = lowest_bit(live);
+          live &= live - 1;
+          std::int32_t e;
+          if constexpr (kBytes) {
+            e = hsum32(dot_bytes<kFull>(tbytes + static_cast<std::ptrdiff_t>(k) * bs, ring8 + x * patch_step,
+                                        values, tail)) *
+                    scale +
+                enorm[k];
+          } else {
+            e = hsum32(dot_lanes<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors)) +
+                tnorm[k];
+          }
+          if (e < be || (e == be && k < best)) {
+            be = e;
+            best = k;
+          }
+        } while (live != 0);
+        out[x] = static_cast<std::uint16_t>(best);
+      }
     }
   }
 }
