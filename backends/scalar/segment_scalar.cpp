@@ -514,9 +514,9 @@ class SegmentCpu final : public SegmentStage {
       }
       texton_norms_[static_cast<std::size_t>(k)] = n * s;
     }
-    // Byte tables (simd/segment_driver.h), for kernels with byte products: every value in 0..255
-    // and the two parts of n e within kFastLimit.
-    bool bytes = true;
+    // Byte tables (simd/segment_driver.h), for kernels with byte products (and a dictionary they
+    // handle): every value in 0..255 and the two parts of n e within kFastLimit.
+    bool bytes = kernels_->byte_products && k_count <= kernels_->max_textons;
     for (float v : d.values) bytes = bytes && v >= 0.0f && v <= 255.0f;
     bytes = bytes && n * len * 255.0 * 511.0 <= kFastLimit && 2.0 * n * len * 255.0 * 128.0 <= kFastLimit;
     const int byte_stride = static_cast<int>(round_up(static_cast<std::size_t>(values), 64));

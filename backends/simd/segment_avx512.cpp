@@ -386,6 +386,6 @@ void label_grid(const segment_driver::GridJob& job) {
 }  // namespace landsight::avx512
 
 const landsight::segment_driver::SegmentKernels* landsight::avx512::segment_kernels() {
-  static constexpr segment_driver::SegmentKernels kKernels = {"avx512", 64, &label_grid};
+  static constexpr segment_driver::SegmentKernels kKernels = {"avx512", 64, &label_grid, true};
   return &kKernels;
 }

@@ -146,6 +146,7 @@ struct SegmentKernels {
   const char* name;     // the backend's name: name() of the stage is "segment/<name>"
   int max_textons;      // largest dictionary label_grid handles (the scalar kernel beyond it)
   LabelGridFn label_grid;
+  bool byte_products = false;  // label_grid reads FastTables' byte tables (built only then)
 };
 
 // The scalar kernels (the reference).
