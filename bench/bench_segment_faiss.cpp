@@ -38,6 +38,10 @@
 //     avx512 1.00 ms, avx2 1.58 ms: 15.2x; 50 textons faiss 20.38 ms, avx512 1.33 ms: 15.3x.
 //     Runs with each case's repetitions back to back gave 14.9x-17.9x for the same pair as the
 //     machine's speed changed.
+//   With avx512's exact distances by byte products (e6d1cf9, the same machine on a slower day,
+//     every stage 1.2-1.4x slower than before): faiss 19.54 ms, avx512 1.11 ms: 17.7x; 50
+//     textons faiss 22.73 ms, avx512 1.47 ms: 15.4x (results/x86-64-epyc-zen5-2core). Four
+//     more runs of the pair, repetitions interleaved: 16.8x-17.1x, and 15.0x-16.0x at 50.
 // The second is the fair peer (an optimised sgemm) and is short of 16x at AVX2: landsight's label grid
 // costs per position one 12 x 32 int16 matrix-vector product for the bounds (24 pmaddwd at
 // AVX2), one 108-value dot product for the first texton (7 pmaddwd) and ~0.5 more for the

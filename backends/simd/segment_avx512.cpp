@@ -20,8 +20,9 @@
 //  - the two reductions across lanes per position (the smallest key, the first texton's dot
 //    product) run for 16 positions at once (reduce16): one by one they were a fifth of the time.
 // Labels are exact: the same bounds and the same exact distances, ties to the lowest index.
-// Measured against avx2 on the benchmark frame (Zen 5, 320x240, 30 textons): 1.00 ms against
-// 1.58 ms (results/x86-64-epyc-zen5-2core/table.md).
+// Measured against avx2 on the benchmark frame (Zen 5, 320x240, 30 textons): 1.11 ms against
+// 1.68 ms (results/x86-64-epyc-zen5-2core/table.md); the byte products made it 5-7 % faster
+// (paired A/B runs against the int16 products).
 //
 // GCC 12's AVX-512 intrinsics (min, extract, ...) fill their unused merge operand from a
 // self-initialised variable, which -Wmaybe-uninitialized reports at every use (GCC bug 105593,
