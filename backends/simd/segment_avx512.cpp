@@ -44,7 +44,6 @@ namespace {
 using segment_driver::FastTables;
 using segment_driver::RowInputs;
 using segment_driver::RowScratch;
-using segment_rows::lowest_bit;
 using segment_rows::MaskOf;
 
 // The sum of the 16 lanes.
@@ -181,8 +180,8 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   alignas(64) std::int32_t h_buf[kChunk];
   // The live textons of each position of the chunk (bits 0-31, and 32-63 in live_high), then
   // 16 zeros: a group of 16 read past the chunk's last position sees no survivors there.
-  alignas(64) std::uint32_t live_mask[kChunk + kLanes] = {};
-  alignas(64) std::uint32_t live_high[kChunk + kLanes] = {};
+  alignas(64) std::uint32_t live_mask[kChunk + kLanes];
+  alignas(64) std::uint32_t live_high[kChunk + kLanes];
   for (int x0 = 0; x0 < in.cols; x0 += kChunk) {
     const int n = in.cols - x0 < kChunk ? in.cols - x0 : kChunk;
     // Passes 1 and 2 in groups of 16 positions, whose reductions run side by side (reduce16).
@@ -243,9 +242,7 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
       live_mask[i] = static_cast<std::uint32_t>(live);
       if constexpr (kSets == 2) live_high[i] = static_cast<std::uint32_t>(live >> 32);
     }
-    if (n < kChunk) {
-      for (int i = n; i < n + kLanes; ++i) live_mask[i] = live_high[i] = 0;
-    }
+    for (int i = n; i < n + kLanes; ++i) live_mask[i] = live_high[i] = 0;
     // The survivors' exact distances, chunk by chunk, while the chunk's patches are in cache
     // (measured 1-3 % faster than one pass over the whole row after its pruning).
     for (int i0 = 0; i0 < n; i0 += kLanes) {
@@ -258,26 +255,19 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
         Mask live = live_mask[i];
         if constexpr (kSets == 2) live |= static_cast<Mask>(live_high[i]) << 32;
         const std::int16_t* patch = ring + x * patch_step;
-        std::int32_t be = best_e[x];
-        int best = out[x];
-        do {
-          const int k = lowest_bit(live);
-          live &= live - 1;
-          std::int32_t e;
-          if constexpr (kBytes) {
-            e = hsum32(dot_bytes<kFull>(tbytes + static_cast<std::ptrdiff_t>(k) * bs, ring8 + x * patch_step,
-                                        values, tail)) *
-                    scale +
-                enorm[k];
-          } else {
-            e = hsum32(dot_lanes<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors)) +
-                tnorm[k];
-          }
-          if (e < be || (e == be && k < best)) {
-            be = e;
-            best = k;
-          }
-        } while (live != 0);
+        const std::uint8_t* patch8 = ring8 + x * patch_step;
+        const int best = segment_rows::nearest_survivor(
+            live, best_e[x], out[x], [](int bit) { return bit; }, [&](int k) {
+              if constexpr (kBytes) {
+                return hsum32(dot_bytes<kFull>(tbytes + static_cast<std::ptrdiff_t>(k) * bs, patch8, values,
+                                               tail)) *
+                           scale +
+                       enorm[k];
+              } else {
+                return hsum32(dot_lanes<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors)) +
+                       tnorm[k];
+              }
+            });
         out[x] = static_cast<std::uint16_t>(best);
       }
     }

@@ -279,6 +279,24 @@ inline int lowest_bit(M m) {
   return __builtin_ctz(m);
 }
 
+// The nearest texton of a position among its survivors `live` (a non-zero mask, the texton of
+// bit b is lane_of(b)), starting from texton `best` with scaled distance `be`: the smallest
+// e_of(k), ties to the lowest index (the rule every kernel shares with the scalar one).
+template <class M, class LaneOf, class Distance>
+[[gnu::always_inline]] inline int nearest_survivor(M live, std::int32_t be, int best, LaneOf lane_of,
+                                                   Distance e_of) {
+  do {
+    const int k = lane_of(lowest_bit(live));
+    live &= live - 1;
+    const std::int32_t e = e_of(k);
+    if (e < be || (e == be && k < best)) {
+      be = e;
+      best = k;
+    }
+  } while (live != 0);
+  return best;
+}
+
 // 32 bits from an unaligned address.
 inline std::int32_t load32(const std::uint8_t* p) {
   std::int32_t v;

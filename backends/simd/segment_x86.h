@@ -188,19 +188,9 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
       const std::int16_t* patch = ring + x * patch_step;
       Mask live = live_mask[x];
       if constexpr (kSets == 2) live |= static_cast<Mask>(live_high[x]) << 32;
-      std::int32_t be = best_e[x];
-      int best = out[x];
-      do {
-        const int k = lane_of_bit<W>(lowest_bit(live));
-        live &= live - 1;
-        const std::int32_t e =
-            dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors) +
-            tnorm[k];
-        if (e < be || (e == be && k < best)) {
-          be = e;
-          best = k;
-        }
-      } while (live != 0);
+      const int best = segment_rows::nearest_survivor(
+          live, best_e[x], out[x], [](int bit) { return lane_of_bit<W>(bit); },
+          [&](int k) { return dot<W, kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors) + tnorm[k]; });
       out[x] = static_cast<std::uint16_t>(best);
     }
   }
