@@ -2,6 +2,11 @@
 // 3x3 grid (what `landsight predict --grid 3x3` and the hovering loop compute): the whole image's
 // K patches and every cell's K in one texton run (TextonBatch, as judge_frame and the loop use
 // it), then the ten eps-hats, on real colour frames, for every texton backend available here.
+// judge/<backend>/320x240/3x3grid/every_position[/50-textons]: judge_frame itself judging every patch
+// position (ssl.judge = every_position, the landsight preset's) with the segment stage of
+// <backend>: the label grid, the ten histograms counted from it, the entropy's K = 250 positions
+// read off it, the eps-hats and the landing choice; judge_frame configures its stage on every
+// call, and that is included (the loop configures once).
 // judge-per-group/...: the same ten histograms with one stage run each (the way they were
 // computed before batching), to show what batching saves; on OpenCL each run is one queue round
 // trip.
@@ -17,8 +22,8 @@
 namespace landsight::bench {
 namespace {
 
-Model bench_model(int patches) {
-  const AppearanceData& d = appearance_data(320, 240);
+Model bench_model(int patches, int textons = 30) {
+  const AppearanceData& d = appearance_data(320, 240, textons);
   Model m;
   m.dictionary = d.dictionary;
   m.regression = d.regression;
@@ -86,9 +91,38 @@ void judge_per_group(benchmark::State& state, Backend backend, int patches) {
   state.counters["patches"] = 10.0 * patches;
 }
 
+void judge_every_position(benchmark::State& state, Backend backend, int textons) {
+  const Model model = bench_model(250, textons);
+  const ImageView image = appearance_data(320, 240, textons).colour.view();
+  JudgeParams p;
+  p.every_position = true;
+  p.grid_rows = 3;
+  p.grid_cols = 3;
+  p.segment_backend = backend;
+  std::size_t patches = 0;
+  for (auto _ : state) {
+    const FrameJudgement j = judge_frame(model, image, p);
+    patches = j.whole.patches;
+    benchmark::DoNotOptimize(j.landing);
+  }
+  state.counters["patches"] = static_cast<double>(patches);
+}
+
 }  // namespace
 
 void register_judge_benchmarks() {
+  for (Backend b : stage_ports("segment")) {
+    if (!backend_status(b).available) continue;
+    for (int textons : {30, 50}) {  // the bench's dictionary; the landsight preset's
+      std::string name = "judge/";
+      name.append(backend_name(b)).append("/320x240/3x3grid/every_position");
+      if (textons != 30) name.append("/").append(std::to_string(textons)).append("-textons");
+      auto* bm = benchmark::RegisterBenchmark(name.c_str(),
+          [b, textons](benchmark::State& s) { judge_every_position(s, b, textons); });
+      bm->Unit(benchmark::kMicrosecond);
+      if (b == Backend::opencl) bm->UseRealTime();
+    }
+  }
   for (Backend b : stage_ports("texton")) {
     if (!backend_status(b).available) continue;
     for (int k : {25, 100, 250, 1000}) {

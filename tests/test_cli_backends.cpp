@@ -162,30 +162,37 @@ TEST(CliBackends, PredictAndExactSegmentationOnEveryBackend) {
                          pp + "/LinearMap_00000.dat", "-o", dir / "pp.lsm"}, dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string image = frames + "/00650.png";
-  const auto predict = [&](const std::string& backend) {
-    return run_cli({"predict", image, "--model", dir / "pp.lsm", "--patches", "all", "--grid", "3x3",
+  // Every position is labelled by the segment stage, K random positions by the texton stage.
+  const auto predict = [&](const std::string& backend, const std::string& patches) {
+    return run_cli({"predict", image, "--model", dir / "pp.lsm", "--patches", patches, "--grid", "3x3",
                     "--threshold", "3000", "--json", "--backend", backend}, dir);
   };
   const auto segment = [&](const std::string& backend, const std::string& csv) {
     return run_cli({"segment", image, "--model", dir / "pp.lsm", "--mode", "exact", "--csv", dir / csv,
                     "--backend", backend}, dir);
   };
-  const CliResult ref_predict = predict("scalar");
+  const CliResult ref_predict = predict("scalar", "all");
   ASSERT_EQ(ref_predict.code, 0) << ref_predict.err;
+  const CliResult ref_predict_k = predict("scalar", "500");
+  ASSERT_EQ(ref_predict_k.code, 0) << ref_predict_k.err;
+  EXPECT_NE(ref_predict_k.out, ref_predict.out);
   ASSERT_EQ(segment("scalar", "scalar.csv").code, 0);
   const auto ref_map = csv_rows(test::read_text(dir / "scalar.csv"));
   ASSERT_GT(ref_map.size(), 100u);
   for (Backend b : usable_non_scalar()) {
     const std::string name(backend_name(b));
-    const CliResult p = predict(name);
-    if (!stage_has_port("texton", b)) {
-      // A single-stage command naming a missing port is an error, never a fallback.
-      EXPECT_EQ(p.code, 1);
-      EXPECT_NE(p.err.find("stage 'texton' has no '" + name + "' backend"), std::string::npos) << p.err;
-    } else {
-      ASSERT_EQ(p.code, 0) << p.err;
-      // Texton labels are exact integers on every backend: the same histogram, to the last digit.
-      EXPECT_EQ(p.out, ref_predict.out) << name;
+    for (const bool every : {true, false}) {
+      const std::string stage = every ? "segment" : "texton";
+      const CliResult p = predict(name, every ? "all" : "500");
+      if (!stage_has_port(stage, b)) {
+        // A single-stage command naming a missing port is an error, never a fallback.
+        EXPECT_EQ(p.code, 1);
+        EXPECT_NE(p.err.find("stage '" + stage + "' has no '" + name + "' backend"), std::string::npos) << p.err;
+      } else {
+        ASSERT_EQ(p.code, 0) << p.err;
+        // Labels are exact integers on every backend: the same histogram, to the last digit.
+        EXPECT_EQ(p.out, every ? ref_predict.out : ref_predict_k.out) << name << " " << stage;
+      }
     }
     if (!stage_has_port("segment", b)) continue;
     const CliResult s = segment(name, name + ".csv");

@@ -11,6 +11,8 @@
 
 #include "landsight/error.h"
 #include "landsight/judge.h"
+#include "landsight/naive_bayes.h"
+#include "landsight/novelty.h"
 #include "test_support.h"
 
 namespace landsight {
@@ -204,9 +206,10 @@ TEST(Judge, GroundScaleResamplesToTheModelsReferenceHeight) {
 // ---------------------------------------------------------------------------------------------
 // Batched groups on every port == one stage run per group, bit for bit.
 
-std::vector<Backend> texton_backends() {
+// Scalar and every other port of `stage`.
+std::vector<Backend> stage_backends(std::string_view stage) {
   std::vector<Backend> out{Backend::scalar};
-  for (Backend b : test::non_scalar_backends("texton")) out.push_back(b);
+  for (Backend b : test::non_scalar_backends(stage)) out.push_back(b);
   return out;
 }
 
@@ -255,11 +258,9 @@ TEST_P(JudgeBackends, BatchEqualsOneRunPerGroup) {
   EXPECT_THROW(batch.run(img.view(), positions, wrong, two), Error);
 }
 
-class JudgeVsScalar : public ::testing::TestWithParam<Backend> {};
-
-TEST_P(JudgeVsScalar, SameJudgementAsScalar) {
-  const Backend b = GetParam();
-  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+// Six grey textons of patch 6 and a fixed regression; with_classifier: a Gaussian Naive Bayes
+// and a novelty too.
+Model six_texton_model(bool with_classifier) {
   Model model;
   model.dictionary.format = PixelFormat::grey;
   model.dictionary.textons = 6;
@@ -270,7 +271,34 @@ TEST_P(JudgeVsScalar, SameJudgementAsScalar) {
   model.params.format = PixelFormat::grey;
   model.params.patches_per_image = 100;
   model.params.roughness_threshold = 0.3;
+  if (!with_classifier) {
+    model.validate();
+    return model;
+  }
+  // A classifier and a novelty of histograms that differ, so entropy and novelty vary.
+  std::vector<std::vector<float>> h;
+  std::vector<bool> obstacle;
+  for (int i = 0; i < 40; ++i) {
+    std::vector<float> q(6, 0.0f);
+    q[static_cast<std::size_t>(i % 6)] = 0.5f + 0.01f * static_cast<float>(i);
+    q[static_cast<std::size_t>((i + 1) % 6)] = 0.5f - 0.01f * static_cast<float>(i);
+    h.push_back(q);
+    obstacle.push_back(i % 3 == 0);
+  }
+  NaiveBayesParams gaussian;  // continuous densities: any change of the histogram moves the entropy
+  gaussian.density = NaiveBayesDensity::gaussian;
+  model.naive_bayes = NaiveBayes::train(h, obstacle, gaussian);
+  model.novelty = NoveltyModel::fit(h);
   model.validate();
+  return model;
+}
+
+class JudgeVsScalar : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(JudgeVsScalar, SameJudgementAsScalar) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  const Model model = six_texton_model(false);
   const Image img = test::textured_image(160, 120, 11);
   JudgeParams p;
   p.grid_rows = 3;
@@ -289,7 +317,84 @@ TEST_P(JudgeVsScalar, SameJudgementAsScalar) {
   EXPECT_EQ(got.landing->index, ref.landing->index);
 }
 
-INSTANTIATE_TEST_SUITE_P(Backends, JudgeBackends, ::testing::ValuesIn(texton_backends()),
+// ---------------------------------------------------------------------------------------------
+// Every position, on every segment port: the histograms of a texton run over every position of
+// each group, bit for bit; the entropy and the novelty those of the model's K random positions.
+
+
+class JudgeEveryPosition : public ::testing::TestWithParam<Backend> {};
+
+TEST_P(JudgeEveryPosition, HistogramsOfEveryPositionEntropyOfK) {
+  const Backend b = GetParam();
+  if (test::skip_unless_available(b)) GTEST_SKIP() << backend_status(b).detail;
+  const Model model = six_texton_model(true);
+  const Image img = test::textured_image(161, 119, 3);
+  JudgeParams p;
+  p.every_position = true;
+  p.grid_rows = 3;
+  p.grid_cols = 3;
+  p.seed = 4;
+  p.segment_backend = b;
+  const FrameJudgement got = judge_frame(model, img.view(), p);
+
+  // The reference: one scalar texton run over every position of each group.
+  const std::vector<CellRect> cells = grid_cells(161, 119, 3, 3);
+  std::vector<CellRect> rects{{0, 0, 161, 119}};
+  rects.insert(rects.end(), cells.begin(), cells.end());
+  std::vector<PatchPosition> positions;
+  std::vector<std::size_t> sizes;
+  for (const CellRect& r : rects) {
+    const std::size_t before = positions.size();
+    for (int y = r.y; y + 6 <= r.y + r.height; ++y)
+      for (int x = r.x; x + 6 <= r.x + r.width; ++x) positions.push_back({x, y});
+    sizes.push_back(positions.size() - before);
+  }
+  TextonBatch batch(Backend::scalar);
+  batch.configure(img.shape(), model.dictionary, static_cast<int>(positions.size()));
+  std::vector<float> expected(rects.size() * 6);
+  batch.run(img.view(), positions, sizes, expected);
+  EXPECT_EQ(got.whole.patches, 156u * 114u);
+  EXPECT_EQ(got.whole.histogram, std::vector<float>(expected.begin(), expected.begin() + 6));
+  EXPECT_EQ(got.whole.eps_hat, model.regression.predict(got.whole.histogram));
+  ASSERT_EQ(got.cells.size(), 9u);
+  for (std::size_t i = 0; i < 9; ++i) {
+    EXPECT_EQ(got.cells[i].judgement.patches, sizes[1 + i]) << "cell " << i;
+    EXPECT_EQ(got.cells[i].judgement.histogram,
+              std::vector<float>(expected.begin() + (1 + i) * 6, expected.begin() + (2 + i) * 6))
+        << "cell " << i;
+  }
+
+  // Entropy and novelty: those of judging the model's K = 100 random positions (same seed).
+  JudgeParams k = p;
+  k.every_position = false;
+  const FrameJudgement sampled = judge_frame(model, img.view(), k);
+  EXPECT_EQ(sampled.whole.patches, 100u);
+  EXPECT_NE(sampled.whole.histogram, got.whole.histogram);
+  EXPECT_EQ(got.whole.entropy, sampled.whole.entropy);
+  // ... which the every-position histogram would not give.
+  EXPECT_NE(got.whole.entropy, entropy(model.naive_bayes->posterior(got.whole.histogram)));
+  EXPECT_NE(*got.whole.novelty, model.novelty->score(got.whole.histogram));
+  ASSERT_TRUE(got.whole.novelty && sampled.whole.novelty);
+  EXPECT_EQ(*got.whole.novelty, *sampled.whole.novelty);
+  for (std::size_t i = 0; i < 9; ++i) {
+    EXPECT_EQ(got.cells[i].judgement.entropy, sampled.cells[i].judgement.entropy) << "cell " << i;
+  }
+}
+
+TEST(Judge, TheModelSaysHowItJudges) {
+  Model model = black_white_model();
+  const Image img = quarter_image();
+  EXPECT_EQ(judge_frame(model, img.view(), {}).whole.patches, 40u);  // K random positions
+  model.params.judge_every_position = true;
+  EXPECT_EQ(judge_frame(model, img.view(), {}).whole.patches, 57u * 37u);
+  JudgeParams k;
+  k.patches = 40;  // the caller's K comes first
+  EXPECT_EQ(judge_frame(model, img.view(), k).whole.patches, 40u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Backends, JudgeEveryPosition, ::testing::ValuesIn(stage_backends("segment")),
+                         test::BackendName());
+INSTANTIATE_TEST_SUITE_P(Backends, JudgeBackends, ::testing::ValuesIn(stage_backends("texton")),
                          test::BackendName());
 INSTANTIATE_TEST_SUITE_P(Backends, JudgeVsScalar, ::testing::ValuesIn(test::non_scalar_backends("texton")),
                          test::BackendName());

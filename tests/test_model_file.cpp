@@ -207,6 +207,7 @@ void expect_models_equal(const Model& a, const Model& b) {
   EXPECT_TRUE(same_bits(p.ridge, q.ridge));
   ASSERT_EQ(p.roughness_threshold.has_value(), q.roughness_threshold.has_value());
   ASSERT_EQ(p.appearance_threshold.has_value(), q.appearance_threshold.has_value());
+  EXPECT_EQ(p.judge_every_position, q.judge_every_position);
   ASSERT_EQ(p.reference_height_m.has_value(), q.reference_height_m.has_value());
   if (p.reference_height_m) {
     EXPECT_TRUE(same_bits(*p.reference_height_m, *q.reference_height_m));
@@ -433,6 +434,29 @@ TEST(ModelFile, ReferenceHeightRoundTripsAndVersion3FilesStillLoad) {
   }
   EXPECT_TRUE(contains(describe_model(m), "reference height: 1.71428571"));
   EXPECT_TRUE(contains(describe_model(expected), "reference height: none"));
+}
+
+TEST(ModelFile, JudgingEveryPositionRoundTripsAsAnOptionalSection) {
+  Model m = make_model(3, 2, PixelFormat::grey, true);
+  m.params.judge_every_position = true;
+  const std::string bytes = serialize_model(m);
+  expect_models_equal(m, deserialize_model(bytes, "j.lsm"));
+  auto sections = split_sections(bytes);
+  ASSERT_EQ(sections.back().tag, "JUDG");
+  EXPECT_EQ(sections.back().flags, 0u);  // not mandatory: older readers judge with K
+  EXPECT_EQ(get32(sections.back().payload, 0), 1u);
+  // Without the section the model judges K random positions, as before.
+  Model k = m;
+  k.params.judge_every_position = false;
+  EXPECT_EQ(split_sections(serialize_model(k)).back().tag == "JUDG", false);
+  sections.pop_back();
+  expect_models_equal(k, deserialize_model(join_sections(sections), "k.lsm"));
+  // An unknown judging code is refused.
+  auto bad = split_sections(bytes);
+  put32(bad.back().payload, 0, 2);
+  EXPECT_TRUE(contains(error_of([&] { (void)deserialize_model(join_sections(bad), "bad.lsm"); }), "judging code 2"));
+  EXPECT_TRUE(contains(describe_model(m), "prediction: every patch position"));
+  EXPECT_TRUE(contains(describe_model(k), "prediction: 50 patches per image"));
 }
 
 TEST(ModelFile, SqrtFeaturesRoundTripAndVersion4FilesStillLoad) {

@@ -162,9 +162,10 @@ struct LoopRun {
   double nrmse = 0;
 };
 
-LoopRun run_loop(const std::vector<SynthFrame>& frames, PixelFormat format) {
+LoopRun run_loop(const std::vector<SynthFrame>& frames, PixelFormat format,
+                 const std::optional<SslParams>& params = std::nullopt) {
   SelfSupervisedLoop loop;
-  loop.configure({kWidth, kHeight}, flow_config(), ssl_params(format));
+  loop.configure({kWidth, kHeight}, flow_config(), params.value_or(ssl_params(format)));
   LoopRun run;
   std::int64_t number = 0;
   for (const SynthFrame& f : frames) {
@@ -428,6 +429,51 @@ TEST(SslLoop, InitialModelStartsInAppearance) {
   EXPECT_THROW(loop.configure({kWidth, kHeight}, flow_config(), ssl_params(PixelFormat::bgr),
                               trained.model),
                Error);
+}
+
+// judge_every_position: the appearance phase judges as judge_frame does every position (the
+// same eps-hat, cells and landing cell), while the entropy and the novelty stay those of the
+// frame's K random patches; a model the loop trains carries the setting.
+TEST(SslLoop, AppearanceJudgesEveryPositionLikeJudgeFrame) {
+  std::vector<SynthFrame> frames = make_flight();
+  frames.resize(kMovingFrames);
+  const LoopRun trained = run_loop(frames, PixelFormat::grey);
+  ASSERT_TRUE(trained.model);
+  SslParams every = ssl_params(PixelFormat::grey);
+  every.judge_every_position = true;
+  SelfSupervisedLoop loop;
+  loop.configure({kWidth, kHeight}, flow_config(), every, trained.model);
+  SelfSupervisedLoop sampled;
+  sampled.configure({kWidth, kHeight}, flow_config(), ssl_params(PixelFormat::grey), trained.model);
+  SslFrame in;
+  in.grey = in.appearance = frames[5].grey.view();
+  in.height = kHeightM;
+  in.number = 5;
+  const SslDecision d = loop.process(in);
+  const SslDecision k = sampled.process(in);
+
+  JudgeParams jp;
+  jp.every_position = true;
+  jp.grid_rows = every.grid_rows;
+  jp.grid_cols = every.grid_cols;
+  jp.neighbour_weight = every.grid_neighbour_weight;
+  jp.threshold = d.threshold;
+  jp.height_m = kHeightM;
+  jp.camera = flow_config().camera;
+  const FrameJudgement j = judge_frame(*trained.model, frames[5].grey.view(), jp);
+  EXPECT_EQ(j.whole.patches, static_cast<std::size_t>((kWidth - 5) * (kHeight - 5)));
+  EXPECT_EQ(d.eps_hat, j.whole.eps_hat);
+  EXPECT_NE(d.eps_hat, k.eps_hat);
+  ASSERT_TRUE(d.grid && j.landing);
+  EXPECT_EQ(d.grid->index, j.landing->index);
+  EXPECT_EQ(d.grid->value, j.landing->value);
+  EXPECT_EQ(d.entropy, k.entropy);
+  EXPECT_EQ(d.novelty, k.novelty);
+
+  LoopRun again = run_loop(frames, PixelFormat::grey, every);
+  ASSERT_TRUE(again.model);
+  EXPECT_TRUE(again.model->params.judge_every_position);
+  EXPECT_FALSE(trained.model->params.judge_every_position);
 }
 
 TEST(SslLoop, AppearanceJudgesAtTheModelsGroundScale) {

@@ -53,8 +53,18 @@ class TextonBatch {
 // judge_frame: what `landsight predict` computes.
 
 struct JudgeParams {
-  // Patches per image and per cell: unset = the model's K (ModelParams::patches_per_image);
-  // ignored when every_position is set (every position, stride 1: deterministic).
+  // Which patch positions make the histograms of the image and of each cell:
+  //  - patches set: that many random positions per group (from `seed`, below);
+  //  - every_position: every position (stride 1), labelled by the segment stage's exact label
+  //    grid (landsight/segment.h: the same nearest textons as the texton stage, without testing
+  //    every texton everywhere), so the histograms carry no sampling noise and the result is
+  //    deterministic;
+  //  - neither: the model's way (ModelParams::judge_every_position, else its K random
+  //    positions, ModelParams::patches_per_image).
+  // Judging every position, the entropy and the novelty still come from the model's K random
+  // positions of each group (their labels read off the same label grid): the classifier and the
+  // novelty's scale were learnt on K-patch histograms, whose sampling spread a histogram of
+  // every position lacks.
   std::optional<int> patches;
   bool every_position = false;
   // The whole image draws its positions from `seed`, cell i from seed + 1 + i.
@@ -80,19 +90,22 @@ struct JudgeParams {
   // Focal lengths and principal point of the camera (negative cx/cy = image centre), for the
   // landing offsets.
   Intrinsics camera;
-  Backend backend = Backend::scalar;  // of the texton stage; every backend gives the same result
+  // The texton stage's (random positions) and the segment stage's (every position); every
+  // backend gives the same result.
+  Backend backend = Backend::scalar;
+  Backend segment_backend = Backend::scalar;
 
   void validate() const;  // throws Error naming the field
 };
 
 struct Judgement {
   std::vector<float> histogram;  // textons values, sum 1 (0 for no patches)
-  double eps_hat = 0.0;          // regression
+  double eps_hat = 0.0;          // regression of `histogram`
   double entropy = 0.0;          // bits; 0 without a classifier
   // How unlike the training histograms this one is (landsight/novelty.h: 1 = the 95th
   // percentile of held-out training frames); unknown for a model without a novelty section.
   std::optional<double> novelty;
-  std::size_t patches = 0;
+  std::size_t patches = 0;       // positions in `histogram`
   std::optional<bool> obstacle;  // eps_hat > threshold; unknown without a threshold
 };
 

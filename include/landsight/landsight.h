@@ -212,7 +212,8 @@ typedef struct ls_model_info {
 } ls_model_info;
 
 /* Loads a model file.
- *   backend: of the texton stage, as for ls_flow_create (every backend gives the same result).
+ *   backend: of the texton stage (K random positions) and the segment stage (every position),
+ *   as for ls_flow_create (every backend gives the same result).
  * Statuses: LS_INVALID_ARGUMENT (NULL path/out, unknown backend name), LS_IO_ERROR (missing or
  * unreadable file), LS_BAD_MODEL, LS_BACKEND_UNAVAILABLE. */
 ls_status ls_model_load(const char* path, const char* backend, ls_model** out);
@@ -226,8 +227,10 @@ ls_status ls_model_get_info(const ls_model* model, ls_model_info* info);
 typedef struct ls_judge_options {
   int grid_rows;   /* a grid_rows x grid_cols grid (the paper's 3 x 3); 0 x 0 = no grid */
   int grid_cols;
-  int patches;     /* per image and per cell: 0 = the model's K, LS_EVERY_POSITION = every
-                      position (deterministic), else a number >= 1 */
+  int patches;     /* per image and per cell: 0 = the model's way (every position for a model
+                      trained to judge so, the landsight preset's; else its K),
+                      LS_EVERY_POSITION = every position (deterministic; entropy and novelty
+                      from the model's K random positions), else a number >= 1 */
   uint64_t seed;   /* the whole image draws from seed, cell i from seed + 1 + i */
   double threshold;  /* obstacle threshold on eps-hat; NaN = the model's (unknown without) */
   double height_m;   /* height above the ground in m (> 0) for the landing move; NaN = unknown */
@@ -238,7 +241,7 @@ typedef struct ls_judge_options {
                                cell; finite, >= 0 */
 } ls_judge_options;
 
-/* Fills the defaults, those of `landsight predict`: no grid, the model's K, seed 1, the model's
+/* Fills the defaults, those of `landsight predict`: no grid, the model's way of judging, seed 1, the model's
  * threshold, height unknown, the default ("landsight") preset's camera (fx 343.1211, fy 348.5053,
  * centre; the same as "paper") and landing rule (neighbour_weight 0.5; "paper": 0). */
 ls_status ls_judge_options_init(ls_judge_options* options);

@@ -17,7 +17,7 @@
 // A section: tag (4 ASCII bytes), flags (uint32; bit 0 = mandatory: a reader that does not know
 // the tag must refuse the file; an unknown section without the bit is skipped; other bits are 0),
 // payload length (uint32), payload. Strings inside payloads: uint32 byte count, then UTF-8 bytes.
-// Sections (each at most once; PARM, DICT and LREG required, all written mandatory; version 1
+// Sections (each at most once; PARM, DICT and LREG required, all but JUDG written mandatory; version 1
 // has all but NOVL, ATHR, RHGT, RFEA, RTGT and NBHG, version 2 adds NOVL, version 3 ATHR,
 // version 4 RHGT, version 5 RFEA, version 6 RTGT, version 7 NBHG; at most one of NBAY and NBHG):
 //
@@ -48,6 +48,9 @@
 //   RTGT  regression target: uint32 (0 linear, 1 log; LinearRegression::target), f64 the log
 //         target's offset c (> 0), f64 learnt_max (the cap of the linear part); written only
 //         for log, absent = linear (as in every file before version 6)
+//   JUDG  judging: uint32 (1 = every patch position; ModelParams::judge_every_position);
+//         written only then, and not mandatory (any version): a reader that skips it judges
+//         with K random positions, as the model did before
 //
 // Loading checks, in this order, and throws landsight::Error naming the file: missing/unreadable
 // file; too short or wrong magic ("not a landsight model"); unsupported version (says which, and
@@ -83,6 +86,10 @@ struct ModelParams {
   // K: patch positions drawn per image at prediction; the histogram is counts / K. Also the
   // normalisation the regression was trained with, so predicting with another K is biased.
   int patches_per_image = 25;
+  // Judging (JudgeParams, the loop's appearance phase): every patch position of the image and
+  // of each cell instead of K random ones; the histograms the model learnt from stay K-patch
+  // ones. Written as an optional section: a reader that does not know it judges with K.
+  bool judge_every_position = false;
   // Dictionary learning (DictionaryLearningParams): patches drawn per training image, the patch
   // budget, learning-rate schedule with its alpha (constant rate or alpha_0) and half life
   // (decaying only, in updates), initialisation, seed.

@@ -71,6 +71,7 @@
 #include "landsight/novelty.h"
 #include "landsight/regression.h"
 #include "landsight/resample.h"
+#include "landsight/segment.h"
 #include "landsight/stage_times.h"
 #include "landsight/texton.h"
 
@@ -78,6 +79,13 @@ namespace landsight {
 
 struct SslParams {
   int texton_patches = 25;           // K per frame (and per grid cell)
+  // Judge the frames of the appearance phase (eps-hat and the grid cells) from every patch
+  // position, labelled by the segment stage's exact label grid (judge.h, JudgeParams::
+  // every_position), instead of the K random ones; the training samples, the entropy and the
+  // novelty stay K-patch histograms. The trained model carries it (ModelParams::
+  // judge_every_position), so `landsight predict` judges the same way. Measured:
+  // results/paper-experiments.md, sections 9 and 10.
+  bool judge_every_position = false;
   int dictionary_frames = 100;       // freeze the dictionary after this many frames at most
   int min_samples = 100;             // before the first attempt to switch
   int retrain_interval = 25;         // samples between attempts
@@ -124,8 +132,10 @@ struct SslParams {
   RegressionParams regression;
   NaiveBayesParams naive_bayes;
   std::uint64_t seed = 1;
-  // Backend of the texton stage (every backend gives the same labels, bit-exact).
+  // Backends of the texton stage (K random positions) and of the segment stage (every
+  // position, judge_every_position); every backend gives the same labels, bit-exact.
   Backend texton_backend = Backend::scalar;
+  Backend segment_backend = Backend::scalar;
   void validate() const;  // throws Error naming the field
 };
 
@@ -209,6 +219,13 @@ class SelfSupervisedLoop {
   std::span<const float> frame_histogram() const {
     return std::span<const float>(histograms_all_).first(static_cast<std::size_t>(dictionary_->textons));
   }
+  // With judge_every_position in the appearance phase: the histograms of every position of the
+  // frame and, with `cells`, of each cell (judged_all_), from the segment stage's label grid of
+  // `image` (the frame at the model's ground scale; rects: its cells).
+  void every_position_histograms(const ImageView& image, const std::vector<CellRect>& rects, bool cells);
+  // What eps-hat and the grid are judged from: group g (0 = the frame, 1 + c = cell c) of
+  // judged_all_ when this frame judged every position, else of histograms_all_.
+  std::span<const float> judged_histogram(std::size_t group) const;
   double holdout_nrmse() const;
   bool attempt_training();
   Model build_model(bool require_classifier) const;
@@ -232,6 +249,14 @@ class SelfSupervisedLoop {
   std::vector<PatchPosition> positions_;   // K for the frame, then K per cell
   std::vector<std::size_t> group_sizes_;
   std::vector<float> histograms_all_;      // frame, then cells: textons values each
+  // Every position (SslParams::judge_every_position): the segment stage, configured once per
+  // dictionary and image size for its label grid only (its one-window map is not used).
+  std::unique_ptr<SegmentStage> segment_;
+  Shape segment_shape_;
+  std::vector<float> segment_map_;
+  std::vector<float> judged_all_;          // frame, then cells, as histograms_all_
+  std::vector<std::uint32_t> label_counts_;
+  bool judged_every_ = false;              // this frame's judged_all_ is current
   std::vector<CellRect> cells_;
   Resampler resampler_;                 // the frame to the model's ground scale, into scaled_
   Image scaled_;

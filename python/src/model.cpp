@@ -113,7 +113,7 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
   JudgeParams params;
   if (py::isinstance<py::str>(patches)) {
     if (patches.cast<std::string>() != "all") {
-      throw py::value_error("patches must be None (the model's K), a number >= 1 or 'all', got '" +
+      throw py::value_error("patches must be None (the model's way), a number >= 1 or 'all', got '" +
                             patches.cast<std::string>() + "'");
     }
     params.every_position = true;
@@ -137,7 +137,9 @@ py::dict PyModel::predict(const py::handle& image, const py::handle& patches, co
   params.camera = chosen.camera;
   params.ground_scale = chosen.ssl.ground_scale;
   params.neighbour_weight = chosen.ssl.grid_neighbour_weight;
-  params.backend = stage_backend("texton", backend);
+  // Every position is labelled by the segment stage, K random ones by the texton stage.
+  const bool every = params.every_position || (!params.patches && model.params.judge_every_position);
+  params.backend = params.segment_backend = stage_backend(every ? "segment" : "texton", backend);
 
   FrameJudgement judged;
   {
@@ -204,7 +206,11 @@ void register_model(py::module_& m) {
       .def_property_readonly("textons", [](const PyModel& p) { return p.model().dictionary.textons; })
       .def_property_readonly("patch_size", [](const PyModel& p) { return p.model().dictionary.patch_size; })
       .def_property_readonly("patches_per_image", [](const PyModel& p) { return p.model().params.patches_per_image; },
-                             "K: patches drawn per image at prediction.")
+                             "K: patches drawn per image at prediction (and, for a model that "
+                             "judges every position, for the entropy and the novelty).")
+      .def_property_readonly("judges_every_position", [](const PyModel& p) { return p.model().params.judge_every_position; },
+                             "Whether predict labels every patch position by default (ssl.judge = "
+                             "'every_position', the landsight preset's) rather than K random ones.")
       .def_property_readonly("classifier", [](const PyModel& p) { return p.model().naive_bayes.has_value(); },
                              "Whether the model has the Naive Bayes classifier.")
       .def_property_readonly("roughness_threshold", [](const PyModel& p) { return p.model().params.roughness_threshold; },
@@ -233,7 +239,8 @@ void register_model(py::module_& m) {
            py::arg("preset") = io::kDefaultPreset, py::arg("camera") = py::none(),
            "Judges a still image, as `landsight predict --json`: image is a uint8 array in the "
            "model's pixel format (grey (H, W), bgr or yuv (H, W, 3), uyvy (H, W, 2)); patches: "
-           "None (the model's K), a number, or 'all' (every position: deterministic); grid: "
+           "None (the model's way: every position or its K), a number, or 'all' (every position: "
+           "deterministic); grid: "
            "None, (rows, cols) or '3x3'; seed of the random patches (cell i: seed + 1 + i); "
            "threshold on eps_hat (None: the model's); height in m (adds the landing move); "
            "preset and camera give the focal lengths and principal point of the landing "

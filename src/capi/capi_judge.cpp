@@ -16,7 +16,8 @@
 struct ls_model {
   std::string error;  // the last call's message
   landsight::Model model;
-  landsight::Backend backend = landsight::Backend::scalar;
+  landsight::Backend backend = landsight::Backend::scalar;          // texton (K random positions)
+  landsight::Backend segment_backend = landsight::Backend::scalar;  // segment (every position)
   landsight::FrameJudgement last;
   bool have_last = false;
   landsight::Image converted;  // the frame in the model's format, when it needs converting
@@ -95,7 +96,7 @@ JudgeParams judge_params(const ls_judge_options& o) {
   }
   if (o.patches < LS_EVERY_POSITION) {
     fail(LS_INVALID_ARGUMENT, "patches " + std::to_string(o.patches) +
-                                  " is invalid: >= 1, 0 = the model's K, or LS_EVERY_POSITION (-1)");
+                                  " is invalid: >= 1, 0 = the model's way, or LS_EVERY_POSITION (-1)");
   }
   if (!std::isnan(o.threshold) && !std::isfinite(o.threshold)) {
     fail(LS_INVALID_ARGUMENT, "threshold " + number_text(o.threshold) + " is invalid: finite, or NaN = the model's");
@@ -157,6 +158,7 @@ ls_status ls_model_load(const char* path, const char* backend, ls_model** out) {
     }
     auto m = std::make_unique<ls_model>();
     m->backend = stage_backend("texton", backend);
+    m->segment_backend = stage_backend("segment", backend);
     m->model = with_status(LS_BAD_MODEL, [&] { return load_model(path); });
     *out = m.release();
   });
@@ -216,6 +218,7 @@ ls_status ls_judge(ls_model* model, const ls_frame* frame, const ls_judge_option
     }
     JudgeParams params = judge_params(*options);
     params.backend = model->backend;
+    params.segment_backend = model->segment_backend;
     const ImageView image = model_view(*model, *frame);
     FrameJudgement fj = with_status(LS_BAD_FRAME, [&] { return judge_frame(model->model, image, params); });
 

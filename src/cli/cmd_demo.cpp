@@ -115,6 +115,7 @@ int run_demo(const DemoOptions& o) {
   flow.fit_backend = stage_backend("fit", "", o.backend);
   const Backend segment_backend = stage_backend("segment", "", o.backend);
   params.texton_backend = stage_backend("texton", "", o.backend);
+  params.segment_backend = stage_backend("segment", "", o.backend);
   SelfSupervisedLoop loop;
   loop.configure(scene.image, flow, params);
 
@@ -198,12 +199,13 @@ int run_demo(const DemoOptions& o) {
               << "); trained on all " << loop.samples() << " samples to judge the "
               << hover.size() << " hover frames by appearance alone.\n";
     JudgeParams jp;
-    jp.patches = params.texton_patches;
+    // The model's way of judging (every position with the landsight preset, else K patches).
     jp.grid_rows = params.grid_rows;
     jp.grid_cols = params.grid_cols;
     jp.neighbour_weight = params.grid_neighbour_weight;
     jp.camera = flight.camera();
     jp.backend = params.texton_backend;
+    jp.segment_backend = params.segment_backend;
     for (const synth::SynthFrame& h : hover) {
       jp.seed = params.seed + static_cast<std::uint64_t>(h.index);
       jp.height_m = h.state.pose.z;
@@ -244,7 +246,12 @@ int run_demo(const DemoOptions& o) {
             << ms(t.flow_fitting, t.flow_frames, 3) << " | 2.01 |\n"
             << "| optical flow total | | "
             << ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames) << " | 20.06 |\n"
-            << "| texton distribution (" << patches_per_frame << " patches per frame, grid cells included) | "
+            << "| texton distribution ("
+            << (params.judge_every_position
+                    ? "every position, segment/" + std::string(backend_name(params.segment_backend)) + "; and " +
+                          std::to_string(patches_per_frame) + " random patches per frame"
+                    : std::to_string(patches_per_frame) + " patches per frame")
+            << ", grid cells included) | "
             << backend_name(params.texton_backend) << " | "
             << ms(t.texton_distribution, t.appearance_frames, 3) << " | 15.13 |\n"
             << "| regression | host | " << ms(t.regression, t.appearance_frames, 4) << " | 0.01 |\n"

@@ -34,10 +34,14 @@ struct PredictOptions {
   PresetOptions preset;
 };
 
-// "all" -> nullopt (every position); a number >= 1 -> K.
-std::optional<int> parse_patches(const std::string& text, int model_k) {
-  if (text.empty()) return model_k;
-  if (text == "all") return std::nullopt;
+// --patches: "" -> the model's way (unset); "all" -> every position; a number >= 1 -> K.
+struct PatchChoice {
+  std::optional<int> k;
+  bool every = false;
+};
+PatchChoice parse_patches(const std::string& text) {
+  if (text.empty()) return {};
+  if (text == "all") return {std::nullopt, true};
   std::size_t used = 0;
   long k = 0;
   try {
@@ -48,7 +52,7 @@ std::optional<int> parse_patches(const std::string& text, int model_k) {
   if (used != text.size() || k < 1 || k > 100000000) {
     throw Error("--patches '" + text + "' is invalid: a number of patches >= 1, or 'all'");
   }
-  return static_cast<int>(k);
+  return {static_cast<int>(k), false};
 }
 
 std::pair<int, int> parse_grid(const std::string& text) {
@@ -63,7 +67,6 @@ std::pair<int, int> parse_grid(const std::string& text) {
 int run_predict(const PredictOptions& o) {
   io::Preset preset = resolve_preset(o.preset);
   preset.validate();
-  const Backend backend = command_backend("texton", o.backend);
   io::RawInput raw = resolve_raw_input(o.raw);
   const Model model = load_model(o.model);
   const io::Still still = io::read_still(o.image, model.params.format, raw);
@@ -71,7 +74,11 @@ int run_predict(const PredictOptions& o) {
   const Shape shape{image.width, image.height};
   const int p = model.dictionary.patch_size;
   require_min_size(shape, p, "image '" + o.image + "'", "texton patch of the model");
-  const std::optional<int> k = parse_patches(o.patches, model.params.patches_per_image);
+  const PatchChoice patches = parse_patches(o.patches);
+  // Every position is labelled by the segment stage, K random ones by the texton stage: the
+  // backend is resolved for the stage that runs.
+  const bool every = patches.every || (!patches.k && model.params.judge_every_position);
+  const Backend backend = command_backend(every ? "segment" : "texton", o.backend);
 
   std::optional<double> threshold;
   if (o.threshold_opt->count() > 0) {
@@ -85,11 +92,8 @@ int run_predict(const PredictOptions& o) {
   }
 
   JudgeParams jp;
-  if (k) {
-    jp.patches = *k;
-  } else {
-    jp.every_position = true;
-  }
+  jp.patches = patches.k;
+  jp.every_position = every;
   jp.seed = o.seed;
   if (!o.grid.empty()) std::tie(jp.grid_rows, jp.grid_cols) = parse_grid(o.grid);
   jp.threshold = threshold;
@@ -98,6 +102,7 @@ int run_predict(const PredictOptions& o) {
   jp.ground_scale = preset.ssl.ground_scale;
   jp.neighbour_weight = preset.ssl.grid_neighbour_weight;
   jp.backend = backend;
+  jp.segment_backend = backend;
   const FrameJudgement judged = judge_frame(model, image, jp);
   const Judgement& whole = judged.whole;
   const std::optional<GridChoice>& choice = judged.landing;
@@ -165,7 +170,10 @@ int run_predict(const PredictOptions& o) {
           << " m against the model's reference height " << number_text(*model.params.reference_height_m)
           << " m: judged on the image resampled by it)\n";
     }
-    out << "patches " << whole.patches << (k ? " (random, seed " + std::to_string(o.seed) + ")" : std::string(" (every position)"))
+    out << "patches " << whole.patches
+        << (every ? " (every position; entropy and novelty from " + std::to_string(model.params.patches_per_image) +
+                        " random, seed " + std::to_string(o.seed) + ")"
+                  : " (random, seed " + std::to_string(o.seed) + ")")
         << ", " << model.dictionary.textons << " textons\n";
     if (choice) {
       out << "grid " << rows << "x" << cols << " eps_hat:\n";
@@ -192,7 +200,10 @@ void add_predict_command(CLI::App& app, Action& action) {
   auto o = std::make_shared<PredictOptions>();
   CLI::App* cmd = app.add_subcommand("predict", "Roughness eps-hat of one still image from a model");
   cmd->footer(
-      "Texton histogram of IMAGE (K random patches, or every patch position with --patches all), "
+      "Texton histogram of IMAGE (K random patches, or every patch position: --patches all, or the "
+      "model's way, which a model trained with ssl.judge = \"every_position\", the landsight preset's, "
+      "says; the entropy and the novelty then come from the model's K random patches, the histograms "
+      "they were learnt on), "
       "eps_hat = f = intercept + sum w_k h_k (h_k or sqrt(h_k): ssl.features), or exp(f) - c for a "
       "model that learnt log(eps* + c) (ssl.target, the landsight preset's), the Naive Bayes entropy (bits, 0 without a classifier), "
       "the novelty (distance of the histogram to the model's training histograms; 1 = the 95th "
@@ -215,10 +226,10 @@ void add_predict_command(CLI::App& app, Action& action) {
   cmd->add_option("--model", o->model, "Model file (.lsm, from train or model import-paparazzi)")->required();
   cmd->add_option("--patches", o->patches,
                   "Patches per image (and per cell): a number >= 1, or 'all' (every position, "
-                  "stride 1: deterministic); default the model's K");
+                  "stride 1: deterministic); default the model's way (every position or its K)");
   cmd->add_option("--grid", o->grid, "Also judge an ROWSxCOLS grid of cells and choose the landing cell, e.g. 3x3");
   cmd->add_option("--seed", o->seed, "Seed of the random patch positions")->capture_default_str();
-  cmd->add_option("--backend", o->backend, backend_option_help("the texton stage (every backend gives the same histogram)"));
+  cmd->add_option("--backend", o->backend, backend_option_help("the texton stage (K random patches) or the segment stage (every position); every backend gives the same histogram"));
   o->threshold_opt = cmd->add_option("--threshold", o->threshold,
                                      "Obstacle threshold on eps_hat (the model's units, px per frame "
                                      "for landsight models); default the model's");

@@ -40,6 +40,7 @@ LoopSummary drive_loop(const LoopOptions& o, SelfSupervisedLoop& loop, std::opti
   if (initial) params.dictionary.format = initial->params.format;
   if (adjust) adjust(params);
   params.texton_backend = stage_backend("texton", "", o.backend);
+  params.segment_backend = stage_backend("segment", "", o.backend);
   params.validate();
 
   std::optional<io::FlightLog> log;

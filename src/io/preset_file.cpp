@@ -108,6 +108,14 @@ const std::vector<Param>& params() {
       // [ssl]: SslParams, with the nested dictionary / regression / Naive Bayes fields flat.
       {"ssl", "texton_patches", Kind::integer,
        [](Preset& p, const Value& v) { p.ssl.texton_patches = to_int(v, "ssl.texton_patches"); }},
+      {"ssl", "judge", Kind::text,
+       [](Preset& p, const Value& v) {
+         const std::string& name = std::get<std::string>(v);
+         if (name != "sampled" && name != "every_position") {
+           throw Error("ssl.judge = '" + name + "' (valid: sampled, every_position)");
+         }
+         p.ssl.judge_every_position = name == "every_position";
+       }},
       {"ssl", "dictionary_frames", Kind::integer,
        [](Preset& p, const Value& v) { p.ssl.dictionary_frames = to_int(v, "ssl.dictionary_frames"); }},
       {"ssl", "min_samples", Kind::integer,

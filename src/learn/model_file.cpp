@@ -43,6 +43,8 @@ constexpr char kTagAppearanceThreshold[4] = {'A', 'T', 'H', 'R'};
 constexpr char kTagReferenceHeight[4] = {'R', 'H', 'G', 'T'};
 constexpr char kTagRegressionFeatures[4] = {'R', 'F', 'E', 'A'};
 constexpr char kTagRegressionTarget[4] = {'R', 'T', 'G', 'T'};
+constexpr char kTagJudge[4] = {'J', 'U', 'D', 'G'};
+constexpr std::uint32_t kJudgeEveryPosition = 1;
 
 // Codes written in the file: fixed here, independent of the enums' underlying values.
 std::uint32_t format_code(PixelFormat f) {
@@ -574,6 +576,12 @@ std::string serialize_model(const Model& model) {
     t.f64(model.regression.learnt_max);
     w.section(kTagRegressionTarget, kFlagMandatory, t.data());
   }
+  if (model.params.judge_every_position) {
+    // Not mandatory: a reader that skips it judges with the model's K, still a valid judgement.
+    Writer t;
+    t.u32(kJudgeEveryPosition);
+    w.section(kTagJudge, 0, t.data());
+  }
   std::string& out = w.data();
   const std::uint64_t size = out.size() + kChecksumSize;
   for (int i = 0; i < 8; ++i) out[16 + i] = static_cast<char>((size >> (8 * i)) & 0xFFu);
@@ -653,6 +661,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   std::optional<NaiveBayesParts> nb_parts;
   std::optional<double> appearance_threshold;  // ATHR: into the params once PARM is read
   std::optional<double> reference_height;      // RHGT: likewise
+  bool judge_every_position = false;            // JUDG
   std::optional<RegressionFeatures> features;  // RFEA: into the regression once LREG is read
   std::optional<std::array<double, 2>> log_target;  // RTGT (offset, learnt maximum): likewise
   std::vector<std::string> seen;
@@ -719,6 +728,14 @@ Model deserialize_model(std::string_view data, const std::string& name) {
       const double offset = r.f64("log target offset");
       log_target = std::array<double, 2>{offset, r.f64("log target's learnt maximum")};
       r.expect_end();
+    } else if (std::memcmp(tag, kTagJudge, 4) == 0) {
+      const std::uint32_t code = r.u32("judging");
+      if (code != kJudgeEveryPosition) {
+        r.fail("judging code " + std::to_string(code) +
+               " (must be 1, every position; K random positions are written as no section)");
+      }
+      judge_every_position = true;
+      r.expect_end();
     } else if ((flags & kFlagMandatory) != 0) {
       throw Error(file + ": unknown mandatory section '" + tag_name + "' at offset " +
                   std::to_string(pos) + " (written by a newer landsight?)");
@@ -730,6 +747,7 @@ Model deserialize_model(std::string_view data, const std::string& name) {
   if (!have_regression) throw Error(file + ": section 'LREG' (regression) is missing");
   model.params.appearance_threshold = appearance_threshold;
   model.params.reference_height_m = reference_height;
+  model.params.judge_every_position = judge_every_position;
   if (features) model.regression.features = *features;
   if (log_target) {
     model.regression.target = RegressionTarget::log;
@@ -849,8 +867,13 @@ std::string describe_model(const Model& model) {
   } else {
     out << "none (frames are judged at their own scale)\n";
   }
-  out << "prediction: " << p.patches_per_image << " patches per image (histogram / "
-      << p.patches_per_image << ")\n";
+  if (p.judge_every_position) {
+    out << "prediction: every patch position (entropy and novelty from " << p.patches_per_image
+        << " random patches per image)\n";
+  } else {
+    out << "prediction: " << p.patches_per_image << " patches per image (histogram / "
+        << p.patches_per_image << ")\n";
+  }
   out << "learning: " << learning_rate_schedule_name(p.schedule) << " rate, alpha " << p.alpha;
   if (p.schedule == LearningRateSchedule::decaying) out << ", half life " << p.half_life;
   out << "; init " << dictionary_init_name(p.init) << "; " << p.training_patches_per_image

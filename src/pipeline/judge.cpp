@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <string>
 
 #include "landsight/error.h"
 #include "landsight/resample.h"
+#include "landsight/segment.h"
 
 namespace landsight {
 
@@ -90,31 +92,104 @@ void JudgeParams::validate() const {
 
 namespace {
 
-// Positions of one group appended to `out`: k drawn ones, or every position (raster order)
-// for k == 0.
+// k positions drawn in a group's rectangle, appended to `out`.
 void append_positions(int x0, int y0, int w, int h, int p, int k, std::uint64_t seed,
                       std::vector<PatchPosition>& out) {
-  if (k == 0) {
-    for (int y = y0; y + p <= y0 + h; ++y) {
-      for (int x = x0; x + p <= x0 + w; ++x) out.push_back({x, y});
-    }
-    return;
-  }
   const std::size_t begin = out.size();
   out.resize(begin + static_cast<std::size_t>(k));
   draw_patch_positions(x0, y0, w, h, p, seed, std::span<PatchPosition>(out).subspan(begin));
 }
 
-Judgement judgement_of(const Model& model, std::span<const float> histogram, std::size_t patches,
+// eps-hat of `histogram`; the entropy and the novelty of `calibrated` (the K-patch histogram
+// the classifier and the novelty were learnt on; the same as `histogram` when judging K).
+Judgement judgement_of(const Model& model, std::span<const float> histogram,
+                       std::span<const float> calibrated, std::size_t patches,
                        const std::optional<double>& threshold) {
   Judgement j;
   j.histogram.assign(histogram.begin(), histogram.end());
   j.eps_hat = model.regression.predict(j.histogram);
-  if (model.naive_bayes) j.entropy = entropy(model.naive_bayes->posterior(j.histogram));
-  if (model.novelty) j.novelty = model.novelty->score(j.histogram);
+  if (model.naive_bayes) j.entropy = entropy(model.naive_bayes->posterior(calibrated));
+  if (model.novelty) j.novelty = model.novelty->score(calibrated);
   j.patches = patches;
   if (threshold) j.obstacle = j.eps_hat > *threshold;
   return j;
+}
+
+// A group of positions: a rectangle of the image (every position whose patch lies inside it)
+// or k positions drawn in it.
+struct Group {
+  int x0 = 0, y0 = 0, width = 0, height = 0;
+  std::uint64_t seed = 0;
+};
+
+// The histograms of every group from random positions: one texton run. sizes[g]: positions.
+void sampled_histograms(const Model& model, const ImageView& work, const std::vector<Group>& groups,
+                        int k, Backend backend, std::vector<float>& histograms,
+                        std::vector<std::size_t>& sizes) {
+  const int p = model.dictionary.patch_size;
+  std::vector<PatchPosition> positions;
+  for (const Group& g : groups) {
+    const std::size_t before = positions.size();
+    append_positions(g.x0, g.y0, g.width, g.height, p, k, g.seed, positions);
+    sizes.push_back(positions.size() - before);
+  }
+  if (positions.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
+    throw Error("judge: " + std::to_string(positions.size()) + " patch positions are too many");
+  }
+  histograms.assign(groups.size() * static_cast<std::size_t>(model.dictionary.textons), 0.0f);
+  TextonBatch batch(backend);
+  batch.configure(work.shape(), model.dictionary, static_cast<int>(std::max<std::size_t>(positions.size(), 1)));
+  batch.run(work, positions, sizes, histograms);
+}
+
+// The histograms of every group from every position (`every`, sizes[g]: positions) and from
+// the model's K positions (`calibrated`), both counted off one exact label grid of the segment
+// stage. Counts / n in float, as the texton stage's formula, so `every` is bit-identical to a
+// texton run over every position.
+void every_position_histograms(const Model& model, const ImageView& work,
+                               const std::vector<Group>& groups, int k, Backend backend,
+                               std::vector<float>& every, std::vector<float>& calibrated,
+                               std::vector<std::size_t>& sizes) {
+  const int p = model.dictionary.patch_size;
+  const std::size_t textons = static_cast<std::size_t>(model.dictionary.textons);
+  std::unique_ptr<SegmentStage> stage = make_segment(backend);
+  SegmentParams sp;
+  sp.mode = SegmentMode::exact;
+  sp.window = p;  // one window of one patch: the map is a by-product, the label grid is wanted
+  sp.stride = std::max(work.width, work.height);
+  stage->configure(work.shape(), model.dictionary, model.regression, sp);
+  const SegmentGrid grid = stage->grid();
+  std::vector<float> map(static_cast<std::size_t>(grid.rows) * static_cast<std::size_t>(grid.cols));
+  stage->run(work, map);
+  const std::span<const std::uint16_t> labels = stage->labels();
+  const int gw = work.width - p + 1;
+
+  every.assign(groups.size() * textons, 0.0f);
+  calibrated.assign(groups.size() * textons, 0.0f);
+  std::vector<std::uint32_t> counts(textons);
+  std::vector<PatchPosition> drawn;
+  auto normalise = [&](float* h, std::size_t n) {
+    const float nf = static_cast<float>(n);
+    for (std::size_t t = 0; t < textons; ++t) h[t] = n == 0 ? 0.0f : static_cast<float>(counts[t]) / nf;
+  };
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    const Group& r = groups[g];
+    std::fill(counts.begin(), counts.end(), 0u);
+    std::size_t n = 0;
+    for (int y = r.y0; y + p <= r.y0 + r.height; ++y) {
+      const std::uint16_t* row = labels.data() + static_cast<std::size_t>(y) * gw;
+      for (int x = r.x0; x + p <= r.x0 + r.width; ++x) ++counts[row[x]];
+      n += static_cast<std::size_t>(std::max(0, r.width - p + 1));
+    }
+    sizes.push_back(n);
+    normalise(every.data() + g * textons, n);
+
+    drawn.clear();
+    append_positions(r.x0, r.y0, r.width, r.height, p, k, r.seed, drawn);
+    std::fill(counts.begin(), counts.end(), 0u);
+    for (const PatchPosition& d : drawn) ++counts[labels[static_cast<std::size_t>(d.y) * gw + d.x]];
+    normalise(calibrated.data() + g * textons, drawn.size());
+  }
 }
 
 }  // namespace
@@ -153,8 +228,8 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
                 " px" + (scale != 1.0 ? " (resampled to the model's ground scale)" : "") +
                 " is smaller than the model's " + std::to_string(p) + "x" + std::to_string(p) + " px patch");
   }
-  // 0: every position.
-  const int k = params.every_position ? 0 : params.patches.value_or(model.params.patches_per_image);
+  const bool every = params.every_position || (!params.patches && model.params.judge_every_position);
+  const int k = params.patches.value_or(model.params.patches_per_image);
 
   FrameJudgement out;
   out.threshold = params.threshold ? params.threshold : obstacle_threshold(model);
@@ -174,28 +249,22 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
   }
 
   // Group 0: the whole image (seed); group 1 + i: cell i (seed + 1 + i).
-  std::vector<PatchPosition> positions;
-  std::vector<std::size_t> sizes;
-  append_positions(0, 0, work.width, work.height, p, k, params.seed, positions);
-  sizes.push_back(positions.size());
+  std::vector<Group> groups{{0, 0, work.width, work.height, params.seed}};
   for (std::size_t i = 0; i < rects.size(); ++i) {
-    const std::size_t before = positions.size();
-    append_positions(rects[i].x, rects[i].y, rects[i].width, rects[i].height, p, k,
-                     params.seed + 1 + i, positions);
-    sizes.push_back(positions.size() - before);
+    groups.push_back({rects[i].x, rects[i].y, rects[i].width, rects[i].height, params.seed + 1 + i});
   }
-  if (positions.size() > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
-    throw Error("judge: " + std::to_string(positions.size()) + " patch positions are too many");
+  std::vector<float> histograms, calibrated;
+  std::vector<std::size_t> sizes;
+  if (every) {
+    every_position_histograms(model, work, groups, k, params.segment_backend, histograms, calibrated, sizes);
+  } else {
+    sampled_histograms(model, work, groups, k, params.backend, histograms, sizes);
   }
 
   const std::size_t textons = static_cast<std::size_t>(model.dictionary.textons);
-  std::vector<float> histograms(sizes.size() * textons);
-  TextonBatch batch(params.backend);
-  batch.configure(work.shape(), model.dictionary, static_cast<int>(std::max<std::size_t>(positions.size(), 1)));
-  batch.run(work, positions, sizes, histograms);
-
   const std::span<const float> all(histograms);
-  out.whole = judgement_of(model, all.subspan(0, textons), sizes[0], out.threshold);
+  const std::span<const float> cal(every ? calibrated : histograms);
+  out.whole = judgement_of(model, all.subspan(0, textons), cal.subspan(0, textons), sizes[0], out.threshold);
   if (rects.empty()) return out;
 
   const std::vector<CellRect> reported =
@@ -206,7 +275,8 @@ FrameJudgement judge_frame(const Model& model, const ImageView& image, const Jud
     c.row = static_cast<int>(i) / params.grid_cols;
     c.col = static_cast<int>(i) % params.grid_cols;
     c.rect = reported[i];
-    c.judgement = judgement_of(model, all.subspan((1 + i) * textons, textons), sizes[1 + i], out.threshold);
+    c.judgement = judgement_of(model, all.subspan((1 + i) * textons, textons),
+                               cal.subspan((1 + i) * textons, textons), sizes[1 + i], out.threshold);
     values.push_back(c.judgement.eps_hat);
     out.cells.push_back(std::move(c));
   }

@@ -188,6 +188,13 @@ void SelfSupervisedLoop::freeze_dictionary(const TextonDictionary& dictionary) {
   texton_shape_ = shape_;
   const auto textons = static_cast<std::size_t>(dictionary_->textons);
   histograms_all_.assign(textons * (1 + cells_.size()), 0.0f);
+  segment_.reset();
+  segment_shape_ = Shape{};
+  if (params_.judge_every_position) {
+    segment_ = make_segment(params_.segment_backend);
+    judged_all_.assign(histograms_all_.size(), 0.0f);
+    label_counts_.assign(textons, 0);
+  }
   learner_.reset();
 }
 
@@ -245,7 +252,57 @@ long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
   const auto textons = static_cast<std::size_t>(dictionary_->textons);
   texton_->run(image, all.first(groups * k), group_sizes_,
                std::span<float>(histograms_all_).first(groups * textons));
+  judged_every_ = false;
+  if (segment_ && model_ && phase_ == SslPhase::appearance) {
+    every_position_histograms(image, *rects, cells);
+    judged_every_ = true;
+  }
   return static_cast<long>(groups * k);
+}
+
+void SelfSupervisedLoop::every_position_histograms(const ImageView& image, const std::vector<CellRect>& rects,
+                                                   bool cells) {
+  const int p = dictionary_->patch_size;
+  if (segment_shape_ != image.shape()) {
+    // The labels do not depend on the regression; the stage needs one of the right size.
+    LinearRegression unused;
+    unused.weights.assign(static_cast<std::size_t>(dictionary_->textons), 0.0);
+    SegmentParams sp;
+    sp.mode = SegmentMode::exact;
+    sp.window = p;
+    sp.stride = std::max(image.width, image.height);
+    segment_->configure(image.shape(), *dictionary_, unused, sp);
+    const SegmentGrid grid = segment_->grid();
+    segment_map_.assign(static_cast<std::size_t>(grid.rows) * static_cast<std::size_t>(grid.cols), 0.0f);
+    segment_shape_ = image.shape();
+  }
+  segment_->run(image, segment_map_);
+  const std::span<const std::uint16_t> labels = segment_->labels();
+  const int gw = image.width - p + 1;
+  const auto textons = static_cast<std::size_t>(dictionary_->textons);
+  // Counts / n in float, the texton stage's formula (judge.h: the same histogram as judging
+  // every position with `landsight predict`).
+  auto count = [&](int x0, int y0, int w, int h, float* out) {
+    std::fill(label_counts_.begin(), label_counts_.end(), 0u);
+    for (int y = y0; y + p <= y0 + h; ++y) {
+      const std::uint16_t* row = labels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(gw);
+      for (int x = x0; x + p <= x0 + w; ++x) ++label_counts_[row[x]];
+    }
+    const float n = static_cast<float>(static_cast<std::size_t>(w - p + 1) * static_cast<std::size_t>(h - p + 1));
+    for (std::size_t t = 0; t < textons; ++t) out[t] = static_cast<float>(label_counts_[t]) / n;
+  };
+  count(0, 0, image.width, image.height, judged_all_.data());
+  if (!cells) return;
+  for (std::size_t c = 0; c < rects.size(); ++c) {
+    const CellRect& r = rects[c];
+    count(r.x, r.y, r.width, r.height, judged_all_.data() + (1 + c) * textons);
+  }
+}
+
+std::span<const float> SelfSupervisedLoop::judged_histogram(std::size_t group) const {
+  const auto textons = static_cast<std::size_t>(dictionary_->textons);
+  const std::vector<float>& from = judged_every_ ? judged_all_ : histograms_all_;
+  return std::span<const float>(from).subspan(group * textons, textons);
 }
 
 SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
@@ -304,7 +361,7 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
   if (have_histogram && model_) {
     d.have_model = true;
     const Clock::time_point t1 = Clock::now();
-    d.eps_hat = model_->regression.predict(frame_histogram());
+    d.eps_hat = model_->regression.predict(judged_histogram(0));
     const Clock::time_point t2 = Clock::now();
     times_.texton_distribution += std::chrono::duration<double>(t1 - t0).count();
     times_.regression += std::chrono::duration<double>(t2 - t1).count();
@@ -339,10 +396,8 @@ SslDecision SelfSupervisedLoop::process(const SslFrame& frame) {
     d.threshold = appearance_threshold_;
     d.obstacle = d.eps_hat > d.threshold;
     if (hover_grid) {
-      const auto textons = static_cast<std::size_t>(dictionary_->textons);
       for (std::size_t c = 0; c < cells_.size(); ++c) {
-        cell_values_[c] = model_->regression.predict(
-            std::span<const float>(histograms_all_).subspan((1 + c) * textons, textons));
+        cell_values_[c] = model_->regression.predict(judged_histogram(1 + c));
       }
       d.grid = choose_landing_cell(
           cell_values_,
@@ -400,6 +455,7 @@ Model SelfSupervisedLoop::build_model(bool require_classifier) const {
   m.params = dictionary_origin_;
   m.params.format = m.dictionary.format;
   m.params.patches_per_image = params_.texton_patches;
+  m.params.judge_every_position = params_.judge_every_position;
   m.params.ridge = params_.regression.ridge;
   if (m.naive_bayes) {
     // One number for the file: the labels used each sample's own threshold (eq. 8 varies with
