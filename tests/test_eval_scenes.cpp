@@ -179,9 +179,27 @@ TEST(EvalBuiltinScenes, LandingSafeRate) {
     EXPECT_GT(p.flying.chosen, 30) << env;
     EXPECT_GT(p.grid1.chosen, 150) << env;
     EXPECT_GE(p.flying.rate(), 0.9) << env;
-    // At the defaults 96 / 91 % (K-fold 1) and 92 / 91 % (K-fold 2), indoor / outdoor.
-    EXPECT_GE(p.grid1.rate(), 0.87) << env;
-    EXPECT_GE(p.grid2.rate(), 0.85) << env;
+    // At the defaults (every patch position judged) 96 / 95 % (K-fold 1) and 95 / 95 % (K-fold
+    // 2), indoor / outdoor; from 250 random patches per cell it was 96 / 93 % and 94 / 94 %.
+    EXPECT_GE(p.grid1.rate(), 0.9) << env;
+    EXPECT_GE(p.grid2.rate(), 0.9) << env;
+  }
+}
+
+// Still frames judged as the preset judges them (every patch position) on the keyframes, the
+// frames the recording keeps whole, against the same keyframes judged from 250 random patches
+// under the same models. Measured on unseen scenes (K-fold 2), indoor / outdoor: 0.949 / 0.937
+// against 0.898 / 0.845 (the target 0.9).
+TEST(EvalBuiltinScenes, StillFramesJudgedEveryPosition) {
+  REQUIRE_PHOTOS();
+  const EvalResults& r = builtin_evaluation().results;
+  ASSERT_EQ(r.kfold2.size(), 2u);
+  for (const Experiment& e : r.kfold2) {
+    std::cout << e.name << ": keyframes " << e.keyframes << ", AUC every position " << e.keyframe_auc
+              << ", 250 random patches " << e.keyframe_auc_sampled << "\n";
+    EXPECT_GT(e.keyframes, 200) << e.name;
+    EXPECT_GE(e.keyframe_auc, 0.9) << e.name;
+    EXPECT_GT(e.keyframe_auc, e.keyframe_auc_sampled) << e.name;
   }
 }
 

@@ -62,6 +62,7 @@ AppearanceOptions appearance_options(const SslParams& ssl) {
   o.train_patches = ssl.texton_patches;
   o.test_patches = ssl.texton_patches;
   o.grid_neighbour_weight = ssl.grid_neighbour_weight;
+  o.judge_every_position = ssl.judge_every_position;
   o.calibrate_threshold = ssl.calibrate_threshold;
   return o;
 }
@@ -205,6 +206,7 @@ AppearanceModel train_appearance(const std::vector<SceneRecord>& records,
   model.samples = static_cast<int>(q.size());
   model.test_patches = options.test_patches;
   model.grid_neighbour_weight = options.grid_neighbour_weight;
+  model.judge_every_position = options.judge_every_position;
   model.relative_target = options.relative_target;
   const bool both = std::find(obstacle.begin(), obstacle.end(), true) != obstacle.end() &&
                     std::find(obstacle.begin(), obstacle.end(), false) != obstacle.end();

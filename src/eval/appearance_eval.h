@@ -51,6 +51,11 @@ struct AppearanceOptions {
   int train_patches = 0;
   int test_patches = 0;
   double grid_neighbour_weight = 0.0;  // the hovering landing's rule (SslParams)
+  // Judging the keyframes (the hovering landing, scoring.h) from every patch position rather
+  // than test_patches random ones (SslParams::judge_every_position). The still-frame tables
+  // count test_patches atlas patches either way: the recording keeps no whole frames but the
+  // keyframes.
+  bool judge_every_position = false;
   // Learn eps* relative to eq. 8 (eps* / du, du = V f dh / (h (h - dh)) per frame, unfloored,
   // the scene's dh) instead of eps* itself: for an obstacle of height H much lower than the
   // camera, eps* / du is about H / dh whatever the height and speed (height_eval.h measures
@@ -80,6 +85,7 @@ struct AppearanceModel {
   int samples = 0;                        // regression samples
   int test_patches = 0;                   // AppearanceOptions::test_patches, for testing
   double grid_neighbour_weight = 0.0;     // AppearanceOptions::grid_neighbour_weight
+  bool judge_every_position = false;      // AppearanceOptions::judge_every_position
   bool relative_target = false;           // AppearanceOptions::relative_target
 };
 

@@ -62,7 +62,15 @@ FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
   if (scoring != Scoring::none) {
     out.segmented = segment_keyframes(model, records, fold.test, eval.record.preset.segment,
                                       scoring == Scoring::all_strides);
-    out.grid_landing = grid_landing(model, records, fold.test);
+    out.grid_landing = grid_landing(model, records, fold.test, &out.keyframes);
+    if (model.judge_every_position) {
+      AppearanceModel sampled = model;  // the same keyframes judged from K random patches
+      sampled.judge_every_position = false;
+      out.grid_landing_sampled = grid_landing(sampled, records, fold.test, &out.keyframes_sampled);
+    } else {
+      out.keyframes_sampled = out.keyframes;
+      out.grid_landing_sampled = out.grid_landing;
+    }
     AppearanceModel lowest = model;
     lowest.grid_neighbour_weight = 0.0;
     out.grid_landing_lowest =
@@ -83,11 +91,13 @@ FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
       if (k > atlas) continue;
       AppearanceModel m = model;
       m.test_patches = k;
+      m.judge_every_position = false;  // the sweep measures K
       point(m, trained);
     }
     // The paper's: 25 patches when training too.
     AppearanceOptions paper = options;
     paper.train_patches = paper.test_patches = std::min(25, atlas);
+    paper.judge_every_position = false;
     point(train_appearance(records, fold.train, paper), paper.train_patches);
   }
   if (keep) *keep = std::move(model);
@@ -134,6 +144,16 @@ Experiment aggregate(const std::string& name, const std::string& environment,
     }
   }
   e.mean_auc = mean_of_finite(aucs);
+  {
+    std::vector<double> judged, sampled;
+    for (const FoldResult& f : e.folds) {
+      judged.push_back(f.keyframes.auc());
+      sampled.push_back(f.keyframes_sampled.auc());
+      e.keyframes += static_cast<int>(f.keyframes.eps_hat.size());
+    }
+    e.keyframe_auc = mean_of_finite(judged);
+    e.keyframe_auc_sampled = mean_of_finite(sampled);
+  }
   e.mean_auc_vs_eps = mean_of_finite(aucs_vs_eps);
   e.mean_nrmse = mean_of_finite(nrmses);
   e.mean_entropy = mean_of_finite(entropies);

@@ -83,6 +83,10 @@ struct FoldResult {
   std::vector<SegmentedScene> segmented;
   std::vector<LandingScore> grid_landing;
   std::vector<LandingScore> grid_landing_lowest;  // the same with the paper's rule, the lowest cell
+  // The same keyframes' still-frame eps-hat, judged as the preset judges (AppearanceOptions::
+  // judge_every_position) and from K random patches (the same when the preset judges K).
+  KeyframeJudgements keyframes, keyframes_sampled;
+  std::vector<LandingScore> grid_landing_sampled;  // grid_landing from K random patches
   // K-fold 2 only: the appearance patches per frame measured (kPatchSweep).
   std::vector<PatchSweepPoint> patch_sweep;
 };
@@ -110,6 +114,10 @@ struct Experiment {
   // K-fold 2: per point of the folds' patch sweeps, the mean AUC over the folds and the
   // landing scores summed.
   std::vector<PatchSweepPoint> patch_sweep;
+  // K-fold 1 and 2: the AUC of the keyframes' still-frame eps-hat (FoldResult::keyframes), mean
+  // over the folds with both classes, as the preset judges and from K random patches.
+  double keyframe_auc = 0.0, keyframe_auc_sampled = 0.0;
+  int keyframes = 0;
 };
 
 struct TransferRow {

@@ -96,6 +96,8 @@ json experiment_json(const Experiment& e) {
           {"mean_auc", number(e.mean_auc)}, {"mean_auc_vs_eps", number(e.mean_auc_vs_eps)},
           {"mean_nrmse", number(e.mean_nrmse)},
           {"mean_entropy", number(e.mean_entropy)}, {"pooled_auc", number(e.pooled_auc)},
+          {"keyframes", e.keyframes}, {"keyframe_auc", number(e.keyframe_auc)},
+          {"keyframe_auc_sampled", number(e.keyframe_auc_sampled)},
           {"pooled_roc", roc_json(e.pooled_roc)}, {"folds", folds}};
 }
 
@@ -313,8 +315,11 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
      << fmt(options.record.landing_footprint_m, 1)
      << " m square) below the camera. Also once over the whole flight, as the paper flew it.\n"
      << "- **Hovering, 3x3 grid from appearance** (paper Section VII-B): on the same frames as "
-        "section 8, eps-hat of each cell from K random patches in the cell (`judge_frame`, as "
-        "`landsight predict --grid 3x3`); free: none of the cell's pixels "
+        "section 8, eps-hat of each cell as the preset judges ("
+     << (options.appearance.judge_every_position
+             ? "every patch position in the cell, `ssl.judge` = every_position"
+             : "K random patches in the cell")
+     << "; `judge_frame`, as `landsight predict --grid 3x3`); free: none of the cell's pixels "
         "sees an obstacle. Models of K-fold 1 (the scene's other frames trained it) and K-fold 2 "
         "(an unseen flight). The cell chosen: the paper's, the lowest; landsight's "
         "(`ssl.grid_neighbour_weight`, here "
@@ -392,6 +397,44 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
   }
   const io::Preset& pr = options.record.preset;
   const SslParams ssl = pr.ssl_params();
+  md << "\n**Judging every patch position** (`ssl.judge`; this preset: "
+     << (ssl.judge_every_position ? "every_position" : "sampled")
+     << "): the still image's histogram and each cell's from every patch position (the segment "
+        "stage's exact label grid, as section 8's maps), instead of K random patches; the models "
+        "learn from K-patch histograms either way, and the entropy and the novelty stay those of "
+        "K random patches (the histograms they were calibrated on). The recording keeps whole "
+        "frames only for section 8's keyframes, so the two are compared there, under the same "
+        "models: the AUC of the still-frame eps-hat against the truth (mean over the folds) and "
+        "the hovering landing's free share. Cost: one exact label grid per judged frame, about "
+        "the exact map's time in `paper-experiments-timing.md`.\n\n"
+     << "| judging | keyframes |";
+  for (const auto* group : {&res.kfold1, &res.kfold2})
+    for (const Experiment& e : *group)
+      md << " AUC " << (group == &res.kfold1 ? "K-fold 1" : "K-fold 2") << ", " << e.environment << " |";
+  for (const auto* group : {&res.kfold1, &res.kfold2})
+    md << " grid landing free, " << (group == &res.kfold1 ? "K-fold 1" : "K-fold 2") << " |";
+  md << "\n|---|---|";
+  for (std::size_t k = 0; k < res.kfold1.size() + res.kfold2.size() + 2; ++k) md << "---|";
+  md << "\n";
+  for (const bool every : {false, true}) {
+    md << "| " << (every ? std::string("every position") : std::to_string(ssl.texton_patches) + " random patches")
+       << (every == ssl.judge_every_position ? " (**this preset**)" : "") << " | ";
+    int keyframes = 0;
+    for (const Experiment& e : res.kfold2) keyframes += e.keyframes;
+    md << keyframes << " |";
+    for (const auto* group : {&res.kfold1, &res.kfold2})
+      for (const Experiment& e : *group) md << " " << fmt(every ? e.keyframe_auc : e.keyframe_auc_sampled, 3) << " |";
+    for (const auto* group : {&res.kfold1, &res.kfold2}) {
+      LandingScore sum;
+      for (const Experiment& e : *group)
+        for (const FoldResult& f : e.folds)
+          for (const LandingScore& l : every == ssl.judge_every_position ? f.grid_landing : f.grid_landing_sampled)
+            sum.add(l);
+      md << " " << rate_text(sum) << " |";
+    }
+    md << "\n";
+    if (every == ssl.judge_every_position && !ssl.judge_every_position) break;  // nothing else measured
+  }
   md << "\nEvery default of the preset, and where it is measured. `defaults-experiments.md` "
         "(written by `landsight eval --defaults`) has one row per value of each setting, the "
         "others at the preset's: the flow detector's TP / FP, the still-frame and window AUC and "
@@ -401,6 +444,9 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
      << "| corners | " << pr.select.max_corners << " over a " << pr.select.grid_cols << "x"
      << pr.select.grid_rows << " grid | 25 strongest | section 1 (the flow detector); "
         "`defaults-experiments.md`: " << swept_values("corners") << " |\n"
+     << "| judging a still image | "
+     << (ssl.judge_every_position ? "every patch position (entropy, novelty: K random)" : "K random patches")
+     << " | K random patches | the table above (keyframes) |\n"
      << "| patches per frame (training and prediction) | " << ssl.texton_patches
      << " | 25 | the table above; `defaults-experiments.md`: "
      << swept_values("appearance patches per frame") << ", at training and test alike |\n"
@@ -762,7 +808,12 @@ std::string markdown(const EvalResults& res, const EvalOptions& options, const R
         "patches barely separate obstacle frames from flat ones (METHOD.md: AUC about 0.55; "
         "section 10 measures it), so the K-fold AUCs with the flown setting are far lower; "
         "`--preset paper` reproduces it. "
-        "Our K-fold 1 mean AUC (random folds, as the paper; against the ground truth) is";
+     << (options.appearance.judge_every_position
+             ? std::string("These tables judge every test frame from its recorded random patches; the preset "
+                           "judges a still image from every patch position (`ssl.judge`), which section 10 "
+                           "scores on the keyframes, the frames the recording keeps whole. ")
+             : std::string())
+     << "Our K-fold 1 mean AUC (random folds, as the paper; against the ground truth) is";
   for (const Experiment& e : res.kfold1) {
     const auto it = kPaperKfold.find("kfold1/" + e.environment + "/auc");
     double paper = NAN;

@@ -239,9 +239,15 @@ double LandingScore::rate() const {
   return chosen > 0 ? static_cast<double>(free) / chosen : kNaN;
 }
 
+double KeyframeJudgements::auc() const {
+  const long pos = std::count(obstacle.begin(), obstacle.end(), true);
+  if (pos == 0 || pos == static_cast<long>(obstacle.size())) return kNaN;
+  return landsight::auc(eps_hat, obstacle);
+}
+
 std::vector<LandingScore> grid_landing(const AppearanceModel& model,
                                        const std::vector<SceneRecord>& records,
-                                       const std::vector<FrameRef>& test) {
+                                       const std::vector<FrameRef>& test, KeyframeJudgements* still) {
   std::vector<LandingScore> out(records.size());
   std::vector<std::pair<int, int>> wanted;  // (scene, frame)
   for (const FrameRef& r : test) wanted.emplace_back(r.scene, r.frame);
@@ -251,34 +257,44 @@ std::vector<LandingScore> grid_landing(const AppearanceModel& model,
   m.regression = model.regression;
   m.naive_bayes = model.naive_bayes;
   m.params.format = model.dictionary.format;
+  m.params.judge_every_position = model.judge_every_position;
   JudgeParams params;
   params.grid_rows = kLandingGridRows;
   params.grid_cols = kLandingGridCols;
   params.neighbour_weight = model.grid_neighbour_weight;
   params.threshold = model.appearance_threshold;
   params.backend = fastest_cpu("texton");
+  params.segment_backend = fastest_cpu("segment");
   for (std::size_t s = 0; s < records.size(); ++s) {
     const SceneRecord& rec = records[s];
     // K per group as the loop and `landsight predict` draw them (the model's K, at most what
-    // the recording kept per frame when that is fewer).
+    // the recording kept per frame when that is fewer); judging every position, K is the
+    // entropy's, which no score here reads.
     const int k = model.test_patches > 0 ? model.test_patches : rec.patches_per_frame;
     m.params.patches_per_image = k;
-    params.patches = k;
     params.camera = rec.scene.camera.resolved(rec.scene.image.width, rec.scene.image.height);
     for (const KeyFrame& key : rec.keyframes) {
       if (!std::binary_search(wanted.begin(), wanted.end(), std::make_pair(static_cast<int>(s), key.index)))
         continue;
       const FrameRecord& r = rec.frames[static_cast<std::size_t>(key.index)];
-      LandingScore& score = out[s];
       bool any_free = false;
       for (float v : r.cell_obstacle) any_free = any_free || v == 0.0f;
+      if (!any_free && !still) {
+        ++out[s].no_free_place;
+        continue;
+      }
+      params.seed = rec.atlas_seed + static_cast<std::uint64_t>(key.index);
+      const FrameJudgement j = judge_frame(m, key.bgr.view(), params);
+      if (still) {
+        still->eps_hat.push_back(j.whole.eps_hat);
+        still->obstacle.push_back(r.obstacle);
+      }
+      LandingScore& score = out[s];
       if (!any_free) {
         ++score.no_free_place;
         continue;
       }
       ++score.decisions;
-      params.seed = rec.atlas_seed + static_cast<std::uint64_t>(key.index);
-      const FrameJudgement j = judge_frame(m, key.bgr.view(), params);
       if (!j.landing || j.landing->index < 0) continue;
       ++score.chosen;
       score.free += r.cell_obstacle[static_cast<std::size_t>(j.landing->index)] == 0.0f;

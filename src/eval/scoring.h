@@ -15,9 +15,9 @@
 //    moving) and its middle frame's position. That place is free when the landing footprint
 //    below the camera in that frame holds no obstacle pixel (FrameRecord::footprint_obstacle).
 //    Also once over the whole flight, as the paper flew it.
-//  - Hovering (appearance, 3x3 grid, landing.h (b)): on each keyframe, judge_frame with the
-//    model's K patches for the frame and K per cell, the lowest cell chosen (choose_landing_cell,
-//    as `landsight predict --grid 3x3`). That cell is free when none of its pixels sees an
+//  - Hovering (appearance, 3x3 grid, landing.h (b)): on each keyframe, judge_frame as the
+//    model judges (every patch position, or its K patches for the frame and K per cell), the
+//    cell chosen by choose_landing_cell, as `landsight predict --grid 3x3`. That cell is free when none of its pixels sees an
 //    obstacle.
 // A decision counts where a free place exists (some free footprint of a moving frame of the
 // stretch; some free cell of the frame).
@@ -74,10 +74,21 @@ struct LandingScore {
   double rate() const;  // free / chosen (NaN for none)
 };
 
-// The hovering strategy on the keyframes among `test` with `model`, per scene (index = scene).
+// The still-frame judgement of each keyframe judged (every one, free cell or not): eps-hat of
+// the whole frame and the ground truth (an obstacle in view).
+struct KeyframeJudgements {
+  std::vector<double> eps_hat;
+  std::vector<bool> obstacle;
+  double auc() const;  // NaN unless both classes occur
+};
+
+// The hovering strategy on the keyframes among `test` with `model`, per scene (index = scene):
+// judged as the model says (AppearanceModel::judge_every_position, else its test_patches).
+// `still`, when given, receives every judged keyframe's whole-frame eps-hat.
 std::vector<LandingScore> grid_landing(const AppearanceModel& model,
                                        const std::vector<SceneRecord>& records,
-                                       const std::vector<FrameRef>& test);
+                                       const std::vector<FrameRef>& test,
+                                       KeyframeJudgements* still = nullptr);
 
 // The flying strategy on a scene's flight: per stretch, and once over the whole flight.
 struct FlyingLanding {
