@@ -212,7 +212,8 @@ class SelfSupervisedLoop {
   void freeze_dictionary(const TextonDictionary& dictionary);
   double frame_threshold(const SslFrame& frame) const;
   // One texton run: the frame's K patches (histogram_) and, with `cells`, every grid cell's K
-  // patches (cell_histograms_).
+  // patches (cell_histograms_); judging every position, the label grid instead, with the
+  // frame's K patches read off it (every_position_histograms).
   // Returns the number of patches labelled.
   long texton_histograms(const SslFrame& frame, bool cells);
   // The frame's histogram (the first of histograms_all_).

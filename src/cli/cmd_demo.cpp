@@ -247,12 +247,12 @@ int run_demo(const DemoOptions& o) {
             << "| optical flow total | | "
             << ms(t.corner_detection + t.tracking + t.flow_fitting, t.flow_frames) << " | 20.06 |\n"
             << "| texton distribution ("
-            << (params.judge_every_position
-                    ? "every position, segment/" + std::string(backend_name(params.segment_backend)) + "; and " +
-                          std::to_string(patches_per_frame) + " random patches per frame"
-                    : std::to_string(patches_per_frame) + " patches per frame")
+            << (params.judge_every_position ? "every position, " + std::to_string(patches_per_frame) + " per frame"
+                                            : std::to_string(patches_per_frame) + " patches per frame")
             << ", grid cells included) | "
-            << backend_name(params.texton_backend) << " | "
+            << (params.judge_every_position ? "segment/" + std::string(backend_name(params.segment_backend))
+                                            : std::string(backend_name(params.texton_backend)))
+            << " | "
             << ms(t.texton_distribution, t.appearance_frames, 3) << " | 15.13 |\n"
             << "| regression | host | " << ms(t.regression, t.appearance_frames, 4) << " | 0.01 |\n"
             << "| appearance total | | " << ms(t.texton_distribution + t.regression, t.appearance_frames, 3)

@@ -395,10 +395,19 @@ DefaultsResult defaults_experiment(const std::vector<SceneInput>& scenes,
     while (first < tasks.size() && tasks[first].group != g) ++first;
     require(first < tasks.size(), "eval: a settings group without a model");
     const AppearanceModel& model = results[first].model;
-    const double texton_ms = keyframe ? median_of(5, [&] {
+    double texton_ms = keyframe ? median_of(5, [&] {
       return time_texton_patches(model.dictionary, *keyframe, 10 * groups[g].preset.ssl.texton_patches, 20);
     })
-                                      : kNaN;
+                                : kNaN;
+    if (keyframe && groups[g].preset.ssl.judge_every_position) {
+      // Judging every position, the loop's segment stage labels the whole frame instead (its
+      // label grid: one window of one patch, the map a by-product), and the frame's K random
+      // patches are read off it.
+      SegmentParams grid;
+      grid.window = model.dictionary.patch_size;
+      grid.stride = std::max(keyframe->width(), keyframe->height());
+      texton_ms = median_of(5, [&] { return time_exact_map(model, *keyframe, grid, 5); });
+    }
     std::vector<double> map_ms;
     for (const SegmentParams& seg : groups[g].maps)
       map_ms.push_back(keyframe ? median_of(3, [&] { return time_exact_map(model, *keyframe, seg, 3); }) : kNaN);
@@ -427,7 +436,9 @@ void write_defaults_report(const std::filesystem::path& outdir, const DefaultsRe
         "- **flow TP / FP**: the flow detector, eps* > the eq. 8 threshold against the renderer's "
         "truth, the moving frames of every evaluation scene of the environment pooled;\n"
         "- **AUC, unseen scenes**: eps-hat on still frames against the truth, K-fold 2 (leave one "
-        "scene out), the mean over the folds;\n"
+        "scene out), the mean over the folds; every frame from its K recorded random patches "
+        "(judging every position, `ssl.judge`, is scored on the keyframes in "
+        "`paper-experiments.md`, section 10);\n"
         "- **window AUC**: the exact segmentation map's windows (>= 20 % obstacle against none) "
         "on the held-out scene's keyframes, K-fold 2, pooled;\n"
         "- **grid landing**: the hovering strategy's 3x3 cell from appearance, the share of "
@@ -437,7 +448,8 @@ void write_defaults_report(const std::filesystem::path& outdir, const DefaultsRe
         "- **cost**, ms per frame at the scenes' size on this machine's fastest CPU backend "
         "(medians of repeated runs in this run, so noisy): the flow half (FAST, LK, fit), the "
         "texton work of the loop's judge (10 K patches: K for the frame and K per cell of its "
-        "3x3 grid), the per-frame pipeline (flow half + texton work; the budget is "
+        "3x3 grid; with `ssl.judge` = every_position, the preset's, the exact label grid of "
+        "every position of the frame instead, the K patches read off it), the per-frame pipeline (flow half + texton work; the budget is "
      << report_fixed(budget_ms, 1)
      << " ms), and the exact segmentation map (on demand, not per frame).\n\n"
         "- **dictionary sample (noise floor)**: the preset itself, its dictionaries learnt "

@@ -238,6 +238,23 @@ long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
   const std::span<PatchPosition> all(positions_);
   draw_patch_positions(0, 0, shape.width, shape.height, p,
                        params_.seed + static_cast<std::uint64_t>(frame.number), all.first(k));
+  judged_every_ = segment_ && model_ && phase_ == SslPhase::appearance;
+  if (judged_every_) {
+    // Every position labelled: the frame's K random patches (the entropy's and the novelty's
+    // histogram) are read off the label grid, the same labels a texton run gives them.
+    every_position_histograms(image, *rects, cells);
+    const std::span<const std::uint16_t> labels = segment_->labels();
+    const auto gw = static_cast<std::size_t>(shape.width - p + 1);
+    std::fill(label_counts_.begin(), label_counts_.end(), 0u);
+    for (const PatchPosition& q : all.first(k)) {
+      ++label_counts_[labels[static_cast<std::size_t>(q.y) * gw + static_cast<std::size_t>(q.x)]];
+    }
+    const float nf = static_cast<float>(k);
+    for (std::size_t t = 0; t < label_counts_.size(); ++t) {
+      histograms_all_[t] = static_cast<float>(label_counts_[t]) / nf;
+    }
+    return static_cast<long>(labels.size());
+  }
   group_sizes_.assign(1, k);
   if (cells) {
     for (std::size_t c = 0; c < rects->size(); ++c) {
@@ -252,11 +269,6 @@ long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
   const auto textons = static_cast<std::size_t>(dictionary_->textons);
   texton_->run(image, all.first(groups * k), group_sizes_,
                std::span<float>(histograms_all_).first(groups * textons));
-  judged_every_ = false;
-  if (segment_ && model_ && phase_ == SslPhase::appearance) {
-    every_position_histograms(image, *rects, cells);
-    judged_every_ = true;
-  }
   return static_cast<long>(groups * k);
 }
 
