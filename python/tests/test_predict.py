@@ -130,6 +130,11 @@ def test_model_file(cli, flight, tmp_path):
     assert model.predict(np.zeros((240, 320, 3), np.uint8))["threshold"] == model.appearance_threshold
     # What the regression is linear in and what it learnt: the landsight preset's q and log(eps* + c).
     assert (model.regression_features, model.regression_target) == ("histogram", "log")
+    # It judges every patch position by default (ssl.judge); K random patches on request.
+    assert model.judges_every_position
+    image = np.zeros((240, 320, 3), np.uint8)
+    assert model.predict(image)["patches"] == (320 - 5) * (240 - 5)
+    assert model.predict(image, patches=250)["patches"] == 250
     model.save(tmp_path / "copy.lsm")
     assert (tmp_path / "copy.lsm").read_bytes() == models["bgr"].read_bytes()
 
