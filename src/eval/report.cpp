@@ -406,7 +406,9 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
         "frames only for section 8's keyframes, so the two are compared there, under the same "
         "models: the AUC of the still-frame eps-hat against the truth (mean over the folds) and "
         "the hovering landing's free share. Cost: one exact label grid per judged frame, about "
-        "the exact map's time in `paper-experiments-timing.md`.\n\n"
+        "the exact map's time in `paper-experiments-timing.md`; it depends on the ground's "
+        "texture (the bounds prune less on fine, high-contrast ground; presets/landsight.toml "
+        "has the figures).\n\n"
      << "| judging | keyframes |";
   for (const auto* group : {&res.kfold1, &res.kfold2})
     for (const Experiment& e : *group)
