@@ -12,6 +12,7 @@
 
 #include "eval/format.h"
 #include "eval/parallel.h"
+#include "pipeline/grid_histograms.h"
 #include "eval/statistics.h"
 #include "io/atomic_file.h"
 #include "landsight/error.h"
@@ -403,9 +404,7 @@ DefaultsResult defaults_experiment(const std::vector<SceneInput>& scenes,
       // Judging every position, the loop's segment stage labels the whole frame instead (its
       // label grid: one window of one patch, the map a by-product), and the frame's K random
       // patches are read off it.
-      SegmentParams grid;
-      grid.window = model.dictionary.patch_size;
-      grid.stride = std::max(keyframe->width(), keyframe->height());
+      const SegmentParams grid = grid_histograms::label_grid_params(model.dictionary.patch_size, keyframe->shape());
       texton_ms = median_of(5, [&] { return time_exact_map(model, *keyframe, grid, 5); });
     }
     std::vector<double> map_ms;

@@ -10,6 +10,7 @@
 #include "landsight/error.h"
 #include "landsight/resample.h"
 #include "landsight/segment.h"
+#include "pipeline/grid_histograms.h"
 
 namespace landsight {
 
@@ -153,11 +154,8 @@ void every_position_histograms(const Model& model, const ImageView& work,
   const int p = model.dictionary.patch_size;
   const std::size_t textons = static_cast<std::size_t>(model.dictionary.textons);
   std::unique_ptr<SegmentStage> stage = make_segment(backend);
-  SegmentParams sp;
-  sp.mode = SegmentMode::exact;
-  sp.window = p;  // one window of one patch: the map is a by-product, the label grid is wanted
-  sp.stride = std::max(work.width, work.height);
-  stage->configure(work.shape(), model.dictionary, model.regression, sp);
+  stage->configure(work.shape(), model.dictionary, model.regression,
+                   grid_histograms::label_grid_params(p, work.shape()));
   const SegmentGrid grid = stage->grid();
   std::vector<float> map(static_cast<std::size_t>(grid.rows) * static_cast<std::size_t>(grid.cols));
   stage->run(work, map);
@@ -168,27 +166,13 @@ void every_position_histograms(const Model& model, const ImageView& work,
   calibrated.assign(groups.size() * textons, 0.0f);
   std::vector<std::uint32_t> counts(textons);
   std::vector<PatchPosition> drawn;
-  auto normalise = [&](float* h, std::size_t n) {
-    const float nf = static_cast<float>(n);
-    for (std::size_t t = 0; t < textons; ++t) h[t] = n == 0 ? 0.0f : static_cast<float>(counts[t]) / nf;
-  };
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const Group& r = groups[g];
-    std::fill(counts.begin(), counts.end(), 0u);
-    std::size_t n = 0;
-    for (int y = r.y0; y + p <= r.y0 + r.height; ++y) {
-      const std::uint16_t* row = labels.data() + static_cast<std::size_t>(y) * gw;
-      for (int x = r.x0; x + p <= r.x0 + r.width; ++x) ++counts[row[x]];
-      n += static_cast<std::size_t>(std::max(0, r.width - p + 1));
-    }
-    sizes.push_back(n);
-    normalise(every.data() + g * textons, n);
-
+    sizes.push_back(grid_histograms::of_rectangle(labels, gw, p, r.x0, r.y0, r.width, r.height, counts,
+                                                  every.data() + g * textons));
     drawn.clear();
     append_positions(r.x0, r.y0, r.width, r.height, p, k, r.seed, drawn);
-    std::fill(counts.begin(), counts.end(), 0u);
-    for (const PatchPosition& d : drawn) ++counts[labels[static_cast<std::size_t>(d.y) * gw + d.x]];
-    normalise(calibrated.data() + g * textons, drawn.size());
+    grid_histograms::of_positions(labels, gw, drawn, counts, calibrated.data() + g * textons);
   }
 }
 

@@ -3,6 +3,7 @@
 // configure(); only the sample store (one histogram per sample) and the (rare) retraining
 // allocate.
 #include "landsight/ssl_loop.h"
+#include "pipeline/grid_histograms.h"
 
 #include <algorithm>
 #include <chrono>
@@ -244,15 +245,7 @@ long SelfSupervisedLoop::texton_histograms(const SslFrame& frame, bool cells) {
     // histogram) are read off the label grid, the same labels a texton run gives them.
     every_position_histograms(image, *rects, cells);
     const std::span<const std::uint16_t> labels = segment_->labels();
-    const auto gw = static_cast<std::size_t>(shape.width - p + 1);
-    std::fill(label_counts_.begin(), label_counts_.end(), 0u);
-    for (const PatchPosition& q : all.first(k)) {
-      ++label_counts_[labels[static_cast<std::size_t>(q.y) * gw + static_cast<std::size_t>(q.x)]];
-    }
-    const float nf = static_cast<float>(k);
-    for (std::size_t t = 0; t < label_counts_.size(); ++t) {
-      histograms_all_[t] = static_cast<float>(label_counts_[t]) / nf;
-    }
+    grid_histograms::of_positions(labels, shape.width - p + 1, all.first(k), label_counts_, histograms_all_.data());
     return static_cast<long>(labels.size());
   }
   group_sizes_.assign(1, k);
@@ -279,11 +272,7 @@ void SelfSupervisedLoop::every_position_histograms(const ImageView& image, const
     // The labels do not depend on the regression; the stage needs one of the right size.
     LinearRegression unused;
     unused.weights.assign(static_cast<std::size_t>(dictionary_->textons), 0.0);
-    SegmentParams sp;
-    sp.mode = SegmentMode::exact;
-    sp.window = p;
-    sp.stride = std::max(image.width, image.height);
-    segment_->configure(image.shape(), *dictionary_, unused, sp);
+    segment_->configure(image.shape(), *dictionary_, unused, grid_histograms::label_grid_params(p, image.shape()));
     const SegmentGrid grid = segment_->grid();
     segment_map_.assign(static_cast<std::size_t>(grid.rows) * static_cast<std::size_t>(grid.cols), 0.0f);
     segment_shape_ = image.shape();
@@ -292,22 +281,13 @@ void SelfSupervisedLoop::every_position_histograms(const ImageView& image, const
   const std::span<const std::uint16_t> labels = segment_->labels();
   const int gw = image.width - p + 1;
   const auto textons = static_cast<std::size_t>(dictionary_->textons);
-  // Counts / n in float, the texton stage's formula (judge.h: the same histogram as judging
-  // every position with `landsight predict`).
-  auto count = [&](int x0, int y0, int w, int h, float* out) {
-    std::fill(label_counts_.begin(), label_counts_.end(), 0u);
-    for (int y = y0; y + p <= y0 + h; ++y) {
-      const std::uint16_t* row = labels.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(gw);
-      for (int x = x0; x + p <= x0 + w; ++x) ++label_counts_[row[x]];
-    }
-    const float n = static_cast<float>(static_cast<std::size_t>(w - p + 1) * static_cast<std::size_t>(h - p + 1));
-    for (std::size_t t = 0; t < textons; ++t) out[t] = static_cast<float>(label_counts_[t]) / n;
-  };
-  count(0, 0, image.width, image.height, judged_all_.data());
+  // The same histograms as judge_frame's of every position (pipeline/grid_histograms.h).
+  grid_histograms::of_rectangle(labels, gw, p, 0, 0, image.width, image.height, label_counts_, judged_all_.data());
   if (!cells) return;
   for (std::size_t c = 0; c < rects.size(); ++c) {
     const CellRect& r = rects[c];
-    count(r.x, r.y, r.width, r.height, judged_all_.data() + (1 + c) * textons);
+    grid_histograms::of_rectangle(labels, gw, p, r.x, r.y, r.width, r.height, label_counts_,
+                                  judged_all_.data() + (1 + c) * textons);
   }
 }
 
