@@ -396,16 +396,17 @@ DefaultsResult defaults_experiment(const std::vector<SceneInput>& scenes,
     while (first < tasks.size() && tasks[first].group != g) ++first;
     require(first < tasks.size(), "eval: a settings group without a model");
     const AppearanceModel& model = results[first].model;
-    double texton_ms = keyframe ? median_of(5, [&] {
-      return time_texton_patches(model.dictionary, *keyframe, 10 * groups[g].preset.ssl.texton_patches, 20);
-    })
-                                : kNaN;
+    // The texton work of the loop's judge: 10 K random patches, or, judging every position, the
+    // segment stage's label grid of the frame (its one-window map a by-product), the frame's K
+    // patches read off it.
+    double texton_ms = kNaN;
     if (keyframe && groups[g].preset.ssl.judge_every_position) {
-      // Judging every position, the loop's segment stage labels the whole frame instead (its
-      // label grid: one window of one patch, the map a by-product), and the frame's K random
-      // patches are read off it.
       const SegmentParams grid = grid_histograms::label_grid_params(model.dictionary.patch_size, keyframe->shape());
       texton_ms = median_of(5, [&] { return time_exact_map(model, *keyframe, grid, 5); });
+    } else if (keyframe) {
+      texton_ms = median_of(5, [&] {
+        return time_texton_patches(model.dictionary, *keyframe, 10 * groups[g].preset.ssl.texton_patches, 20);
+      });
     }
     std::vector<double> map_ms;
     for (const SegmentParams& seg : groups[g].maps)

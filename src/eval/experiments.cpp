@@ -62,7 +62,7 @@ FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
   if (scoring != Scoring::none) {
     out.segmented = segment_keyframes(model, records, fold.test, eval.record.preset.segment,
                                       scoring == Scoring::all_strides);
-    out.grid_landing = grid_landing(model, records, fold.test, &out.keyframes);
+    out.grid_landing = grid_landing(model, records, fold.test, &out.keyframes, &out.grid_landing_lowest);
     if (model.judge_every_position) {
       AppearanceModel sampled = model;  // the same keyframes judged from K random patches
       sampled.judge_every_position = false;
@@ -71,10 +71,6 @@ FoldResult run_fold(const std::vector<SceneRecord>& records, const Fold& fold,
       out.keyframes_sampled = out.keyframes;
       out.grid_landing_sampled = out.grid_landing;
     }
-    AppearanceModel lowest = model;
-    lowest.grid_neighbour_weight = 0.0;
-    out.grid_landing_lowest =
-        model.grid_neighbour_weight == 0.0 ? out.grid_landing : grid_landing(lowest, records, fold.test);
   }
   if (scoring == Scoring::stride_one) {
     auto point = [&](const AppearanceModel& m, int train_k) {

@@ -418,7 +418,9 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
   md << "\n|---|---|";
   for (std::size_t k = 0; k < res.kfold1.size() + res.kfold2.size() + 2; ++k) md << "---|";
   md << "\n";
-  for (const bool every : {false, true}) {
+  // The every-position row only where the preset judges so (else both rows are the same).
+  const std::vector<bool> rows = ssl.judge_every_position ? std::vector<bool>{false, true} : std::vector<bool>{false};
+  for (const bool every : rows) {
     md << "| " << (every ? std::string("every position") : std::to_string(ssl.texton_patches) + " random patches")
        << (every == ssl.judge_every_position ? " (**this preset**)" : "") << " | ";
     int keyframes = 0;
@@ -435,7 +437,6 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
       md << " " << rate_text(sum) << " |";
     }
     md << "\n";
-    if (every == ssl.judge_every_position && !ssl.judge_every_position) break;  // nothing else measured
   }
   md << "\nEvery default of the preset, and where it is measured. `defaults-experiments.md` "
         "(written by `landsight eval --defaults`) has one row per value of each setting, the "

@@ -247,8 +247,10 @@ double KeyframeJudgements::auc() const {
 
 std::vector<LandingScore> grid_landing(const AppearanceModel& model,
                                        const std::vector<SceneRecord>& records,
-                                       const std::vector<FrameRef>& test, KeyframeJudgements* still) {
+                                       const std::vector<FrameRef>& test, KeyframeJudgements* still,
+                                       std::vector<LandingScore>* lowest) {
   std::vector<LandingScore> out(records.size());
+  if (lowest) lowest->assign(records.size(), LandingScore{});
   std::vector<std::pair<int, int>> wanted;  // (scene, frame)
   for (const FrameRef& r : test) wanted.emplace_back(r.scene, r.frame);
   std::sort(wanted.begin(), wanted.end());
@@ -265,6 +267,15 @@ std::vector<LandingScore> grid_landing(const AppearanceModel& model,
   params.threshold = model.appearance_threshold;
   params.backend = fastest_cpu("texton");
   params.segment_backend = fastest_cpu("segment");
+  // The paper's rule on the same cell values: the lowest cell (neighbour weight 0).
+  const GridLandingParams lowest_rule{kLandingGridRows, kLandingGridCols, model.appearance_threshold, 0.0};
+  std::vector<double> values;
+  const auto score_choice = [](LandingScore& score, const FrameRecord& r, const std::optional<GridChoice>& c) {
+    ++score.decisions;
+    if (!c || c->index < 0) return;
+    ++score.chosen;
+    score.free += r.cell_obstacle[static_cast<std::size_t>(c->index)] == 0.0f;
+  };
   for (std::size_t s = 0; s < records.size(); ++s) {
     const SceneRecord& rec = records[s];
     // K per group as the loop and `landsight predict` draw them (the model's K, at most what
@@ -281,6 +292,7 @@ std::vector<LandingScore> grid_landing(const AppearanceModel& model,
       for (float v : r.cell_obstacle) any_free = any_free || v == 0.0f;
       if (!any_free && !still) {
         ++out[s].no_free_place;
+        if (lowest) ++(*lowest)[s].no_free_place;
         continue;
       }
       params.seed = rec.atlas_seed + static_cast<std::uint64_t>(key.index);
@@ -289,15 +301,18 @@ std::vector<LandingScore> grid_landing(const AppearanceModel& model,
         still->eps_hat.push_back(j.whole.eps_hat);
         still->obstacle.push_back(r.obstacle);
       }
-      LandingScore& score = out[s];
       if (!any_free) {
-        ++score.no_free_place;
+        ++out[s].no_free_place;
+        if (lowest) ++(*lowest)[s].no_free_place;
         continue;
       }
-      ++score.decisions;
-      if (!j.landing || j.landing->index < 0) continue;
-      ++score.chosen;
-      score.free += r.cell_obstacle[static_cast<std::size_t>(j.landing->index)] == 0.0f;
+      score_choice(out[s], r, j.landing);
+      if (lowest) {
+        values.clear();
+        for (const CellJudgement& c : j.cells) values.push_back(c.judgement.eps_hat);
+        score_choice((*lowest)[s], r,
+                     choose_landing_cell(values, lowest_rule, key.bgr.width(), key.bgr.height(), params.camera, 1.0));
+      }
     }
   }
   return out;

@@ -84,11 +84,13 @@ struct KeyframeJudgements {
 
 // The hovering strategy on the keyframes among `test` with `model`, per scene (index = scene):
 // judged as the model says (AppearanceModel::judge_every_position, else its test_patches).
-// `still`, when given, receives every judged keyframe's whole-frame eps-hat.
+// `still`, when given, receives every judged keyframe's whole-frame eps-hat; `lowest`, the
+// scores of the paper's rule (the lowest cell) on the same cell values.
 std::vector<LandingScore> grid_landing(const AppearanceModel& model,
                                        const std::vector<SceneRecord>& records,
                                        const std::vector<FrameRef>& test,
-                                       KeyframeJudgements* still = nullptr);
+                                       KeyframeJudgements* still = nullptr,
+                                       std::vector<LandingScore>* lowest = nullptr);
 
 // The flying strategy on a scene's flight: per stretch, and once over the whole flight.
 struct FlyingLanding {
