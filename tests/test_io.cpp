@@ -228,6 +228,14 @@ TEST(Preset, PaperIsThePaperAndLandsightIsTheDefault) {
   io::apply_override(switched, "ssl.target=linear");
   EXPECT_EQ(switched.ssl.regression.target, RegressionTarget::linear);
   expect_error([&] { io::apply_override(switched, "ssl.target=sqrt"); }, {"sqrt", "linear or log"});
+  // Judging a still image: every patch position by default (measured, presets/landsight.toml),
+  // K random patches in the paper's and the flown code's presets.
+  EXPECT_TRUE(def.ssl.judge_every_position);
+  EXPECT_FALSE(paper.ssl.judge_every_position);
+  EXPECT_FALSE(io::load_preset("ardrone2").ssl.judge_every_position);
+  io::apply_override(switched, "ssl.judge=sampled");
+  EXPECT_FALSE(switched.ssl.judge_every_position);
+  expect_error([&] { io::apply_override(switched, "ssl.judge=all"); }, {"'all'", "sampled, every_position"});
   const auto names = io::preset_names();
   EXPECT_NE(std::find(names.begin(), names.end(), "landsight"), names.end());
 }
