@@ -3,7 +3,8 @@
 # x86-64: the SSE4.1, AVX2 and AVX-512 files are compiled with their own -m flags; everything else
 # stays generic x86-64, so one binary runs on any x86-64 CPU and picks what the CPU has at run
 # time. avx512 (F, BW, VL and VNNI) has a port of `segment` only, the one stage whose work per
-# frame fills 512-bit registers; it is compiled in wherever the compiler takes those flags.
+# frame fills 512-bit registers (two kernels: the bounds one and the dense one of byte products);
+# it is compiled in wherever the compiler takes those flags.
 # ARM: NEON is part of the target ABI (armhf preset: -mfpu=neon; AArch64: always there).
 set(LANDSIGHT_HAVE_SSE41 OFF)
 set(LANDSIGHT_HAVE_AVX2 OFF)
@@ -75,8 +76,8 @@ function(landsight_add_backends target)
                                 PROPERTIES COMPILE_OPTIONS "-mavx2")
   endif()
   if(LANDSIGHT_HAVE_AVX512)
-    target_sources(${target} PRIVATE backends/simd/segment_avx512.cpp)
-    set_source_files_properties(backends/simd/segment_avx512.cpp PROPERTIES COMPILE_OPTIONS
+    target_sources(${target} PRIVATE backends/simd/segment_avx512.cpp backends/simd/segment_avx512_dense.cpp)
+    set_source_files_properties(backends/simd/segment_avx512.cpp backends/simd/segment_avx512_dense.cpp PROPERTIES COMPILE_OPTIONS
                                 "-mavx512f;-mavx512bw;-mavx512vl;-mavx512vnni")
   endif()
   if(LANDSIGHT_HAVE_NEON)

@@ -7,9 +7,10 @@
 //    parameters, and drawing them in run() would allocate), labelled by the shared exact integer
 //    kernel (scalar/texton_kernel.h), counted, normalised like texton/scalar (float count / n)
 //    and passed through LinearRegression::predict. The same for every CPU backend.
-//  - exact: the label grid (every patch position's nearest texton, exactly, with the block-sum
-//    bounds of simd/segment_driver.h: the backend's kernel on the fast int32 path, the scalar
-//    int64 kernel on the wide one), then one integral image of per-position weights, then one
+//  - exact: the label grid (every patch position's nearest texton, exactly: the backend's dense
+//    kernel where it has one and the textons are bytes, else with the block-sum bounds of
+//    simd/segment_driver.h, the backend's kernel on the fast int32 path, the scalar int64 kernel
+//    on the wide one), then one integral image of per-position weights, then one
 //    4-corner box sum per window, through the target's response (LinearRegression::response:
 //    the identity, or exp(.) - c of a log target). Weights are held in int64 fixed point (see quantise_weights):
 //    the box sums are then exact integers, so the only error is the weight rounding (~2^-40 of
@@ -400,7 +401,13 @@ class SegmentCpu final : public SegmentStage {
   }
 
   void release_labeller() {
-    fast_ = false;
+    kernel_path_ = false;
+    dense_words_.clear();
+    dense_words_.shrink_to_fit();
+    dense_keys_.clear();
+    dense_keys_.shrink_to_fit();
+    phases_.clear();
+    phases_.shrink_to_fit();
     for (auto* v : {&pair_weights_, &block_norms_, &texton_norms_, &c0_, &patch_norm_, &colsq_,
                     &pixsq_, &opair_, &bnorm_, &best_, &bounds_}) {
       v->clear();
@@ -419,8 +426,61 @@ class SegmentCpu final : public SegmentStage {
     wide_.release();
   }
 
+  // The dense path (simd/segment_driver.h) applies: the backend has it, every texton value is
+  // an integer in 0..255, and every key and dot product stays within kFastLimit.
+  bool dense_applies(const TextonDictionary& d) const {
+    if (kernels_->dense_label_grid == nullptr) return false;
+    for (float v : d.values) {
+      if (!(v >= 0.0f && v <= 255.0f) || v != std::nearbyint(v)) return false;
+    }
+    const int ch = d.channels();
+    const double len = static_cast<double>(d.texton_length());
+    const int quads = (d.patch_size * ch + 3) / 4;
+    return ch <= kMaxChannels && d.patch_size <= kDenseMaxPatch && quads <= kDenseMaxQuads && len * (255.0 * 255.0 + 2.0 * 255.0 * 128.0) <= kFastLimit;
+  }
+
+  void configure_dense(Shape shape, const TextonDictionary& d) {
+    const int k_count = d.textons, p = d.patch_size, ch = d.channels();
+    const int quads = (p * ch + 3) / 4;
+    const int padded = static_cast<int>(round_up(static_cast<std::size_t>(k_count), kDenseTextonPad));
+    const std::size_t row_values = static_cast<std::size_t>(p) * ch;
+    dense_words_.assign(static_cast<std::size_t>(padded) * p * quads, 0);
+    dense_keys_.assign(static_cast<std::size_t>(padded), kPadNorm);
+    for (int k = 0; k < k_count; ++k) {
+      const float* t = d.values.data() + static_cast<std::size_t>(k) * d.texton_length();
+      std::int32_t key = 0;
+      for (int r = 0; r < p; ++r) {
+        std::uint32_t* words = dense_words_.data() + (static_cast<std::size_t>(k) * p + r) * quads;
+        for (std::size_t j = 0; j < row_values; ++j) {
+          const auto v = static_cast<std::uint32_t>(t[r * row_values + j]);
+          words[j / 4] |= v << (8 * (j % 4));
+          key += static_cast<std::int32_t>(v * v) - 256 * static_cast<std::int32_t>(v);
+        }
+      }
+      dense_keys_[static_cast<std::size_t>(k)] = key;
+    }
+    dense_ = DenseTables{k_count, padded, p, ch, quads, dense_words_.data(), dense_keys_.data()};
+    const int cols = shape.width - p + 1;
+    const int stride = static_cast<int>(
+        round_up(round_up(static_cast<std::size_t>(cols), kDenseBlock) + 4 * quads / ch + 1, 16));
+    phases_.assign(static_cast<std::size_t>(p) * ch * stride, 0);
+    job_ = GridJob{};
+    job_.width = shape.width;
+    job_.height = shape.height;
+    job_.dense = &dense_;
+    job_.phases = phases_.data();
+    job_.phase_stride = stride;
+    job_.labels = label_grid_.data();
+    label_fn_ = kernels_->dense_label_grid;
+    kernel_path_ = true;
+  }
+
   // Decides the path (simd/segment_driver.h) and builds its tables and buffers.
   void configure_labeller(Shape shape, const TextonDictionary& d) {
+    if (dense_applies(d)) {
+      configure_dense(shape, d);
+      return;
+    }
     const int k_count = d.textons, p = d.patch_size, ch = d.channels();
     const int a = p / 2, n = a * a, nb = 4 * ch;
     const int pairs = 4 * (ch / 2) + 2 * (ch % 2);
@@ -439,11 +499,11 @@ class SegmentCpu final : public SegmentStage {
     const double g_max = nb * std::pow(n * t_abs, 2) + nb * (n * 255.0) * (2.0 * n * t_abs);
     const double e_max = len * t_abs * t_abs + len * 255.0 * 2.0 * t_abs;
     const double h_max = n * e_max + n * len * 255.0 * 255.0;
-    fast_ = integer && a >= 1 && ch <= kMaxChannels && 2.0 * t_abs <= 32767.0 &&
+    kernel_path_ = integer && a >= 1 && ch <= kMaxChannels && 2.0 * t_abs <= 32767.0 &&
             n * 255.0 <= 32767.0 && 2.0 * n * t_abs <= 32767.0 && g_max <= kFastLimit &&
             h_max <= kFastLimit && shape.width < (1 << 23) &&
             double(p) * k_count * padded * 2.0 <= kMaxRingTableBytes;
-    if (!fast_) {
+    if (!kernel_path_) {
       wide_.configure(d, kernel_.fraction_bits(), shape);
       return;
     }
@@ -622,7 +682,7 @@ class SegmentCpu final : public SegmentStage {
   }
 
   void run_exact(const ImageView& image, std::span<float> map) {
-    if (fast_) {
+    if (kernel_path_) {
       GridJob job = job_;
       job.image = image.data;
       job.stride = image.stride;
@@ -705,18 +765,22 @@ class SegmentCpu final : public SegmentStage {
   double fixed_scale_ = 1.0;
   double inv_scale_n_ = 1.0;  // 1 / (fixed_scale_ * positions per window)
 
-  // exact mode's label grid: fast path (tables, row buffers, the job handed to label_fn_) ...
-  bool fast_ = false;
-  FastTables tables_;
+  // exact mode's label grid: the job handed to label_fn_ (kernel_path_), on the fast path
+  // (tables, row buffers) or the dense one (tables, phase ring) ...
+  bool kernel_path_ = false;
   GridJob job_;
   LabelGridFn label_fn_ = nullptr;
+  DenseTables dense_;
+  std::vector<std::uint32_t> dense_words_, phases_;
+  std::vector<std::int32_t> dense_keys_;
+  FastTables tables_;
   std::vector<std::int32_t> pair_weights_, block_norms_, texton_norms_, c0_, patch_norm_, colsq_,
       pixsq_, opair_, bnorm_, best_, bounds_;
   std::vector<std::int16_t> block_weights_, ring_textons_, ring_, hsum_, bsum_;
   std::vector<std::uint8_t> ring_texton_bytes_;
   std::vector<std::int32_t> byte_norms_;
   std::vector<std::uint32_t> list_;
-  // ... or wide path.
+  // ... or the wide path.
   WideLabeller wide_;
 };
 

@@ -2,7 +2,16 @@
 // AVX-512 F, BW, VL and VNNI. Compiled with those -m flags; runs only where the CPU has all four
 // (cpu_has_avx512()). The shared driver does everything else, as for the other CPU backends.
 //
-// The same three steps as the x86 kernel of sse41 / avx2 (simd/segment_x86.h), in the same
+// Two kernels. Dictionaries of bytes (every texton value an integer in 0..255: landsight's own,
+// whatever their size) take the dense path of segment_avx512_dense.cpp, every distance by byte
+// products, whose cost does not depend on the image; it measured faster than the bounds kernel
+// below on every frame tried (landsight_bench segment/avx512/320x240/exact, minimum of two
+// alternating runs' medians, Zen 5: the benchmark frame 1.55 -> 0.84 ms at 30 textons and
+// 2.07 -> 1.38 ms at 50; two frames of the demo's hover over fine grass 2.17 -> 0.81 ms and
+// 2.66 -> 1.30 ms). The bounds kernel here serves the other integer
+// dictionaries (values beyond a byte, e.g. imported ones in fixed point), up to 64 textons.
+//
+// The bounds kernel: the same three steps as the x86 kernel of sse41 / avx2 (simd/segment_x86.h), in the same
 // chunks of positions, with what 512-bit registers add:
 //  - the textons are the int32 lanes of two (up to 32 textons) or four (up to 64) registers,
 //    so one lane group is two registers where AVX2 needs four;
@@ -377,6 +386,7 @@ void label_grid(const segment_driver::GridJob& job) {
 }  // namespace landsight::avx512
 
 const landsight::segment_driver::SegmentKernels* landsight::avx512::segment_kernels() {
-  static constexpr segment_driver::SegmentKernels kKernels = {"avx512", 64, &label_grid, true};
+  static constexpr segment_driver::SegmentKernels kKernels = {"avx512", 64, &label_grid, true,
+                                                               &dense_label_grid};
   return &kKernels;
 }

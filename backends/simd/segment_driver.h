@@ -34,6 +34,22 @@
 //  - wide (int64, any dictionary, e.g. imported floating-point ones in 16-bit fixed point):
 //    scalar only; the same bounds in int64, or no bounds where they could overflow.
 //
+// The dense path, for kernels with byte dot products (SegmentKernels::dense_label_grid; today
+// avx512's VNNI): where every texton value is an integer in 0..255, every texton's exact distance
+// at every position, with no bounds, the positions as the lanes. With the patch as signed bytes
+// s = p - 128,
+//     ||p - t||^2 = ||p||^2 + (||t||^2 - 256 sum(t)) - 2 s.t,
+// and ||p||^2 is the same for every texton of a position, so the nearest texton is the smallest
+// key_k - 2 s.t_k, key_k = ||t_k||^2 - 256 sum(t_k) (ties to the lowest index, as everywhere):
+// the labels are those of the brute force by construction. s.t runs over the patch row by row in
+// 32-bit words of four bytes; the word of position x at byte 4q of its patch row starts at byte
+// C x + 4q of the image row, i.e. at word x + m of the row's "phase" r, 4q = C m + r, with
+// phase r holding, at word x, the bytes C x + r .. C x + r + 3 (s, not p). A kernel builds the
+// phases of each new image row into a ring of `patch` rows (GridJob::phases) and reads 16
+// consecutive positions' words with one load. Its cost does not depend on the image (the bounds
+// of the fast path prune less on fine, high-contrast ground, where the dense path measured 2.7x
+// faster: simd/segment_avx512.cpp has the figures).
+//
 // Why plain function pointers and not a driver template instantiated per backend: the SIMD files
 // are compiled with -msse4.1 / -mavx2, and inline functions instantiated there (std::vector,
 // std::unique_ptr, ...) could be the copies the linker keeps for generic callers (see
@@ -91,6 +107,21 @@ struct FastTables {
   const std::int32_t* byte_norms = nullptr;          // [textons] n ||t_k||^2 - 256 n sum(t_k)
 };
 
+// Configure-time tables of the dense path (see above).
+inline constexpr int kDenseBlock = 64;       // positions a dense kernel labels at once, at most
+inline constexpr int kDenseTextonPad = 60;   // textons padded to a multiple (4, 5 and 6 divide it)
+inline constexpr int kDenseMaxQuads = 64;    // words per patch row, at most (patch * channels <= 256)
+inline constexpr int kDenseMaxPatch = 64;
+struct DenseTables {
+  int textons = 0;
+  int padded = 0;    // textons rounded up to kDenseTextonPad
+  int patch = 0;
+  int channels = 0;
+  int quads = 0;     // 32-bit words per patch row: ceil(patch * channels / 4)
+  const std::uint32_t* words = nullptr;  // [padded][patch][quads]: texton k's row r, bytes 4q .. 4q + 3 (0 past the row, and on padding textons)
+  const std::int32_t* keys = nullptr;    // [padded]: ||t_k||^2 - 256 sum(t_k); kPadNorm on padding textons
+};
+
 // The inputs of one output row y, prepared by simd/segment_rows.h.
 struct RowInputs {
   int y = 0;
@@ -134,9 +165,12 @@ struct GridJob {
   std::ptrdiff_t stride = 0;
   int width = 0;
   int height = 0;
-  const FastTables* tables = nullptr;
+  const FastTables* tables = nullptr;   // fast path (null on the dense one)
   PrepBuffers prep;
   RowScratch scratch;
+  const DenseTables* dense = nullptr;   // dense path (null on the fast one)
+  std::uint32_t* phases = nullptr;      // dense path: [patch ring slots][channels phases][phase_stride]
+  int phase_stride = 0;                 // a multiple of 16, >= round_up(cols, kDenseBlock) + 4 * quads / channels + 1
   std::uint16_t* labels = nullptr;  // (height - patch + 1) x (width - patch + 1)
 };
 
@@ -147,6 +181,7 @@ struct SegmentKernels {
   int max_textons;      // largest dictionary label_grid handles (the scalar kernel beyond it)
   LabelGridFn label_grid;
   bool byte_products = false;  // label_grid reads FastTables' byte tables (built only then)
+  LabelGridFn dense_label_grid = nullptr;  // the dense path, any number of textons (null: none)
 };
 
 // The scalar kernels (the reference).
@@ -171,6 +206,7 @@ const segment_driver::SegmentKernels* segment_kernels();
 #if LANDSIGHT_HAVE_AVX512
 namespace avx512 {
 const segment_driver::SegmentKernels* segment_kernels();
+void dense_label_grid(const segment_driver::GridJob& job);  // segment_avx512_dense.cpp
 }
 #endif
 #if LANDSIGHT_HAVE_NEON
