@@ -167,9 +167,10 @@ inline std::vector<StressCase> stress_cases() {
   }
   {  // More textons than one lane group of 32: the x86 kernels' two groups (33, 45, 50, 64:
      // one past the first group, in the middle, the presets' 50, both full), and one past
-     // two groups (65: the driver hands that to the scalar kernel).
+     // two groups (65: the driver hands that to the scalar kernel, or to a dense one); 131:
+     // past two of the dense path's pads of 60 textons, not a multiple of 4, 5 or 6.
     std::uint32_t seed = 2u;
-    for (int textons : {33, 45, 50, 64, 65}) {
+    for (int textons : {33, 45, 50, 64, 65, 131}) {
       StressCase c{"textons" + std::to_string(textons), multi_channel_image(48, 36, 3, seed), {}};
       c.dictionary = dictionary_from(c.image.view(), textons == 45 ? PixelFormat::yuv : PixelFormat::bgr,
                                      textons, 6, 10u + seed);
