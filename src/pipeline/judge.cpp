@@ -164,7 +164,7 @@ void every_position_histograms(const Model& model, const ImageView& work,
 
   every.assign(groups.size() * textons, 0.0f);
   calibrated.assign(groups.size() * textons, 0.0f);
-  std::vector<std::uint32_t> counts(textons);
+  std::vector<std::uint32_t> counts(grid_histograms::kCountWays * textons);
   std::vector<PatchPosition> drawn;
   for (std::size_t g = 0; g < groups.size(); ++g) {
     const Group& r = groups[g];

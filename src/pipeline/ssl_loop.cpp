@@ -194,7 +194,7 @@ void SelfSupervisedLoop::freeze_dictionary(const TextonDictionary& dictionary) {
   if (params_.judge_every_position) {
     segment_ = make_segment(params_.segment_backend);
     judged_all_.assign(histograms_all_.size(), 0.0f);
-    label_counts_.assign(textons, 0);
+    label_counts_.assign(grid_histograms::kCountWays * textons, 0);
   }
   learner_.reset();
 }
