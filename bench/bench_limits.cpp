@@ -7,8 +7,9 @@
 // the counter `ops`. What counts as an op is work.h's convention: an add, a multiply or a
 // compare on one element; i16 is a subtract, a 16-bit multiply-add (pmaddwd: a multiply and an
 // add per value) and a 32-bit accumulate, the texton kernels' instructions (avx512: the subtract
-// and one VNNI vpdpwssd, which multiplies, adds the pair and accumulates, as segment/avx512
-// does). No FMA: the avx2 ports are compiled with -mavx2 only (their
+// and one VNNI vpdpwssd, which multiplies, adds the pair and accumulates, as segment/avx512's
+// bounds kernel does); avx512 also has u8dot, VNNI vpdpbusd's byte products (a multiply and an
+// add per byte), the instruction of segment/avx512's dense label grid. No FMA: the avx2 ports are compiled with -mavx2 only (their
 // results must equal scalar's bit for bit), so the avx2 peak is that of separate multiplies
 // and adds. The scalar loops are kept scalar (no auto-vectorisation): the one-lane peak. The
 // scalar port itself is compiled for the baseline (SSE2 on x86-64, NEON on the ARM presets),
@@ -205,6 +206,25 @@ LS_AVX512 double avx512_i16() {
   LS_REP6(LS_SUM, avx512_first_si)
   return s;
 }
+// u8dot, written out: each trip and chain two vpdpbusd (into p and q, independent: twelve
+// accumulators cover the instruction's latency x ports, as the kernel's twenty do), each 64 byte
+// products accumulated four to a 32-bit lane (a multiply and an add per byte: 2 ops), the
+// instruction of segment/avx512's dense label grid.
+// Two source registers, as the kernel has (a texton word, the patch words).
+LS_AVX512 double avx512_u8dot() {
+  const __m512i t = _mm512_set1_epi8(static_cast<char>(g_small_i));
+  const __m512i w = _mm512_set1_epi8(static_cast<char>(g_small_i + 2));
+  LS_REP6(LS_DECL, __m512i, LS_AVX512_INIT_SI)
+  for (long r = 0; r < kReps; ++r) {
+#define LS_AVX512_STEP(i, unused) \
+  q##i = _mm512_dpbusd_epi32(q##i, t, w); p##i = _mm512_dpbusd_epi32(p##i, t, w); LS_KEEP_VEC(i)
+    LS_REP6(LS_AVX512_STEP, 0)
+#undef LS_AVX512_STEP
+  }
+  double s = 0;
+  LS_REP6(LS_SUM, avx512_first_si)
+  return s;
+}
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
 #pragma GCC diagnostic pop
 #endif
@@ -273,7 +293,7 @@ std::vector<Peak> peaks_of(Backend isa) {
               {"u8", avx2_u8, n * 2 * 32}};
     case Backend::avx512:
       return {{"f32", avx512_f32, n * 2 * 16}, {"f64", avx512_f64, n * 2 * 8}, {"i16", avx512_i16, n * 3 * 32},
-              {"u8", avx512_u8, n * 2 * 64}};
+              {"u8", avx512_u8, n * 2 * 64}, {"u8dot", avx512_u8dot, n * 2 * 2 * 64}};
 #endif
 #if defined(LANDSIGHT_LIMITS_NEON)
     case Backend::neon:

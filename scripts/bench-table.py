@@ -199,9 +199,12 @@ def throughput():
 
 
 ISAS = ["scalar", "sse41", "avx2", "avx512", "neon"]
-CLASSES = ["u8", "i16", "f32", "f64"]
-# The element type whose peak each stage is compared with (bench/work.h, OpClass).
+CLASSES = ["u8", "i16", "f32", "f64", "u8dot"]
+# The element type whose peak each stage is compared with (bench/work.h, OpClass), and where a
+# backend computes the stage with other instructions: segment/avx512's dense label grid is the
+# brute force by VNNI byte dot products (u8dot, measured on avx512 only).
 STAGE_CLASS = {"fast": "u8", "lk": "f32", "fit": "f64", "texton": "i16", "segment": "i16"}
+BACKEND_STAGE_CLASS = {("avx512", "segment"): "u8dot"}
 
 
 def rate(name, counter):
@@ -253,6 +256,9 @@ def bound(backend, stage, ops, nbytes, lim):
     """The roofline bound for `ops` operations moving `nbytes` bytes: (ops/s, what limits it),
     or (None, why not). The memory level: cache when the bytes fit L2, else DRAM (triad)."""
     cls = STAGE_CLASS[stage]
+    override = BACKEND_STAGE_CLASS.get((backend, stage))
+    if override and override in lim["peak"].get(isa_of(backend, lim), {}):
+        cls = override
     if backend == "opencl":
         if not opencl_on_cpu():
             return None, "device peak not measured"
@@ -340,7 +346,8 @@ def roofline(lim):
             "bandwidth of L2 when the bytes fit in it, else of DRAM (triad); OpenCL on a CPU device: the best "
             "instruction set's peak x the CPUs; scalar: the baseline's 128-bit peak (SSE2/NEON, which -O3 "
             "vectorises the scalar port with). Exact segmentation counts the brute-force work its "
-            "bounds avoid, so its share can pass 100 %. Elsewhere a share near or above 100 % says that "
+            "bounds avoid, so its share can pass 100 %; segment/avx512 computes that brute force "
+            "(its dense label grid, VNNI byte dot products) and is bounded by the u8dot peak. Elsewhere a share near or above 100 % says that "
             "the port does fewer operations than the count assumes or that the measured peak is low "
             "(it is measured in the same run, on the same possibly shared machine).\n",
             "| case | backend | ops | bytes | ops/byte | achieved ops/s | achieved bytes/s | limit (what) | share |",
