@@ -406,6 +406,8 @@ class SegmentCpu final : public SegmentStage {
     dense_words_.shrink_to_fit();
     dense_keys_.clear();
     dense_keys_.shrink_to_fit();
+    dense_plan_.clear();
+    dense_plan_.shrink_to_fit();
     phases_.clear();
     phases_.shrink_to_fit();
     for (auto* v : {&pair_weights_, &block_norms_, &texton_norms_, &c0_, &patch_norm_, &colsq_,
@@ -433,37 +435,82 @@ class SegmentCpu final : public SegmentStage {
     for (float v : d.values) {
       if (!(v >= 0.0f && v <= 255.0f) || v != std::nearbyint(v)) return false;
     }
-    const int ch = d.channels();
+    const int ch = d.channels(), p = d.patch_size;
     const double len = static_cast<double>(d.texton_length());
-    const int quads = (d.patch_size * ch + 3) / 4;
-    return ch <= kMaxChannels && d.patch_size <= kDenseMaxPatch && quads <= kDenseMaxQuads && len * (255.0 * 255.0 + 2.0 * 255.0 * 128.0) <= kFastLimit;
+    return ch <= kMaxChannels && p <= kDenseMaxPatch && p * ((p * ch + 3) / 4) <= kDenseMaxWords &&
+           len * (255.0 * 255.0 + 2.0 * 255.0 * 128.0) <= kFastLimit;
+  }
+
+  // The dense path's word plan (simd/segment_driver.h): per word, its four bytes as (patch row,
+  // byte of the row) or -1 for a pad, and where a kernel reads it.
+  struct PlannedWord {
+    DenseWord read;
+    int row[4];
+    int byte[4];
+  };
+  static std::vector<PlannedWord> dense_plan(int p, int ch, bool& seam) {
+    const int row_bytes = p * ch;
+    std::vector<PlannedWord> plan;
+    // Bytes j .. j + 3 of patch row dy (bytes past the row: pads).
+    auto row_word = [&](int dy, int j) {
+      PlannedWord w{{static_cast<std::int16_t>(dy), static_cast<std::int16_t>(j % ch), static_cast<std::int16_t>(j / ch)}, {}, {}};
+      for (int i = 0; i < 4; ++i) {
+        w.row[i] = dy;
+        w.byte[i] = j + i < row_bytes ? j + i : -1;
+      }
+      plan.push_back(w);
+    };
+    seam = p % 2 == 0 && row_bytes % 4 == 2;
+    if (seam) {
+      for (int a = 0; a < p; a += 2) {
+        for (int j = 0; j + 4 <= row_bytes - 2; j += 4) row_word(a, j);
+        PlannedWord w{{static_cast<std::int16_t>(a), static_cast<std::int16_t>(ch), 0},
+                      {a, a, a + 1, a + 1}, {row_bytes - 2, row_bytes - 1, 0, 1}};
+        plan.push_back(w);
+        for (int j = 2; j + 4 <= row_bytes; j += 4) row_word(a + 1, j);
+      }
+    } else {
+      for (int dy = 0; dy < p; ++dy)
+        for (int j = 0; j < row_bytes; j += 4) row_word(dy, j);
+    }
+    return plan;
   }
 
   void configure_dense(Shape shape, const TextonDictionary& d) {
     const int k_count = d.textons, p = d.patch_size, ch = d.channels();
-    const int quads = (p * ch + 3) / 4;
     const int padded = static_cast<int>(round_up(static_cast<std::size_t>(k_count), kDenseTextonPad));
     const std::size_t row_values = static_cast<std::size_t>(p) * ch;
-    dense_words_.assign(static_cast<std::size_t>(padded) * p * quads, 0);
+    bool seam = false;
+    const std::vector<PlannedWord> plan = dense_plan(p, ch, seam);
+    const std::size_t words = plan.size();
+    dense_plan_.clear();
+    for (const PlannedWord& w : plan) dense_plan_.push_back(w.read);
+    dense_words_.assign(static_cast<std::size_t>(padded) * words, 0);
     dense_keys_.assign(static_cast<std::size_t>(padded), kPadNorm);
     for (int k = 0; k < k_count; ++k) {
       const float* t = d.values.data() + static_cast<std::size_t>(k) * d.texton_length();
-      std::int32_t key = 0;
-      for (int r = 0; r < p; ++r) {
-        std::uint32_t* words = dense_words_.data() + (static_cast<std::size_t>(k) * p + r) * quads;
-        for (std::size_t j = 0; j < row_values; ++j) {
-          const auto v = static_cast<std::uint32_t>(t[r * row_values + j]);
-          words[j / 4] |= v << (8 * (j % 4));
-          key += static_cast<std::int32_t>(v * v) - 256 * static_cast<std::int32_t>(v);
+      for (std::size_t j = 0; j < words; ++j) {
+        std::uint32_t& out = dense_words_[j * static_cast<std::size_t>(padded) + static_cast<std::size_t>(k)];
+        for (int i = 0; i < 4; ++i) {
+          if (plan[j].byte[i] < 0) continue;
+          const auto v = static_cast<std::uint32_t>(t[plan[j].row[i] * row_values + plan[j].byte[i]]);
+          out |= v << (8 * i);
         }
+      }
+      std::int32_t key = 0;
+      for (std::size_t i = 0; i < d.texton_length(); ++i) {
+        const auto v = static_cast<std::int32_t>(t[i]);
+        key += v * v - 256 * v;
       }
       dense_keys_[static_cast<std::size_t>(k)] = key;
     }
-    dense_ = DenseTables{k_count, padded, p, ch, quads, dense_words_.data(), dense_keys_.data()};
+    const int buffers = ch + (seam ? 1 : 0);
+    dense_ = DenseTables{k_count, padded, p, ch, buffers, static_cast<int>(words), dense_plan_.data(),
+                         dense_words_.data(), dense_keys_.data()};
     const int cols = shape.width - p + 1;
     const int stride = static_cast<int>(
-        round_up(round_up(static_cast<std::size_t>(cols), kDenseBlock) + 4 * quads / ch + 1, 16));
-    phases_.assign(static_cast<std::size_t>(p) * ch * stride, 0);
+        round_up(round_up(static_cast<std::size_t>(cols), kDenseBlock) + static_cast<std::size_t>(p) + 1, 16));
+    phases_.assign(static_cast<std::size_t>(p) * buffers * stride, 0);
     job_ = GridJob{};
     job_.width = shape.width;
     job_.height = shape.height;
@@ -771,6 +818,7 @@ class SegmentCpu final : public SegmentStage {
   GridJob job_;
   LabelGridFn label_fn_ = nullptr;
   DenseTables dense_;
+  std::vector<DenseWord> dense_plan_;
   std::vector<std::uint32_t> dense_words_, phases_;
   std::vector<std::int32_t> dense_keys_;
   FastTables tables_;

@@ -4,13 +4,13 @@
 //
 // Per output row, blocks of 64 positions (four registers of 16) against T textons at a time
 // (T = 4, 5 or 6, whichever pads the dictionary least): T x 4 int32 accumulators, and for each
-// (patch row, word) four loads of 16 positions' words from the row's phase, T broadcasts of the
-// textons' words, T x 4 vpdpbusd (four u8 x s8 products per lane). Then key_k - 2 s.t per lane,
-// and a running minimum over the textons in index order (strictly smaller replaces: ties to the
-// lowest index). The work is textons x patch x ceil(patch * channels / 4) vpdpbusd per 16
-// positions (50 x 6 x 5 at the landsight preset's settings) whatever the image shows; the
-// bounds kernel of segment_avx512.cpp prunes well on smooth ground and poorly on fine,
-// high-contrast texture.
+// word of the plan four loads of 16 positions' words, T broadcasts of the textons' words, T x 4
+// vpdpbusd (four u8 x s8 products per lane). Then key_k - 2 s.t per lane, and a running minimum
+// over the textons in index order (strictly smaller replaces: ties to the lowest index). The
+// work is textons x plan words vpdpbusd per 16 positions (50 x 27 at the landsight preset's
+// settings) whatever the image shows; the bounds kernel of segment_avx512.cpp prunes well on
+// smooth ground and poorly on fine, high-contrast texture.
+//
 // GCC 12's -Wmaybe-uninitialized false positive in its AVX-512 intrinsics (GCC bug 105593, see
 // segment_avx512.cpp): silenced for this file only.
 #if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
@@ -29,7 +29,6 @@ namespace {
 using segment_driver::DenseTables;
 using segment_driver::GridJob;
 using segment_driver::kDenseBlock;
-using segment_driver::kDenseMaxQuads;
 
 constexpr int kGroups = kDenseBlock / 16;  // registers of positions per block
 
@@ -66,17 +65,37 @@ void build_phase(std::uint32_t* out, const std::uint8_t* row, int row_bytes, int
   }
 }
 
-// The labels of output row y, T textons at a time. `slots[dy]`: the phases of image row y + dy.
+// The seam of image row a (simd/segment_driver.h): word x = row a's bytes C x + L - 2 and
+// C x + L - 1, then row a + 1's bytes C x and C x + 1, from their phases ((L - 2) % C at word
+// x + (L - 2) / C, and 0 at word x). Words past the last whole step are zero.
+void build_seam(std::uint32_t* out, const std::uint32_t* row_a, const std::uint32_t* row_b, int offset, int stride) {
+  const __m512i low = _mm512_set1_epi32(0xffff);
+  int x0 = 0;
+  for (; x0 + 16 + offset <= stride; x0 += 16) {
+    const __m512i a = _mm512_and_si512(_mm512_loadu_si512(row_a + x0 + offset), low);
+    const __m512i b = _mm512_slli_epi32(_mm512_loadu_si512(row_b + x0), 16);
+    _mm512_storeu_si512(out + x0, _mm512_or_si512(a, b));
+  }
+  for (; x0 < stride; x0 += 16) _mm512_storeu_si512(out + x0, _mm512_setzero_si512());
+}
+
+// The labels of output row y, T textons at a time; `words[j]` is plan word j's 32-bit word of
+// position 0 in this row (its image row's buffer plus its offset).
 template <int T>
-void label_row(const DenseTables& t, const std::uint32_t* const* slots, const int* offset, int cols,
-               std::uint16_t* out) {
-  const int p = t.patch, quads = t.quads;
-  const std::ptrdiff_t texton_words = static_cast<std::ptrdiff_t>(p) * quads;
+void label_row(const DenseTables& t, const std::uint32_t* const* words, int cols, std::uint16_t* out) {
+  const int n = t.words;
+  // The running minimum and its texton live in memory between texton passes, leaving the 32
+  // vector registers to the T x 4 accumulators, the 4 loads and the broadcast; the accumulators
+  // are pinned to registers after every update (an empty asm): without it GCC 12 copied them
+  // between registers and spilled some inside the inner loop, 1.6x slower.
+  alignas(64) std::int32_t best[kDenseBlock];
+  alignas(64) std::int32_t label[kDenseBlock];
+  const std::uint32_t* at[segment_driver::kDenseMaxWords];  // words[j] + x0
   for (int x0 = 0; x0 < cols; x0 += kDenseBlock) {
-    __m512i best[kGroups], label[kGroups];
-    for (int g = 0; g < kGroups; ++g) {
-      best[g] = _mm512_set1_epi32(0x7fffffff);
-      label[g] = _mm512_setzero_si512();
+    for (int j = 0; j < n; ++j) at[j] = words[j] + x0;
+    for (int i = 0; i < kDenseBlock; ++i) {
+      best[i] = 0x7fffffff;
+      label[i] = 0;
     }
     for (int k0 = 0; k0 < t.textons; k0 += T) {
       __m512i acc[T][kGroups];
@@ -84,19 +103,21 @@ void label_row(const DenseTables& t, const std::uint32_t* const* slots, const in
       for (int i = 0; i < T; ++i)
 #pragma GCC unroll 4
         for (int g = 0; g < kGroups; ++g) acc[i][g] = _mm512_setzero_si512();
-      const std::uint32_t* words = t.words + k0 * texton_words;
-      for (int dy = 0; dy < p; ++dy, words += quads) {
-        const std::uint32_t* row = slots[dy] + x0;
-        for (int q = 0; q < quads; ++q) {
-          const std::uint32_t* src = row + offset[q];
-          __m512i v[kGroups];
+      // Word j of textons k0 .. k0 + T - 1: tw[j * padded + i], one pointer with constant
+      // offsets (few general registers: with T + 4 of them GCC spilled the vector ones).
+      const std::uint32_t* tw = t.texton_words + k0;
+      for (int j = 0; j < n; ++j, tw += t.padded) {
+        const std::uint32_t* src = at[j];
+        __m512i v[kGroups];
 #pragma GCC unroll 4
-          for (int g = 0; g < kGroups; ++g) v[g] = _mm512_loadu_si512(src + 16 * g);
+        for (int g = 0; g < kGroups; ++g) v[g] = _mm512_loadu_si512(src + 16 * g);
 #pragma GCC unroll 8
-          for (int i = 0; i < T; ++i) {
-            const __m512i w = _mm512_set1_epi32(static_cast<int>(words[i * texton_words + q]));
+        for (int i = 0; i < T; ++i) {
+          const __m512i w = _mm512_set1_epi32(static_cast<int>(tw[i]));
 #pragma GCC unroll 4
-            for (int g = 0; g < kGroups; ++g) acc[i][g] = _mm512_dpbusd_epi32(acc[i][g], w, v[g]);
+          for (int g = 0; g < kGroups; ++g) {
+            acc[i][g] = _mm512_dpbusd_epi32(acc[i][g], w, v[g]);
+            __asm__("" : "+v"(acc[i][g]));
           }
         }
       }
@@ -107,17 +128,19 @@ void label_row(const DenseTables& t, const std::uint32_t* const* slots, const in
 #pragma GCC unroll 4
         for (int g = 0; g < kGroups; ++g) {
           const __m512i d = _mm512_sub_epi32(key, _mm512_add_epi32(acc[i][g], acc[i][g]));
-          const __mmask16 closer = _mm512_cmplt_epi32_mask(d, best[g]);
-          best[g] = _mm512_mask_mov_epi32(best[g], closer, d);
-          label[g] = _mm512_mask_mov_epi32(label[g], closer, k);
+          const __m512i b = _mm512_load_si512(best + 16 * g);
+          const __mmask16 closer = _mm512_cmplt_epi32_mask(d, b);
+          _mm512_store_si512(best + 16 * g, _mm512_mask_mov_epi32(b, closer, d));
+          _mm512_mask_store_epi32(label + 16 * g, closer, k);
         }
       }
     }
     for (int g = 0; g < kGroups; ++g) {
       const int x = x0 + 16 * g;
       if (x >= cols) break;
-      const int n = cols - x < 16 ? cols - x : 16;
-      _mm512_mask_cvtepi32_storeu_epi16(out + x, static_cast<__mmask16>((1u << n) - 1), label[g]);
+      const int left = cols - x < 16 ? cols - x : 16;
+      _mm512_mask_cvtepi32_storeu_epi16(out + x, static_cast<__mmask16>((1u << left) - 1),
+                                        _mm512_load_si512(label + 16 * g));
     }
   }
 }
@@ -127,28 +150,31 @@ void label_rows(const GridJob& job) {
   const DenseTables& t = *job.dense;
   const int p = t.patch, ch = t.channels, stride = job.phase_stride;
   const int cols = job.width - p + 1, rows = job.height - p + 1, row_bytes = job.width * ch;
-  // Word q of a patch row: phase (4 q) % C, word x + (4 q) / C; the phases in use.
-  int offset[kDenseMaxQuads];
-  bool used[segment_driver::kMaxChannels] = {};
-  for (int q = 0; q < t.quads; ++q) {
-    offset[q] = (4 * q) % ch * stride + (4 * q) / ch;
-    used[(4 * q) % ch] = true;
-  }
+  const bool seam = t.buffers > ch;
+  const int tail = p * ch - 2;  // the seam's first byte in its row
+  auto slot = [&](int image_row) {
+    return job.phases + static_cast<std::ptrdiff_t>(image_row % p) * t.buffers * stride;
+  };
   auto enter = [&](int image_row) {
-    std::uint32_t* slot = job.phases + static_cast<std::ptrdiff_t>(image_row % p) * ch * stride;
+    std::uint32_t* into = slot(image_row);
     const std::uint8_t* src = job.image + static_cast<std::ptrdiff_t>(image_row) * job.stride;
-    for (int r = 0; r < ch; ++r) {
-      if (used[r]) build_phase(slot + static_cast<std::ptrdiff_t>(r) * stride, src, row_bytes, ch, r, stride);
+    for (int r = 0; r < ch; ++r) build_phase(into + static_cast<std::ptrdiff_t>(r) * stride, src, row_bytes, ch, r, stride);
+    if (seam && image_row > 0) {
+      // The seam of the row above, now that both of its rows are in.
+      std::uint32_t* above = slot(image_row - 1);
+      build_seam(above + static_cast<std::ptrdiff_t>(ch) * stride, above + static_cast<std::ptrdiff_t>(tail % ch) * stride,
+                 into, tail / ch, stride);
     }
   };
   for (int r = 0; r + 1 < p; ++r) enter(r);
-  const std::uint32_t* slots[segment_driver::kDenseMaxPatch];
+  const std::uint32_t* words[segment_driver::kDenseMaxWords];
   for (int y = 0; y < rows; ++y) {
     enter(y + p - 1);
-    for (int dy = 0; dy < p; ++dy) {
-      slots[dy] = job.phases + static_cast<std::ptrdiff_t>((y + dy) % p) * ch * stride;
+    for (int j = 0; j < t.words; ++j) {
+      const segment_driver::DenseWord& w = t.plan[j];
+      words[j] = slot(y + w.dy) + static_cast<std::ptrdiff_t>(w.buffer) * stride + w.offset;
     }
-    label_row<T>(t, slots, offset, cols, job.labels + static_cast<std::ptrdiff_t>(y) * cols);
+    label_row<T>(t, words, cols, job.labels + static_cast<std::ptrdiff_t>(y) * cols);
   }
 }
 

@@ -41,11 +41,16 @@
 //     ||p - t||^2 = ||p||^2 + (||t||^2 - 256 sum(t)) - 2 s.t,
 // and ||p||^2 is the same for every texton of a position, so the nearest texton is the smallest
 // key_k - 2 s.t_k, key_k = ||t_k||^2 - 256 sum(t_k) (ties to the lowest index, as everywhere):
-// the labels are those of the brute force by construction. s.t runs over the patch row by row in
-// 32-bit words of four bytes; the word of position x at byte 4q of its patch row starts at byte
-// C x + 4q of the image row, i.e. at word x + m of the row's "phase" r, 4q = C m + r, with
-// phase r holding, at word x, the bytes C x + r .. C x + r + 3 (s, not p). A kernel builds the
-// phases of each new image row into a ring of `patch` rows (GridJob::phases) and reads 16
+// the labels are those of the brute force by construction. s.t runs over the patch in 32-bit
+// words of four bytes, the words of the plan (DenseTables::plan). A word of patch row dy that
+// starts at byte j of it starts at byte C x + j of image row y + dy, i.e. it is word x + m of
+// that row's "phase" r, j = C m + r, phase r holding at word x the bytes C x + r .. C x + r + 3
+// (s, not p). Rows of L = patch * C bytes with L % 4 == 2 (6x6 colour: 18) would leave half a
+// word unused per row; for an even patch the plan pairs the rows instead: row a's first L - 2
+// bytes, one "seam" word (row a's last two bytes, row a + 1's first two: the seam buffer of image
+// row y + a), row a + 1's last L - 2 bytes, so that 6x6x3 is 27 words, not 30. Otherwise each
+// row is ceil(L / 4) words, the last padded with zero texton bytes. A kernel builds the phases
+// (and seams) of each new image row into a ring of `patch` rows (GridJob::phases) and reads 16
 // consecutive positions' words with one load. Its cost does not depend on the image (the bounds
 // of the fast path prune less on fine, high-contrast ground, where the dense path measured 2.7x
 // faster: simd/segment_avx512.cpp has the figures).
@@ -110,16 +115,24 @@ struct FastTables {
 // Configure-time tables of the dense path (see above).
 inline constexpr int kDenseBlock = 64;       // positions a dense kernel labels at once, at most
 inline constexpr int kDenseTextonPad = 60;   // textons padded to a multiple (4, 5 and 6 divide it)
-inline constexpr int kDenseMaxQuads = 64;    // words per patch row, at most (patch * channels <= 256)
 inline constexpr int kDenseMaxPatch = 64;
+inline constexpr int kDenseMaxWords = 512;   // words per patch, at most (16x16 colour: 192)
+// Word j of the plan: image row y + dy, buffer (0 .. C - 1: phase; C: seam), word x + offset.
+struct DenseWord {
+  std::int16_t dy = 0;
+  std::int16_t buffer = 0;
+  std::int16_t offset = 0;
+};
 struct DenseTables {
   int textons = 0;
   int padded = 0;    // textons rounded up to kDenseTextonPad
   int patch = 0;
   int channels = 0;
-  int quads = 0;     // 32-bit words per patch row: ceil(patch * channels / 4)
-  const std::uint32_t* words = nullptr;  // [padded][patch][quads]: texton k's row r, bytes 4q .. 4q + 3 (0 past the row, and on padding textons)
-  const std::int32_t* keys = nullptr;    // [padded]: ||t_k||^2 - 256 sum(t_k); kPadNorm on padding textons
+  int buffers = 0;   // per image row: channels phases, and a seam when the plan pairs rows
+  int words = 0;     // of the plan
+  const DenseWord* plan = nullptr;             // [words]
+  const std::uint32_t* texton_words = nullptr;  // [words][padded]: word j of texton k at j * padded + k, bytes in the plan's order (0 on pads and padding textons)
+  const std::int32_t* keys = nullptr;          // [padded]: ||t_k||^2 - 256 sum(t_k); kPadNorm on padding textons
 };
 
 // The inputs of one output row y, prepared by simd/segment_rows.h.
@@ -169,8 +182,8 @@ struct GridJob {
   PrepBuffers prep;
   RowScratch scratch;
   const DenseTables* dense = nullptr;   // dense path (null on the fast one)
-  std::uint32_t* phases = nullptr;      // dense path: [patch ring slots][channels phases][phase_stride]
-  int phase_stride = 0;                 // a multiple of 16, >= round_up(cols, kDenseBlock) + 4 * quads / channels + 1
+  std::uint32_t* phases = nullptr;      // dense path: [patch ring slots][buffers][phase_stride]
+  int phase_stride = 0;                 // a multiple of 16, >= round_up(cols, kDenseBlock) + patch + 1 (every offset <= patch)
   std::uint16_t* labels = nullptr;  // (height - patch + 1) x (width - patch + 1)
 };
 
