@@ -13,9 +13,11 @@
 //    one box sum of an integral image per window; in sqrt(q) (RegressionFeatures), each window's
 //    histogram is counted from the grid (core/window_count_map.h).
 //    The label grid is computed exactly (the nearest texton by the integer distances of
-//    landsight/texton.h, ties to the lowest index) without testing every texton everywhere:
-//    block-sum lower bounds rule most textons out (backends/simd/segment_driver.h), never one
-//    that could win or tie.
+//    landsight/texton.h, ties to the lowest index): by most backends without testing every
+//    texton everywhere (block-sum lower bounds rule most textons out, never one that could win
+//    or tie; they prune less on fine, high-contrast texture), by avx512 with a dictionary of
+//    bytes as every distance by byte dot products, at a cost that does not depend on the image
+//    (backends/simd/segment_driver.h).
 // Output contract: map row-major rows x cols, float; exact mode within 1e-5 relative of a brute
 // force per-window histogram; the label grid bit-exact across backends, and the CPU backends'
 // maps (scalar, sse41, avx2, avx512, neon) bit-identical to each other. run() allocates nothing after
