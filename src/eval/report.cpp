@@ -293,8 +293,10 @@ void scored_sections(std::ostringstream& md, const EvalResults& res, const EvalO
   std::vector<std::array<double, kPositionStrides.size()>> per_scene;
   for (std::size_t i = 0; i < recs.size(); ++i) per_scene.push_back(res.scores[i].kfold1_stride_auc);
   md << "\nThe position stride of exact mode (K-fold 1): labelling the patch positions on an s x s "
-        "grid only costs about 1/s^2 of the labelling; the time per frame of each is measured in "
-        "`paper-experiments-timing.md`.\n\n| position stride | AUC, mean over scenes | lowest scene |\n|---|---|---|\n";
+        "grid only is about 1/s^2 of the labelling's work; the time per frame of each is measured in "
+        "`paper-experiments-timing.md` (where the every-position grid is avx512's dense one, stride 1 "
+        "measures faster than stride 2: the strided positions go through the texton stage patch by "
+        "patch).\n\n| position stride | AUC, mean over scenes | lowest scene |\n|---|---|---|\n";
   for (std::size_t k = 0; k < kPositionStrides.size(); ++k) {
     std::vector<double> v;
     for (const auto& a : per_scene) v.push_back(a[k]);
@@ -406,9 +408,10 @@ void defaults_section(std::ostringstream& md, const EvalResults& res, const Eval
         "frames only for section 8's keyframes, so the two are compared there, under the same "
         "models: the AUC of the still-frame eps-hat against the truth (mean over the folds) and "
         "the hovering landing's free share. Cost: one exact label grid per judged frame, about "
-        "the exact map's time in `paper-experiments-timing.md`; it depends on the ground's "
-        "texture (the bounds prune less on fine, high-contrast ground; presets/landsight.toml "
-        "has the figures).\n\n"
+        "the exact map's time in `paper-experiments-timing.md`. On avx512 that cost does not "
+        "depend on the image (every distance by byte dot products); on the other CPU backends it "
+        "depends on the ground's texture (their bounds prune less on fine, high-contrast ground). "
+        "presets/landsight.toml has the figures.\n\n"
      << "| judging | keyframes |";
   for (const auto* group : {&res.kfold1, &res.kfold2})
     for (const Experiment& e : *group)
@@ -904,7 +907,7 @@ void write_timing(const std::filesystem::path& outdir, const EvalResults& res,
      << (ctx.parts > 1 ? " (the parts' times and the merge's, summed)" : "") << ".\n";
   md << "\nThe exact segmentation map per position stride (section 8 of the report), ms per "
         "frame of one keyframe, fastest CPU backend: stride 1 the segment stage (every position, "
-        "pruned exact labels), strides 2 and 3 the texton stage on the grid positions plus the "
+        "exact labels: pruned by bounds, or avx512's dense byte products), strides 2 and 3 the texton stage on the grid positions plus the "
         "box sums.\n\n| position stride |";
   for (int st : kPositionStrides) md << " " << st << " |";
   md << "\n|---|";
