@@ -33,8 +33,9 @@ using segment_driver::kDenseBlock;
 constexpr int kGroups = kDenseBlock / 16;  // registers of positions per block
 
 // Phase r of one image row (simd/segment_driver.h): word x = bytes C x + r .. C x + r + 3 of
-// the row, each minus 128 (xor 0x80), for x in [0, stride). Bytes past the row's end read as
-// zero (masked loads): they meet only zero texton bytes or positions past the last one.
+// the row, each minus 128 (xor 0x80), for x in [0, stride). Bytes past the row's end are not
+// read (masked loads) and hold -128: they meet only zero texton bytes or positions past the
+// last one, whose labels are not stored.
 // Sixteen words per step: the 128-bit lane L of the result needs the row's bytes from 4 C L on
 // (dword C L), gathered by one vpermd, then word i of the lane is bytes C i + j of it (vpshufb).
 void build_phase(std::uint32_t* out, const std::uint8_t* row, int row_bytes, int channels, int r, int stride) {
