@@ -419,10 +419,6 @@ class SegmentCpu final : public SegmentStage {
       v->clear();
       v->shrink_to_fit();
     }
-    ring_texton_bytes_.clear();
-    ring_texton_bytes_.shrink_to_fit();
-    byte_norms_.clear();
-    byte_norms_.shrink_to_fit();
     list_.clear();
     list_.shrink_to_fit();
     wide_.release();
@@ -621,38 +617,6 @@ class SegmentCpu final : public SegmentStage {
       }
       texton_norms_[static_cast<std::size_t>(k)] = n * s;
     }
-    // Byte tables (simd/segment_driver.h), for kernels with byte products (and a dictionary they
-    // handle): every value in 0..255 and the two parts of n e within kFastLimit.
-    bool bytes = kernels_->byte_products && k_count <= kernels_->max_textons;
-    for (float v : d.values) bytes = bytes && v >= 0.0f && v <= 255.0f;
-    bytes = bytes && n * len * 255.0 * 511.0 <= kFastLimit && 2.0 * n * len * 255.0 * 128.0 <= kFastLimit;
-    const int byte_stride = static_cast<int>(round_up(static_cast<std::size_t>(values), 64));
-    ring_texton_bytes_.clear();
-    byte_norms_.clear();
-    if (bytes) {
-      ring_texton_bytes_.assign(static_cast<std::size_t>(p) * k_count * byte_stride, 0);
-      byte_norms_.assign(static_cast<std::size_t>(k_count), 0);
-      for (int rho = 0; rho < p; ++rho) {
-        for (int k = 0; k < k_count; ++k) {
-          std::uint8_t* out =
-              ring_texton_bytes_.data() + (static_cast<std::size_t>(rho) * k_count + k) * byte_stride;
-          for (int slot = 0; slot < p; ++slot) {
-            const int row = ((slot - rho) % p + p) % p;
-            for (int jj = 0; jj < row_values; ++jj) {
-              out[jj * p + slot] = static_cast<std::uint8_t>(t_at(k, row, jj / ch, jj % ch));
-            }
-          }
-        }
-      }
-      for (int k = 0; k < k_count; ++k) {
-        std::int32_t sum = 0;
-        for (int i = 0; i < values; ++i) {
-          sum += static_cast<std::int32_t>(d.values[static_cast<std::size_t>(k) * values + i]);
-        }
-        byte_norms_[static_cast<std::size_t>(k)] = texton_norms_[static_cast<std::size_t>(k)] - 256 * n * sum;
-      }
-    }
-
     tables_.textons = k_count;
     tables_.lanes = lanes;
     tables_.patch = p;
@@ -668,9 +632,6 @@ class SegmentCpu final : public SegmentStage {
     tables_.block_norms = block_norms_.data();
     tables_.ring_textons = ring_textons_.data();
     tables_.texton_norms = texton_norms_.data();
-    tables_.byte_stride = bytes ? byte_stride : 0;
-    tables_.ring_texton_bytes = bytes ? ring_texton_bytes_.data() : nullptr;
-    tables_.byte_norms = bytes ? byte_norms_.data() : nullptr;
 
     // Row buffers (simd/segment_rows.h).
     const int w = shape.width, cols = w - p + 1, bw = w - a + 1;
@@ -825,8 +786,6 @@ class SegmentCpu final : public SegmentStage {
   std::vector<std::int32_t> pair_weights_, block_norms_, texton_norms_, c0_, patch_norm_, colsq_,
       pixsq_, opair_, bnorm_, best_, bounds_;
   std::vector<std::int16_t> block_weights_, ring_textons_, ring_, hsum_, bsum_;
-  std::vector<std::uint8_t> ring_texton_bytes_;
-  std::vector<std::int32_t> byte_norms_;
   std::vector<std::uint32_t> list_;
   // ... or the wide path.
   WideLabeller wide_;

@@ -20,18 +20,14 @@
 //    sum of the fast path leaves int32, so the integers are those of the scalar kernel;
 //  - the pruning compares write mask registers, whose bits are the textons in order (no pack of
 //    compare results, no movemask, no lane permutation);
-//  - exact distances by byte products (VNNI vpdpbusd, four u8 x s8 products per int32 lane):
-//    the ring holds the patch as signed bytes p - 128 and the tables the textons' bytes, so the
-//    108 (6x6x3) values are one register and a masked 44-byte one (int16: 3.5 registers and
-//    twice the loads). The driver's byte form of n e (simd/segment_driver.h) gives the same
-//    integers; dictionaries with values outside 0..255 keep the int16 products (3.5 registers,
-//    the last half a masked load, so no read passes the tables' end);
+//  - exact distances by int16 products, 3.5 registers for 6x6x3 (the last half a masked load,
+//    so no read passes the tables' end). Its dictionaries are never bytes (those take the dense
+//    path), so the byte products it once had for them are gone;
 //  - the two reductions across lanes per position (the smallest key, the first texton's dot
 //    product) run for 16 positions at once (reduce16): one by one they were a fifth of the time.
 // Labels are exact: the same bounds and the same exact distances, ties to the lowest index.
-// Measured against avx2 on the benchmark frame (Zen 5, 320x240, 30 textons): 1.11 ms against
-// 1.68 ms (results/x86-64-epyc-zen5-2core/table.md); the byte products made it 5-7 % faster
-// (paired A/B runs against the int16 products).
+// Measured against avx2 on the benchmark frame (Zen 5, 320x240, 30 textons, with byte products
+// then): 1.11 ms against 1.68 ms.
 //
 // GCC 12's AVX-512 intrinsics (min, extract, ...) fill their unused merge operand from a
 // self-initialised variable, which -Wmaybe-uninitialized reports at every use (GCC bug 105593,
@@ -90,28 +86,6 @@ template <int kVectors>
   return _mm512_add_epi32(s0, s1);
 }
 
-// The 16 int32 lanes of sum_i t[i] * q[i] over `values` bytes, t unsigned (texton) and q signed
-// (patch - 128): kFull whole 64-byte vectors (kFull < 0: values / 64, a run-time count), then the
-// rest under the mask `tail`. Still to be summed across lanes.
-template <int kFull>
-[[gnu::always_inline]] inline __m512i dot_bytes(const std::uint8_t* t, const std::uint8_t* q, int values,
-                                                __mmask64 tail) {
-  const int full = kFull >= 0 ? kFull : values / 64;
-  __m512i s0 = _mm512_setzero_si512();
-  __m512i s1 = _mm512_setzero_si512();
-  int i = 0;
-  for (; i + 2 <= full; i += 2) {
-    s0 = _mm512_dpbusd_epi32(s0, _mm512_loadu_si512(t + 64 * i), _mm512_loadu_si512(q + 64 * i));
-    s1 = _mm512_dpbusd_epi32(s1, _mm512_loadu_si512(t + 64 * i + 64), _mm512_loadu_si512(q + 64 * i + 64));
-  }
-  if (i < full) {
-    s0 = _mm512_dpbusd_epi32(s0, _mm512_loadu_si512(t + 64 * i), _mm512_loadu_si512(q + 64 * i));
-    ++i;
-  }
-  s1 = _mm512_dpbusd_epi32(s1, _mm512_maskz_loadu_epi8(tail, t + 64 * i), _mm512_maskz_loadu_epi8(tail, q + 64 * i));
-  return _mm512_add_epi32(s0, s1);
-}
-
 // Sixteen reductions at once: lane j of the result is op over the 16 lanes of v[slot_of(j)].
 // Four levels, each halving the lanes per input with two shuffles and one op (45 instructions
 // for 16 reductions, against 8 per reduction one by one). The shuffles' order transposes a
@@ -145,7 +119,7 @@ struct Add {
 };
 
 // One output row; kPairs, kVectors and kSets as in simd/segment_x86.h.
-template <int kPairs, int kVectors, int kSets, bool kBytes>
+template <int kPairs, int kVectors, int kSets>
 void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, std::uint16_t* out) {
   using Mask = MaskOf<kSets>;
   constexpr int kLanes = 16;
@@ -173,15 +147,6 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
   const std::int16_t* textons = in.textons;
   const std::int32_t* tnorm = t.texton_norms;
   const std::int32_t* c0 = in.c0;
-  // Byte products (kBytes): the ring holds p - 128 as bytes, the textons their bytes.
-  constexpr int kFull = kVectors > 0 ? kVectors * 16 / 64 : -1;
-  const int values = t.patch_values, bs = t.byte_stride;
-  const __mmask64 tail = values % 64 == 0 ? 0 : (~std::uint64_t{0} >> (64 - values % 64));
-  const std::uint8_t* ring8 = reinterpret_cast<const std::uint8_t*>(ring);
-  const std::uint8_t* tbytes =
-      kBytes ? t.ring_texton_bytes + static_cast<std::ptrdiff_t>(in.y % t.patch) * t.textons * bs : nullptr;
-  const std::int32_t* enorm = kBytes ? t.byte_norms : tnorm;
-  const std::int32_t scale = -2 * t.block_area;
   std::int32_t* best_e = s.best;
 
   constexpr int kChunk = 64;
@@ -224,17 +189,11 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
       __m512i sums[kLanes];
       for (int slot = 0; slot < kLanes; ++slot) {
         const int j = slot_of(slot) < valid ? slot_of(slot) : valid - 1, x = x0 + i0 + j;
-        if constexpr (kBytes) {
-          sums[slot] = dot_bytes<kFull>(tbytes + static_cast<std::ptrdiff_t>(first_of[j]) * bs,
-                                        ring8 + x * patch_step, values, tail);
-        } else {
-          sums[slot] = dot_lanes<kVectors>(
-              ring + x * patch_step, textons + static_cast<std::ptrdiff_t>(first_of[j]) * pv, vectors);
-        }
+        sums[slot] = dot_lanes<kVectors>(
+            ring + x * patch_step, textons + static_cast<std::ptrdiff_t>(first_of[j]) * pv, vectors);
       }
-      __m512i dots = reduce16(sums, Add{});
-      if constexpr (kBytes) dots = _mm512_mullo_epi32(dots, _mm512_set1_epi32(scale));
-      const __m512i e = _mm512_add_epi32(dots, _mm512_i32gather_epi32(first, enorm, 4));
+      const __m512i dots = reduce16(sums, Add{});
+      const __m512i e = _mm512_add_epi32(dots, _mm512_i32gather_epi32(first, tnorm, 4));
       _mm512_mask_storeu_epi32(best_e + x0 + i0, store, e);
       _mm512_store_si512(h_buf + i0, _mm512_add_epi32(e, _mm512_maskz_loadu_epi32(store, c0 + x0 + i0)));
     }
@@ -264,18 +223,10 @@ void label_row(const FastTables& t, const RowInputs& in, const RowScratch& s, st
         Mask live = live_mask[i];
         if constexpr (kSets == 2) live |= static_cast<Mask>(live_high[i]) << 32;
         const std::int16_t* patch = ring + x * patch_step;
-        const std::uint8_t* patch8 = ring8 + x * patch_step;
         const int best = segment_rows::nearest_survivor(
             live, best_e[x], out[x], [](int bit) { return bit; }, [&](int k) {
-              if constexpr (kBytes) {
-                return hsum32(dot_bytes<kFull>(tbytes + static_cast<std::ptrdiff_t>(k) * bs, patch8, values,
-                                               tail)) *
-                           scale +
-                       enorm[k];
-              } else {
-                return hsum32(dot_lanes<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors)) +
-                       tnorm[k];
-              }
+              return hsum32(dot_lanes<kVectors>(patch, textons + static_cast<std::ptrdiff_t>(k) * pv, vectors)) +
+                     tnorm[k];
             });
         out[x] = static_cast<std::uint16_t>(best);
       }
@@ -287,17 +238,10 @@ struct Row {
   template <int kPairs, int kVectors>
   static void run(const FastTables& t, const RowInputs& in, const RowScratch& scratch,
                   std::uint16_t* out) {
-    const bool bytes = t.ring_texton_bytes != nullptr;
     if (t.lanes > 32) {
-      if (bytes) {
-        label_row<kPairs, kVectors, 2, true>(t, in, scratch, out);
-      } else {
-        label_row<kPairs, kVectors, 2, false>(t, in, scratch, out);
-      }
-    } else if (bytes) {
-      label_row<kPairs, kVectors, 1, true>(t, in, scratch, out);
+      label_row<kPairs, kVectors, 2>(t, in, scratch, out);
     } else {
-      label_row<kPairs, kVectors, 1, false>(t, in, scratch, out);
+      label_row<kPairs, kVectors, 1>(t, in, scratch, out);
     }
   }
 };
@@ -339,24 +283,6 @@ class RingScatter {
     }
     segment_rows::scatter(ring + static_cast<std::ptrdiff_t>(j) * p + slot, src + j, n - j, p);
   }
-  // The same into the byte ring of the byte products: byte j * p + slot of `ring` is value j of
-  // the row minus 128 (one vpmovwb more per register).
-  void bytes(std::uint8_t* ring, const std::uint8_t* src, int n, int p, int slot) const {
-    int j = 0;
-    if (p == patch_ && p <= kMaxPatch) {
-      const __m256i bias = _mm256_set1_epi8(static_cast<char>(0x80));
-      for (; j + 32 <= n; j += 32) {
-        const __m512i values = _mm512_cvtepu8_epi16(
-            _mm256_xor_si256(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + j)), bias));
-        std::uint8_t* out = ring + static_cast<std::ptrdiff_t>(j) * p;
-        for (int v = 0; v < p; ++v) {
-          const __m512i picked = _mm512_permutexvar_epi16(_mm512_load_si512(index_[slot][v]), values);
-          _mm256_mask_storeu_epi8(out + 32 * v, static_cast<__mmask32>(mask_[slot][v]), _mm512_cvtepi16_epi8(picked));
-        }
-      }
-    }
-    for (; j < n; ++j) ring[static_cast<std::ptrdiff_t>(j) * p + slot] = static_cast<std::uint8_t>(src[j] ^ 0x80u);
-  }
  private:
   int patch_;
   // Only [slot < patch][v < patch] is filled and read: left uninitialised beyond, so that the
@@ -365,20 +291,8 @@ class RingScatter {
   std::uint32_t mask_[kMaxPatch][kMaxPatch];
 };
 
-// The byte ring of the byte products, in the driver's ring buffer (half its size).
-struct ByteScatter {
-  const RingScatter* scatter;
-  void operator()(std::int16_t* ring, const std::uint8_t* src, int n, int p, int slot) const {
-    scatter->bytes(reinterpret_cast<std::uint8_t*>(ring), src, n, p, slot);
-  }
-};
-
 void label_grid(const segment_driver::GridJob& job) {
   const RingScatter into_ring(job.tables->patch);
-  if (job.tables->ring_texton_bytes != nullptr) {
-    segment_rows::label_grid_by_shape<Row>(job, ByteScatter{&into_ring});
-    return;
-  }
   segment_rows::label_grid_by_shape<Row>(job, into_ring);
 }
 
@@ -386,7 +300,7 @@ void label_grid(const segment_driver::GridJob& job) {
 }  // namespace landsight::avx512
 
 const landsight::segment_driver::SegmentKernels* landsight::avx512::segment_kernels() {
-  static constexpr segment_driver::SegmentKernels kKernels = {"avx512", 64, &label_grid, true,
+  static constexpr segment_driver::SegmentKernels kKernels = {"avx512", 64, &label_grid,
                                                                &dense_label_grid};
   return &kKernels;
 }

@@ -103,13 +103,6 @@ struct FastTables {
   // the threshold n e + c0 needs no multiply):
   const std::int16_t* ring_textons = nullptr;   // [patch rotations][textons][padded_values] -2 n t, 0 padded
   const std::int32_t* texton_norms = nullptr;   // [textons] n ||t_k||^2
-  // The same exact distances from byte products, where every texton value is in 0..255 (else
-  // null): with the patch stored as signed bytes p - 128,
-  //     n e = n ||t||^2 - 256 n sum(t) - 2 n sum t (p - 128),
-  // the last sum by u8 x s8 multiply-adds (four per int32 lane), the rest one constant per texton.
-  int byte_stride = 0;                               // patch_values rounded up to 64
-  const std::uint8_t* ring_texton_bytes = nullptr;   // [patch rotations][textons][byte_stride] t, 0 padded
-  const std::int32_t* byte_norms = nullptr;          // [textons] n ||t_k||^2 - 256 n sum(t_k)
 };
 
 // Configure-time tables of the dense path (see above).
@@ -193,7 +186,6 @@ struct SegmentKernels {
   const char* name;     // the backend's name: name() of the stage is "segment/<name>"
   int max_textons;      // largest dictionary label_grid handles (the scalar kernel beyond it)
   LabelGridFn label_grid;
-  bool byte_products = false;  // label_grid reads FastTables' byte tables (built only then)
   LabelGridFn dense_label_grid = nullptr;  // the dense path, any number of textons (null: none)
 };
 
