@@ -205,11 +205,21 @@ inline std::vector<StressCase> stress_cases() {
     cases.push_back(std::move(c));
   }
   {  // Integer textons beyond one byte (values up to 555): the int16 products, not the byte
-     // ones, in both lane-group counts (20 and 40 textons).
+     // ones, in both lane-group counts (20 and 40 textons); and, since avx512 labels byte
+     // dictionaries densely, its bounds kernel in every channel count (1, 2, 3) and with an odd
+     // patch.
     for (int textons : {20, 40}) {
       StressCase c{"beyond_bytes" + std::to_string(textons), multi_channel_image(45, 34, 3, 60u), {}};
       c.dictionary = dictionary_from(c.image.view(), PixelFormat::bgr, textons, 6, 61u);
       for (std::size_t i = 0; i < c.dictionary.values.size(); i += 7) c.dictionary.values[i] += 300.0f;
+      cases.push_back(std::move(c));
+    }
+    const std::pair<PixelFormat, int> formats[] = {{PixelFormat::grey, 6}, {PixelFormat::uyvy, 6}, {PixelFormat::bgr, 5}};
+    for (const auto& [format, patch] : formats) {
+      StressCase c{"beyond_bytes_" + std::string(pixel_format_name(format)) + "_patch" + std::to_string(patch),
+                   multi_channel_image(47, 35, pixel_format_channels(format), 62u), {}};
+      c.dictionary = dictionary_from(c.image.view(), format, 37, patch, 63u);
+      for (std::size_t i = 0; i < c.dictionary.values.size(); i += 5) c.dictionary.values[i] += 260.0f;
       cases.push_back(std::move(c));
     }
   }
