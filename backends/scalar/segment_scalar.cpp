@@ -444,7 +444,7 @@ class SegmentCpu final : public SegmentStage {
     int row[4];
     int byte[4];
   };
-  static std::vector<PlannedWord> dense_plan(int p, int ch, bool& seam) {
+  static std::vector<PlannedWord> dense_plan(int p, int ch) {
     const int row_bytes = p * ch;
     std::vector<PlannedWord> plan;
     // Bytes j .. j + 3 of patch row dy (bytes past the row: pads).
@@ -456,8 +456,7 @@ class SegmentCpu final : public SegmentStage {
       }
       plan.push_back(w);
     };
-    seam = p % 2 == 0 && row_bytes % 4 == 2;
-    if (seam) {
+    if (p % 2 == 0 && row_bytes % 4 == 2) {
       for (int a = 0; a < p; a += 2) {
         for (int j = 0; j + 4 <= row_bytes - 2; j += 4) row_word(a, j);
         PlannedWord w{{static_cast<std::int16_t>(a), static_cast<std::int16_t>(ch), 0},
@@ -476,8 +475,7 @@ class SegmentCpu final : public SegmentStage {
     const int k_count = d.textons, p = d.patch_size, ch = d.channels();
     const int padded = static_cast<int>(round_up(static_cast<std::size_t>(k_count), kDenseTextonPad));
     const std::size_t row_values = static_cast<std::size_t>(p) * ch;
-    bool seam = false;
-    const std::vector<PlannedWord> plan = dense_plan(p, ch, seam);
+    const std::vector<PlannedWord> plan = dense_plan(p, ch);
     const std::size_t words = plan.size();
     dense_plan_.clear();
     for (const PlannedWord& w : plan) dense_plan_.push_back(w.read);
@@ -500,6 +498,7 @@ class SegmentCpu final : public SegmentStage {
       }
       dense_keys_[static_cast<std::size_t>(k)] = key;
     }
+    const bool seam = std::any_of(plan.begin(), plan.end(), [ch](const PlannedWord& w) { return w.read.buffer == ch; });
     const int buffers = ch + (seam ? 1 : 0);
     dense_ = DenseTables{k_count, padded, p, ch, buffers, static_cast<int>(words), dense_plan_.data(),
                          dense_words_.data(), dense_keys_.data()};

@@ -32,13 +32,12 @@ using segment_driver::kDenseBlock;
 
 constexpr int kGroups = kDenseBlock / 16;  // registers of positions per block
 
-// Phase r of one image row (simd/segment_driver.h): word x = bytes C x + r .. C x + r + 3 of
-// the row, each minus 128 (xor 0x80), for x in [0, stride). Bytes past the row's end are not
-// read (masked loads) and hold -128: they meet only zero texton bytes or positions past the
-// last one, whose labels are not stored.
-// Sixteen words per step: the 128-bit lane L of the result needs the row's bytes from 4 C L on
-// (dword C L), gathered by one vpermd, then word i of the lane is bytes C i + j of it (vpshufb).
-void build_phase(std::uint32_t* out, const std::uint8_t* row, int row_bytes, int channels, int r, int stride) {
+// The vpermd and vpshufb patterns for `channels` (built once per label grid, not per row).
+struct PhaseShuffle {
+  __m512i gather;
+  __m512i shuffle;
+};
+PhaseShuffle phase_shuffle(int channels) {
   alignas(64) std::int32_t dwords[16];
   alignas(64) std::int8_t bytes[64];
   for (int lane = 0; lane < 4; ++lane) {
@@ -47,8 +46,19 @@ void build_phase(std::uint32_t* out, const std::uint8_t* row, int row_bytes, int
       for (int j = 0; j < 4; ++j) bytes[16 * lane + 4 * i + j] = static_cast<std::int8_t>(channels * i + j);
     }
   }
-  const __m512i gather = _mm512_load_si512(dwords);
-  const __m512i shuffle = _mm512_load_si512(bytes);
+  return {_mm512_load_si512(dwords), _mm512_load_si512(bytes)};
+}
+
+// Phase r of one image row (simd/segment_driver.h): word x = bytes C x + r .. C x + r + 3 of
+// the row, each minus 128 (xor 0x80), for x in [0, stride). Bytes past the row's end are not
+// read (masked loads) and hold -128: they meet only zero texton bytes or positions past the
+// last one, whose labels are not stored.
+// Sixteen words per step: the 128-bit lane L of the result needs the row's bytes from 4 C L on
+// (dword C L), gathered by one vpermd, then word i of the lane is bytes C i + j of it (vpshufb).
+void build_phase(std::uint32_t* out, const std::uint8_t* row, int row_bytes, int channels, int r, int stride,
+                 const PhaseShuffle& pattern) {
+  const __m512i gather = pattern.gather;
+  const __m512i shuffle = pattern.shuffle;
   const __m512i bias = _mm512_set1_epi8(static_cast<char>(0x80));
   for (int x0 = 0; x0 < stride; x0 += 16) {
     const std::ptrdiff_t start = static_cast<std::ptrdiff_t>(channels) * x0 + r;
@@ -156,10 +166,11 @@ void label_rows(const GridJob& job) {
   auto slot = [&](int image_row) {
     return job.phases + static_cast<std::ptrdiff_t>(image_row % p) * t.buffers * stride;
   };
+  const PhaseShuffle pattern = phase_shuffle(ch);
   auto enter = [&](int image_row) {
     std::uint32_t* into = slot(image_row);
     const std::uint8_t* src = job.image + static_cast<std::ptrdiff_t>(image_row) * job.stride;
-    for (int r = 0; r < ch; ++r) build_phase(into + static_cast<std::ptrdiff_t>(r) * stride, src, row_bytes, ch, r, stride);
+    for (int r = 0; r < ch; ++r) build_phase(into + static_cast<std::ptrdiff_t>(r) * stride, src, row_bytes, ch, r, stride, pattern);
     if (seam && image_row > 0) {
       // The seam of the row above, now that both of its rows are in.
       std::uint32_t* above = slot(image_row - 1);
